@@ -1,0 +1,455 @@
+//! `SceneDesc`: the format-neutral description of a scene that every importer produces.
+//!
+//! Plain data with pbrt-v4 semantics and defaults (parameter names in the comments). Every
+//! entry carries the [`SourceLoc`] it came from so the scene builder can name it in warnings
+//! and errors. Nothing here knows which file format it came from.
+
+use crate::math::{Rgb, Transform};
+use glam::{Vec2, Vec3};
+use std::fmt;
+use std::sync::Arc;
+
+/// Where something was written: file, line and column (1-based).
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct SourceLoc {
+    pub file: Arc<str>,
+    pub line: u32,
+    pub col: u32,
+}
+
+impl SourceLoc {
+    pub fn new(file: impl Into<Arc<str>>, line: u32, col: u32) -> SourceLoc {
+        SourceLoc {
+            file: file.into(),
+            line,
+            col,
+        }
+    }
+}
+
+impl fmt::Display for SourceLoc {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}:{}", self.file, self.line, self.col)
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct SceneDesc {
+    pub camera: CameraDesc,
+    pub film: FilmDesc,
+    pub sampler: SamplerDesc,
+    pub filter: FilterDesc,
+    pub integrator: IntegratorDesc,
+    /// Shapes refer to materials by index into this list.
+    pub materials: Vec<MaterialDesc>,
+    pub shapes: Vec<ShapeDesc>,
+    pub lights: Vec<LightDesc>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Camera
+
+#[derive(Clone, Debug)]
+pub struct CameraDesc {
+    /// The CTM when `Camera` appeared: camera space from world space.
+    pub camera_from_world: Transform,
+    pub kind: CameraKind,
+    /// "shutteropen" 0, "shutterclose" 1.
+    pub shutter_open: f32,
+    pub shutter_close: f32,
+    /// "lensradius" 0, "focaldistance" 1e6.
+    pub lens_radius: f32,
+    pub focal_distance: f32,
+    /// "screenwindow": [xmin, xmax, ymin, ymax]; `None` = pbrt-v4 default from the aspect ratio.
+    pub screen_window: Option<[f32; 4]>,
+    /// "frameaspectratio"; `None` = film x/y resolution.
+    pub frame_aspect_ratio: Option<f32>,
+    pub loc: SourceLoc,
+}
+
+impl Default for CameraDesc {
+    fn default() -> Self {
+        CameraDesc {
+            camera_from_world: Transform::IDENTITY,
+            kind: CameraKind::Perspective { fov: 90.0 },
+            shutter_open: 0.0,
+            shutter_close: 1.0,
+            lens_radius: 0.0,
+            focal_distance: 1e6,
+            screen_window: None,
+            frame_aspect_ratio: None,
+            loc: SourceLoc::default(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum CameraKind {
+    /// "fov" 90 (degrees, spanning the shorter image axis).
+    Perspective {
+        fov: f32,
+    },
+    Orthographic,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Film
+
+#[derive(Clone, Debug)]
+pub struct FilmDesc {
+    /// "xresolution" 1280, "yresolution" 720.
+    pub x_resolution: u32,
+    pub y_resolution: u32,
+    /// "filename" "pbrt.exr".
+    pub filename: String,
+    /// "cropwindow" [0 1 0 1] in NDC: [x0, x1, y0, y1].
+    pub crop_window: [f32; 4],
+    /// "pixelbounds" [x0 x1 y0 y1] in pixels, overrides the crop window.
+    pub pixel_bounds: Option<[i32; 4]>,
+    /// "maxcomponentvalue" +inf: samples are clamped so their largest channel is at most this.
+    pub max_component_value: f32,
+    pub loc: SourceLoc,
+}
+
+impl Default for FilmDesc {
+    fn default() -> Self {
+        FilmDesc {
+            x_resolution: 1280,
+            y_resolution: 720,
+            filename: "pbrt.exr".into(),
+            crop_window: [0.0, 1.0, 0.0, 1.0],
+            pixel_bounds: None,
+            max_component_value: f32::INFINITY,
+            loc: SourceLoc::default(),
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sampler
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum SamplerKind {
+    Independent,
+    /// "xsamples" 4, "ysamples" 4, "jitter" true; spp = xsamples·ysamples.
+    Stratified {
+        x_samples: u32,
+        y_samples: u32,
+        jitter: bool,
+    },
+    Halton,
+    Sobol,
+    PaddedSobol,
+    ZSobol,
+}
+
+#[derive(Clone, Debug)]
+pub struct SamplerDesc {
+    pub kind: SamplerKind,
+    /// "pixelsamples" 16.
+    pub spp: u32,
+    /// "seed" (also `Option "seed"`), 0.
+    pub seed: u64,
+    pub loc: SourceLoc,
+}
+
+impl Default for SamplerDesc {
+    fn default() -> Self {
+        SamplerDesc {
+            kind: SamplerKind::ZSobol,
+            spp: 16,
+            seed: 0,
+            loc: SourceLoc::default(),
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Pixel filter
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum FilterKind {
+    /// radius 0.5.
+    Box,
+    /// radius 2.
+    Triangle,
+    /// radius 1.5, "sigma" 0.5.
+    Gaussian { sigma: f32 },
+    /// radius 2, "B" 1/3, "C" 1/3.
+    Mitchell { b: f32, c: f32 },
+    /// radius 4, "tau" 3.
+    LanczosSinc { tau: f32 },
+}
+
+#[derive(Clone, Debug)]
+pub struct FilterDesc {
+    pub kind: FilterKind,
+    /// "xradius", "yradius".
+    pub radius: Vec2,
+    pub loc: SourceLoc,
+}
+
+impl Default for FilterDesc {
+    fn default() -> Self {
+        FilterDesc {
+            kind: FilterKind::Gaussian { sigma: 0.5 },
+            radius: Vec2::splat(1.5),
+            loc: SourceLoc::default(),
+        }
+    }
+}
+
+impl FilterKind {
+    /// pbrt-v4's default radius for each filter.
+    pub fn default_radius(&self) -> f32 {
+        match self {
+            FilterKind::Box => 0.5,
+            FilterKind::Triangle | FilterKind::Mitchell { .. } => 2.0,
+            FilterKind::Gaussian { .. } => 1.5,
+            FilterKind::LanczosSinc { .. } => 4.0,
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Integrator
+
+#[derive(Clone, Debug)]
+pub struct IntegratorDesc {
+    /// The pbrt-v4 integrator name ("volpath" is pbrt-v4's default).
+    pub name: String,
+    /// "maxdepth" 5.
+    pub max_depth: i32,
+    /// "regularize" false.
+    pub regularize: bool,
+    /// "lightsampler" "bvh".
+    pub light_sampler: String,
+    /// ambientocclusion: "cossample" true, "maxdistance" +inf.
+    pub cos_sample: bool,
+    pub max_distance: f32,
+    pub loc: SourceLoc,
+}
+
+impl Default for IntegratorDesc {
+    fn default() -> Self {
+        IntegratorDesc {
+            name: "volpath".into(),
+            max_depth: 5,
+            regularize: false,
+            light_sampler: "bvh".into(),
+            cos_sample: true,
+            max_distance: f32::INFINITY,
+            loc: SourceLoc::default(),
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Materials
+
+#[derive(Clone, Debug)]
+pub struct MaterialDesc {
+    /// The `MakeNamedMaterial` name, if any.
+    pub name: Option<String>,
+    pub kind: MaterialKind,
+    pub loc: SourceLoc,
+}
+
+/// Microfacet roughness as pbrt-v4 gives it: "roughness" sets both, "uroughness" /
+/// "vroughness" override; "remaproughness" true maps perceptual roughness to α.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Roughness {
+    pub u: f32,
+    pub v: f32,
+    pub remap: bool,
+}
+
+impl Default for Roughness {
+    fn default() -> Self {
+        Roughness {
+            u: 0.0,
+            v: 0.0,
+            remap: true,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum MaterialKind {
+    /// "reflectance" 0.5.
+    Diffuse {
+        reflectance: Rgb,
+    },
+    /// "eta" (metal-Cu-eta), "k" (metal-Cu-k), or "reflectance" (overrides eta/k, pbrt-v4's
+    /// artist-friendly path).
+    Conductor {
+        eta: Rgb,
+        k: Rgb,
+        reflectance: Option<Rgb>,
+        roughness: Roughness,
+    },
+    /// "eta" 1.5.
+    Dielectric {
+        eta: f32,
+        roughness: Roughness,
+    },
+    ThinDielectric {
+        eta: f32,
+    },
+    /// "reflectance" 0.25, "transmittance" 0.25, "scale" 1.
+    DiffuseTransmission {
+        reflectance: Rgb,
+        transmittance: Rgb,
+        scale: f32,
+    },
+    /// pbrt-v4 coateddiffuse: "reflectance" 0.5, "albedo" 0, "g" 0, "thickness" 0.01,
+    /// "eta" 1.5, "maxdepth" 10, "nsamples" 1, roughness 0.
+    CoatedDiffuse {
+        reflectance: Rgb,
+        albedo: Rgb,
+        g: f32,
+        thickness: f32,
+        eta: f32,
+        roughness: Roughness,
+        max_depth: u32,
+        n_samples: u32,
+    },
+    /// pbrt-v4 coatedconductor: interface.* and conductor.* parameters.
+    CoatedConductor {
+        interface_eta: f32,
+        interface_roughness: Roughness,
+        conductor_eta: Rgb,
+        conductor_k: Rgb,
+        reflectance: Option<Rgb>,
+        conductor_roughness: Roughness,
+        albedo: Rgb,
+        g: f32,
+        thickness: f32,
+        max_depth: u32,
+        n_samples: u32,
+    },
+    /// "materials" [a b] (indices into `SceneDesc::materials`), "amount" 0.5.
+    Mix {
+        materials: [u32; 2],
+        amount: f32,
+    },
+    /// Marks a medium boundary: no scattering surface at all.
+    Interface,
+}
+
+impl Default for MaterialKind {
+    fn default() -> Self {
+        MaterialKind::Diffuse {
+            reflectance: Rgb::splat(0.5),
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Shapes
+
+#[derive(Clone, Debug)]
+pub struct ShapeDesc {
+    pub geom: ShapeGeom,
+    /// The CTM at the `Shape` directive: world from object.
+    pub world_from_object: Transform,
+    /// `ReverseOrientation` was in effect.
+    pub reverse_orientation: bool,
+    pub material: u32,
+    pub area_light: Option<AreaLightDesc>,
+    pub loc: SourceLoc,
+}
+
+#[derive(Clone, Debug)]
+pub enum ShapeGeom {
+    /// "radius" 1, "zmin" −radius, "zmax" radius, "phimax" 360.
+    Sphere {
+        radius: f32,
+        z_min: f32,
+        z_max: f32,
+        phi_max: f32,
+    },
+    /// "height" 0, "radius" 1, "innerradius" 0, "phimax" 360.
+    Disk {
+        height: f32,
+        radius: f32,
+        inner_radius: f32,
+        phi_max: f32,
+    },
+    /// "radius" 1, "zmin" −1, "zmax" 1, "phimax" 360.
+    Cylinder {
+        radius: f32,
+        z_min: f32,
+        z_max: f32,
+        phi_max: f32,
+    },
+    /// `trianglemesh`, `plymesh` (quads already split) and other meshes, in object space.
+    TriangleMesh(TriangleMeshDesc),
+}
+
+/// An indexed triangle mesh. `normals` and `uvs` are either empty or one per vertex.
+#[derive(Clone, Debug, Default)]
+pub struct TriangleMeshDesc {
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub uvs: Vec<Vec2>,
+    pub indices: Vec<u32>,
+}
+
+/// `AreaLightSource "diffuse"`: "L" (illuminant), "scale" 1, "twosided" false, "power".
+#[derive(Clone, Debug, PartialEq)]
+pub struct AreaLightDesc {
+    pub l: Rgb,
+    pub scale: f32,
+    pub two_sided: bool,
+    pub power: Option<f32>,
+    pub loc: SourceLoc,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Lights
+
+#[derive(Clone, Debug)]
+pub struct LightDesc {
+    /// The CTM at the `LightSource` directive.
+    pub world_from_light: Transform,
+    pub kind: LightKind,
+    pub loc: SourceLoc,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum LightKind {
+    /// "I" (illuminant), "scale" 1, "power", "from" (0,0,0).
+    Point {
+        i: Rgb,
+        scale: f32,
+        power: Option<f32>,
+        from: Vec3,
+    },
+    /// "I", "scale", "power", "from" (0,0,0), "to" (0,0,1), "coneangle" 30, "conedelta" 5.
+    Spot {
+        i: Rgb,
+        scale: f32,
+        power: Option<f32>,
+        from: Vec3,
+        to: Vec3,
+        cone_angle: f32,
+        cone_delta: f32,
+    },
+    /// "L", "scale", "from" (0,0,0), "to" (0,0,1), "illuminance": light arrives travelling
+    /// from `from` towards `to`.
+    Distant {
+        l: Rgb,
+        scale: f32,
+        from: Vec3,
+        to: Vec3,
+        illuminance: Option<f32>,
+    },
+    /// "L", "scale", "filename", "illuminance".
+    Infinite {
+        l: Rgb,
+        scale: f32,
+        filename: Option<String>,
+        illuminance: Option<f32>,
+    },
+}

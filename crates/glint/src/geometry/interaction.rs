@@ -1,0 +1,73 @@
+//! Surface intersection records.
+
+use glam::{Vec2, Vec3};
+
+/// What a ray hit: position with its floating-point error bound, geometric and shading
+/// normals, surface parameterisation and the primitive's material and area light.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceInteraction {
+    pub p: Vec3,
+    /// Conservative absolute error bound on each component of `p`.
+    pub p_error: Vec3,
+    /// Geometric normal, unit length, oriented as the shape defines it (after
+    /// `ReverseOrientation` and handedness flips, pbrt-v4 semantics).
+    pub n: Vec3,
+    /// Shading normal, unit length, in the same hemisphere as `n`.
+    pub ns: Vec3,
+    pub uv: Vec2,
+    pub dpdu: Vec3,
+    /// Direction back along the incoming ray (unit).
+    pub wo: Vec3,
+    pub t: f32,
+    pub material: u32,
+    /// Index into the scene's lights, or `u32::MAX`.
+    pub area_light: u32,
+    pub time: f32,
+}
+
+impl SurfaceInteraction {
+    pub const NO_LIGHT: u32 = u32::MAX;
+
+    /// Ray origin for leaving the surface towards `w`.
+    #[inline]
+    pub fn spawn_origin(&self, w: Vec3) -> Vec3 {
+        super::offset_ray_origin(self.p, self.p_error, self.n, w)
+    }
+
+    #[inline]
+    pub fn spawn_ray(&self, w: Vec3) -> super::Ray {
+        super::Ray {
+            o: self.spawn_origin(w),
+            d: w,
+            time: self.time,
+        }
+    }
+
+    /// A shadow-ray segment from this surface to the point `p_to` (with its own error
+    /// bound and normal, or zero error and any normal for a point light): the returned ray
+    /// runs with `t ∈ (0, 1 − ShadowEpsilon)` (pbrt-v4 `SpawnRayTo`).
+    #[inline]
+    pub fn spawn_ray_to(&self, p_to: Vec3) -> super::Ray {
+        let o = self.spawn_origin(p_to - self.p);
+        super::Ray {
+            o,
+            d: p_to - o,
+            time: self.time,
+        }
+    }
+
+    /// Between two surface points, offsetting both ends (pbrt-v4 `SpawnRayTo(Interaction)`).
+    #[inline]
+    pub fn spawn_ray_to_surface(&self, p_to: Vec3, p_to_err: Vec3, n_to: Vec3) -> super::Ray {
+        let o = self.spawn_origin(p_to - self.p);
+        let pt = super::offset_ray_origin(p_to, p_to_err, n_to, o - p_to);
+        super::Ray {
+            o,
+            d: pt - o,
+            time: self.time,
+        }
+    }
+}
+
+/// pbrt-v4's `ShadowEpsilon`: shadow segments stop this fraction short of their end.
+pub const SHADOW_EPSILON: f32 = 0.0001;
