@@ -1,1 +1,38 @@
-fn main() {}
+//! `glint`: the command-line renderer. A thin layer over the `glint` and `glint-io` crates.
+
+mod info;
+mod render;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "glint", version, about = "glint: a physically based renderer for pbrt-v4 scenes", long_about = None)]
+#[command(propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene to an image (.exr, .png or .pfm, chosen by extension).
+    Render(render::RenderArgs),
+    /// Describe a scene: camera, film, geometry, lights and the acceleration structure.
+    Info(info::InfoArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(a) => render::run(a),
+        Command::Info(a) => info::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -227,6 +227,8 @@ pub struct IntegratorDesc {
     /// ambientocclusion: "cossample" true, "maxdistance" +inf.
     pub cos_sample: bool,
     pub max_distance: f32,
+    /// whitted: "lightsamples" 4, shadow rays per area light at each diffuse hit.
+    pub light_samples: u32,
     pub loc: SourceLoc,
 }
 
@@ -239,6 +241,7 @@ impl Default for IntegratorDesc {
             light_sampler: "bvh".into(),
             cos_sample: true,
             max_distance: f32::INFINITY,
+            light_samples: 4,
             loc: SourceLoc::default(),
         }
     }
@@ -247,7 +250,7 @@ impl Default for IntegratorDesc {
 // ---------------------------------------------------------------------------------------------
 // Materials
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct MaterialDesc {
     /// The `MakeNamedMaterial` name, if any.
     pub name: Option<String>,

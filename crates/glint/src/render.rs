@@ -1,1 +1,194 @@
-//! (in progress)
+//! The render loop: passes of increasing sample count over the film's tiles, on rayon.
+//!
+//! Pass k renders sample indices [start_k, end_k) for every pixel (1, 1, 2, 4, 8, … samples,
+//! as pbrt-v4's waves), so progress, previews and partial writes all come from the film
+//! between passes. Every random number is a pure function of (seed, pixel, sample index,
+//! dimension), and each pixel's sums see its samples in index order, so the image is
+//! bit-identical for any thread count, tile size or pass split.
+
+use crate::camera::CameraSample;
+use crate::film::{Film, Tile};
+use crate::integrator::{Integrator, RayCounters, Tracer};
+use crate::scene::Scene;
+use glam::{IVec2, Vec2};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+#[derive(Clone, Debug)]
+pub struct RenderOptions {
+    pub tile_size: u32,
+    /// Count BVH nodes visited and primitives tested per ray.
+    pub collect_stats: bool,
+    /// Render sample indices [first_sample, first_sample + spp); 0 for a fresh render.
+    pub first_sample: u32,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            tile_size: 16,
+            collect_stats: false,
+            first_sample: 0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct RenderStats {
+    pub counters: RayCounters,
+    /// Samples whose radiance was NaN or infinite: counted, never added to the film.
+    pub nonfinite_samples: u64,
+    /// Samples per pixel completed in every pixel.
+    pub spp_done: u32,
+    pub pixel_samples: u64,
+    pub elapsed: Duration,
+    pub cancelled: bool,
+}
+
+/// Progress as it happens: `on_progress` is called from worker threads after each tile with
+/// the pixel samples done so far and the total; `on_pass` on the calling thread after each
+/// complete pass, with the film (for previews and partial writes).
+pub struct Callbacks<'a> {
+    pub on_progress: &'a (dyn Fn(u64, u64, u64) + Sync),
+    pub on_pass: &'a mut dyn FnMut(&Film, u32),
+}
+
+/// The pass schedule for `spp` samples: 1, 1, 2, 4, … (the last pass takes what is left).
+pub fn pass_schedule(spp: u32) -> Vec<(u32, u32)> {
+    let mut passes = Vec::new();
+    let mut start = 0u32;
+    let mut size = 1u32;
+    while start < spp {
+        let end = (start + size).min(spp);
+        passes.push((start, end));
+        if start > 0 {
+            size = size.saturating_mul(2).min(64);
+        }
+        start = end;
+    }
+    passes
+}
+
+/// Renders `scene` with `integrator`. Stops early (between tiles) when `cancel` is set; the
+/// film then holds every tile completed so far, each pixel normalised by its own weight.
+pub fn render(
+    scene: &Scene,
+    integrator: &Integrator,
+    opts: &RenderOptions,
+    cancel: &AtomicBool,
+    cb: Callbacks,
+) -> (Film, RenderStats) {
+    let start_time = Instant::now();
+    let full = (
+        scene.film.x_resolution.max(1),
+        scene.film.y_resolution.max(1),
+    );
+    let bounds = Film::pixel_bounds(full, scene.film.crop_window, scene.film.pixel_bounds);
+    let mut film = Film::new(full, bounds, opts.tile_size, scene.film.max_component_value);
+    let spp = scene.sampler.samples_per_pixel();
+    let total = bounds.area() as u64 * spp as u64;
+    let done = AtomicU64::new(0);
+    let rays = AtomicU64::new(0);
+    let nonfinite = AtomicU64::new(0);
+    let counters = Mutex::new(RayCounters::default());
+    let mut stats = RenderStats::default();
+
+    for (s0, s1) in pass_schedule(spp) {
+        if cancel.load(Ordering::Relaxed) {
+            stats.cancelled = true;
+            break;
+        }
+        let max_cv = film.max_component_value;
+        film.tiles.par_iter_mut().for_each(|tile| {
+            if cancel.load(Ordering::Relaxed) {
+                return;
+            }
+            let mut tracer = Tracer::new(scene, opts.collect_stats);
+            let bad = render_tile(
+                &mut tracer,
+                integrator,
+                tile,
+                opts.first_sample + s0,
+                opts.first_sample + s1,
+                max_cv,
+            );
+            nonfinite.fetch_add(bad, Ordering::Relaxed);
+            let n = tile.bounds.area() as u64 * (s1 - s0) as u64;
+            let d = done.fetch_add(n, Ordering::Relaxed) + n;
+            let r = rays.fetch_add(tracer.counters.total_rays(), Ordering::Relaxed)
+                + tracer.counters.total_rays();
+            counters.lock().unwrap().add(&tracer.counters);
+            (cb.on_progress)(d, total, r);
+        });
+        if cancel.load(Ordering::Relaxed) {
+            stats.cancelled = true;
+            break;
+        }
+        stats.spp_done = s1;
+        (cb.on_pass)(&film, s1);
+    }
+    stats.counters = *counters.lock().unwrap();
+    stats.nonfinite_samples = nonfinite.load(Ordering::Relaxed);
+    stats.pixel_samples = done.load(Ordering::Relaxed);
+    stats.elapsed = start_time.elapsed();
+    (film, stats)
+}
+
+/// Renders sample indices [s0, s1) of every pixel in `tile`; returns the number of
+/// non-finite samples discarded.
+fn render_tile(
+    t: &mut Tracer,
+    integrator: &Integrator,
+    tile: &mut Tile,
+    s0: u32,
+    s1: u32,
+    max_cv: f32,
+) -> u64 {
+    let scene = t.scene;
+    let mut sampler = scene.sampler.clone();
+    let mut bad = 0;
+    let b = tile.bounds;
+    for y in b.y0..b.y1 {
+        for x in b.x0..b.x1 {
+            for s in s0..s1 {
+                sampler.start_pixel_sample(IVec2::new(x, y), s, 0);
+                let fs = scene.filter.sample(sampler.get_pixel_2d());
+                let cs = CameraSample {
+                    p_film: Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + fs.p,
+                    time: sampler.get_1d(),
+                    p_lens: sampler.get_2d(),
+                };
+                let ray = scene.camera.generate_ray(&cs);
+                let l = integrator.li(t, &ray, &mut sampler);
+                if !l.is_finite() {
+                    bad += 1;
+                    continue;
+                }
+                let m = l.max_component();
+                let l = if m > max_cv { l * (max_cv / m) } else { l };
+                tile.pixel_mut(x, y).add(l, fs.weight);
+            }
+        }
+    }
+    bad
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pass_schedule_covers_every_sample_once() {
+        for spp in [1, 2, 3, 16, 17, 100, 1000] {
+            let p = pass_schedule(spp);
+            assert_eq!(p[0].0, 0);
+            assert_eq!(p.last().unwrap().1, spp);
+            for w in p.windows(2) {
+                assert_eq!(w[0].1, w[1].0);
+            }
+        }
+        assert_eq!(pass_schedule(8), vec![(0, 1), (1, 2), (2, 4), (4, 8)]);
+    }
+}

@@ -1,1 +1,196 @@
-//! (in progress)
+//! Integrators: how radiance along a camera ray is estimated. pbrt-v4 `Integrator` names.
+
+pub mod ao;
+pub mod path;
+pub mod raycast;
+pub mod whitted;
+
+pub use ao::AmbientOcclusionIntegrator;
+pub use path::PathIntegrator;
+pub use raycast::{RayCastAov, RayCastIntegrator};
+pub use whitted::WhittedIntegrator;
+
+use crate::accel::TraversalStats;
+use crate::desc::IntegratorDesc;
+use crate::geometry::Ray;
+use crate::math::Rgb;
+use crate::sampler::Sampler;
+use crate::scene::Scene;
+
+/// Per-thread counters that integrators update as they trace.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RayCounters {
+    pub camera_rays: u64,
+    pub indirect_rays: u64,
+    pub shadow_rays: u64,
+    pub traversal: TraversalStats,
+}
+
+impl RayCounters {
+    pub fn total_rays(&self) -> u64 {
+        self.camera_rays + self.indirect_rays + self.shadow_rays
+    }
+    pub fn add(&mut self, o: &RayCounters) {
+        self.camera_rays += o.camera_rays;
+        self.indirect_rays += o.indirect_rays;
+        self.shadow_rays += o.shadow_rays;
+        self.traversal.nodes_visited += o.traversal.nodes_visited;
+        self.traversal.prims_tested += o.traversal.prims_tested;
+    }
+}
+
+/// Tracing context handed to integrators: the scene and whether traversal statistics are
+/// wanted (they cost a little, so they are off unless `--stats` asks).
+pub struct Tracer<'a> {
+    pub scene: &'a Scene,
+    pub collect_stats: bool,
+    pub counters: RayCounters,
+}
+
+impl<'a> Tracer<'a> {
+    pub fn new(scene: &'a Scene, collect_stats: bool) -> Self {
+        Tracer {
+            scene,
+            collect_stats,
+            counters: RayCounters::default(),
+        }
+    }
+
+    #[inline]
+    pub fn intersect(
+        &mut self,
+        ray: &Ray,
+        t_max: f32,
+    ) -> Option<crate::geometry::SurfaceInteraction> {
+        let stats = if self.collect_stats {
+            Some(&mut self.counters.traversal)
+        } else {
+            None
+        };
+        self.scene.intersect(ray, t_max, stats)
+    }
+
+    #[inline]
+    pub fn occluded(&mut self, ray: &Ray, t_max: f32) -> bool {
+        self.counters.shadow_rays += 1;
+        let stats = if self.collect_stats {
+            Some(&mut self.counters.traversal)
+        } else {
+            None
+        };
+        self.scene.intersect_p(ray, t_max, stats)
+    }
+
+    /// Whether the segment from a surface point to a light sample is unblocked.
+    #[inline]
+    pub fn unoccluded(
+        &mut self,
+        si: &crate::geometry::SurfaceInteraction,
+        ls: &crate::light::LightLiSample,
+    ) -> bool {
+        if ls.at_infinity {
+            let r = si.spawn_ray(ls.wi);
+            !self.occluded(&r, f32::INFINITY)
+        } else {
+            let r = if ls.n_light == glam::Vec3::ZERO {
+                si.spawn_ray_to(ls.p_light)
+            } else {
+                si.spawn_ray_to_surface(ls.p_light, ls.p_light_error, ls.n_light)
+            };
+            !self.occluded(&r, 1.0 - crate::geometry::interaction::SHADOW_EPSILON)
+        }
+    }
+}
+
+/// The closed set of integrators.
+#[derive(Clone, Debug)]
+pub enum Integrator {
+    RayCast(RayCastIntegrator),
+    Whitted(WhittedIntegrator),
+    AmbientOcclusion(AmbientOcclusionIntegrator),
+    Path(PathIntegrator),
+}
+
+/// Names `--integrator` and the `Integrator` directive accept.
+pub const INTEGRATOR_NAMES: &[&str] =
+    &["raycast", "whitted", "ambientocclusion", "path", "volpath"];
+
+impl Integrator {
+    /// Builds an integrator from its description. `aov` selects a raycast debug view.
+    /// Returns a message when the named integrator is approximated by another.
+    pub fn from_desc(
+        d: &IntegratorDesc,
+        aov: Option<RayCastAov>,
+    ) -> Result<(Integrator, Option<String>), String> {
+        let max_depth = d.max_depth.max(0) as u32;
+        Ok(match d.name.as_str() {
+            "raycast" => (
+                Integrator::RayCast(RayCastIntegrator {
+                    aov: aov.unwrap_or(RayCastAov::Shaded),
+                }),
+                None,
+            ),
+            "whitted" => (
+                Integrator::Whitted(WhittedIntegrator {
+                    max_depth,
+                    light_samples: d_light_samples(d),
+                }),
+                None,
+            ),
+            "ambientocclusion" | "ao" => (
+                Integrator::AmbientOcclusion(AmbientOcclusionIntegrator {
+                    cos_sample: d.cos_sample,
+                    max_distance: d.max_distance,
+                }),
+                None,
+            ),
+            "path" => (
+                Integrator::Path(PathIntegrator {
+                    max_depth,
+                    regularize: d.regularize,
+                }),
+                None,
+            ),
+            "volpath" => (
+                Integrator::Path(PathIntegrator {
+                    max_depth,
+                    regularize: d.regularize,
+                }),
+                Some("volpath without media is rendered by the path integrator".into()),
+            ),
+            "bdpt" | "mlt" | "sppm" | "lightpath" | "simplepath" | "randomwalk"
+            | "simplevolpath" => (
+                Integrator::Path(PathIntegrator {
+                    max_depth,
+                    regularize: d.regularize,
+                }),
+                Some(format!(
+                    "integrator \"{}\" is not implemented yet; using \"path\"",
+                    d.name
+                )),
+            ),
+            other => {
+                return Err(format!(
+                    "unknown integrator \"{other}\" (expected one of: {})",
+                    INTEGRATOR_NAMES.join(", ")
+                ))
+            }
+        })
+    }
+
+    /// Radiance arriving along the camera ray `ray`.
+    #[inline]
+    pub fn li(&self, t: &mut Tracer, ray: &Ray, sampler: &mut Sampler) -> Rgb {
+        t.counters.camera_rays += 1;
+        match self {
+            Integrator::RayCast(i) => i.li(t, ray),
+            Integrator::Whitted(i) => i.li(t, ray, sampler),
+            Integrator::AmbientOcclusion(i) => i.li(t, ray, sampler),
+            Integrator::Path(i) => i.li(t, ray, sampler),
+        }
+    }
+}
+
+fn d_light_samples(d: &IntegratorDesc) -> u32 {
+    d.light_samples.max(1)
+}

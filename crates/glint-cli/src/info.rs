@@ -1,0 +1,100 @@
+//! `glint info`.
+
+use anyhow::Result;
+use clap::Args;
+use glint::scene::{BuildOptions, Scene};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Args)]
+pub struct InfoArgs {
+    /// Scene file (pbrt-v4 format).
+    pub scene: PathBuf,
+}
+
+pub fn run(a: InfoArgs) -> Result<ExitCode> {
+    let loaded = crate::render::load(&a.scene, true)?;
+    let d = &loaded.desc;
+    let (scene, warnings) =
+        Scene::build(d, &BuildOptions::default()).map_err(|e| anyhow::anyhow!("{e}"))?;
+    for w in &warnings {
+        eprintln!("{w}");
+    }
+    println!("scene:       {}", a.scene.display());
+    println!(
+        "film:        {}x{} -> {}",
+        d.film.x_resolution, d.film.y_resolution, d.film.filename
+    );
+    println!(
+        "camera:      {:?}, lens radius {}, focal distance {}",
+        d.camera.kind, d.camera.lens_radius, d.camera.focal_distance
+    );
+    println!(
+        "sampler:     {:?}, {} spp",
+        d.sampler.kind,
+        scene.sampler.samples_per_pixel()
+    );
+    println!(
+        "filter:      {:?}, radius {} x {}",
+        d.filter.kind, d.filter.radius.x, d.filter.radius.y
+    );
+    println!(
+        "integrator:  {}, maxdepth {}",
+        d.integrator.name, d.integrator.max_depth
+    );
+    println!(
+        "shapes:      {} ({} meshes with {} triangles, {} spheres, {} disks, {} cylinders)",
+        d.shapes.len(),
+        scene.shapes.meshes.len(),
+        scene.triangle_count(),
+        scene.shapes.spheres.len(),
+        scene.shapes.disks.len(),
+        scene.shapes.cylinders.len()
+    );
+    println!("materials:   {}", d.materials.len());
+    println!(
+        "lights:      {} ({} from area lights)",
+        scene.lights.len(),
+        scene.lights.len() - d.lights.len()
+    );
+    let b = scene.bounds;
+    println!(
+        "bounds:      [{:.4} {:.4} {:.4}] - [{:.4} {:.4} {:.4}]",
+        b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z
+    );
+    let i = scene.accel.info();
+    println!(
+        "accel:       {} nodes ({} leaves, {:.2} primitives per leaf), depth {}, {:.1} KiB, SAH cost {:.1}",
+        i.node_count,
+        i.leaf_count,
+        i.avg_leaf_size,
+        i.max_depth,
+        i.memory_bytes as f64 / 1024.0,
+        i.sah_cost
+    );
+    let tris = scene.triangle_count();
+    if tris > 0 {
+        let mesh_bytes: usize = scene
+            .shapes
+            .meshes
+            .iter()
+            .map(|m| {
+                m.positions.len() * 12
+                    + m.normals.len() * 12
+                    + m.uvs.len() * 8
+                    + m.indices.len() * 4
+            })
+            .sum();
+        let prim_bytes = scene.prims.len() * std::mem::size_of::<glint::scene::Prim>();
+        let total = mesh_bytes + prim_bytes + i.memory_bytes;
+        println!(
+            "memory:      {:.1} MiB ({:.1} bytes per triangle: mesh {}, primitives {}, BVH {})",
+            total as f64 / (1 << 20) as f64,
+            total as f64 / tris as f64,
+            mesh_bytes,
+            prim_bytes,
+            i.memory_bytes
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

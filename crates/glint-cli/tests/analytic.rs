@@ -1,0 +1,214 @@
+//! Scenes with closed-form answers (../shared/data/analytic/ANALYTIC-TESTS.md), rendered
+//! end to end from pbrt-v4 text. Deterministic cases are checked to float precision;
+//! Monte Carlo cases with a Z-test on the image mean using the film's own variance.
+
+mod common;
+use common::*;
+use std::f32::consts::PI;
+
+fn rel_err(a: f32, b: f32) -> f32 {
+    (a - b).abs() / b.abs().max(1e-12)
+}
+
+/// A diffuse plane (albedo a) under a distant light of irradiance E arriving at θ from the
+/// normal has radiance a·E·cosθ/π everywhere, from every direction. Far from the origin,
+/// the plane also catches self-intersection ("shadow acne"): one self-shadowed pixel would
+/// be black.
+#[test]
+fn diffuse_plane_under_distant_light_is_a_e_cos_over_pi_everywhere() {
+    for (integrator, depth) in [("whitted", 5), ("path", 1), ("path", 5)] {
+        for offset in [0.0f32, 3.0e4] {
+            let theta = 60f32.to_radians();
+            let (a, e) = (0.5f32, 2.0f32);
+            let src = format!(
+                r#"LookAt {o} 5 {o}  {o} 0 {o}  0 0 1
+Camera "perspective" "float fov" [30]
+Film "rgb" "integer xresolution" [24] "integer yresolution" [16]
+Sampler "independent" "integer pixelsamples" [2]
+PixelFilter "box"
+Integrator "{integrator}" "integer maxdepth" [{depth}]
+WorldBegin
+LightSource "distant" "rgb L" [{e} {e} {e}] "point3 from" [0 0 0] "point3 to" [{tx} {ty} 0]
+Material "diffuse" "rgb reflectance" [{a} {a} {a}]
+Shape "trianglemesh" "point3 P" [{m} 0 {m}  {p} 0 {m}  {p} 0 {p}  {m} 0 {p}] "integer indices" [0 1 2 0 2 3]
+"#,
+                o = offset,
+                m = offset - 100.0,
+                p = offset + 100.0,
+                // Light travels from `from` to `to`: down and sideways at θ from the normal.
+                tx = theta.sin(),
+                ty = -theta.cos(),
+            );
+            let img = render_str(&src, &Opts::default());
+            let want = a * e * theta.cos() / PI;
+            for y in 0..img.height {
+                for x in 0..img.width {
+                    for c in img.pixel(x, y) {
+                        assert!(
+                            rel_err(c, want) < 1e-4,
+                            "{integrator} depth {depth} offset {offset}: pixel ({x},{y}) = {c}, want {want}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A point light of intensity I at height r above a diffuse plane: the point below it has
+/// radiance a·I/(π r²). A near-zero box filter radius puts every sample at the pixel centre,
+/// so the centre pixel of an odd-sized image sees exactly that point.
+#[test]
+fn point_light_falls_off_as_inverse_square() {
+    for r in [0.5f32, 1.0, 2.0, 4.0] {
+        let (a, i) = (0.8f32, 3.0f32);
+        let src = format!(
+            r#"LookAt 0 10 0  0 0 0  0 0 1
+Camera "perspective" "float fov" [10]
+Film "rgb" "integer xresolution" [9] "integer yresolution" [9]
+Sampler "independent" "integer pixelsamples" [1]
+PixelFilter "box" "float xradius" [0.00001] "float yradius" [0.00001]
+Integrator "whitted"
+WorldBegin
+LightSource "point" "rgb I" [{i} {i} {i}] "point3 from" [0 {r} 0]
+Material "diffuse" "rgb reflectance" [{a} {a} {a}]
+Shape "trianglemesh" "point3 P" [-50 0 -50  50 0 -50  50 0 50  -50 0 50] "integer indices" [0 1 2 0 2 3]
+"#
+        );
+        let img = render_str(&src, &Opts::default());
+        let want = a * i / (PI * r * r);
+        let got = img.pixel(4, 4)[0];
+        assert!(rel_err(got, want) < 1e-4, "r = {r}: {got} vs {want}");
+    }
+}
+
+/// The camera inside a diffuse sphere of radius R with a point light of intensity I at the
+/// centre: every pixel sees direct radiance a·I/(π R²). This needs the far root of the
+/// ray–sphere quadratic (the near one is behind the camera).
+#[test]
+fn camera_inside_sphere_sees_the_far_wall_lit_by_central_point_light() {
+    let (a, i, radius) = (0.5f32, PI, 1.0f32);
+    let src = format!(
+        r#"LookAt 0 0 0  0 0 1  0 1 0
+Camera "perspective" "float fov" [120]
+Film "rgb" "integer xresolution" [16] "integer yresolution" [16]
+Sampler "independent" "integer pixelsamples" [1]
+PixelFilter "box"
+Integrator "whitted"
+WorldBegin
+LightSource "point" "rgb I" [{i} {i} {i}]
+Material "diffuse" "rgb reflectance" [{a} {a} {a}]
+Shape "sphere" "float radius" [{radius}]
+"#
+    );
+    let img = render_str(&src, &Opts::default());
+    let want = a * i / (PI * radius * radius);
+    for c in img.rgb.chunks(3) {
+        assert!(rel_err(c[0], want) < 1e-4, "{} vs {want}", c[0]);
+    }
+}
+
+/// Mean of a path-traced image with its standard error from the film's per-pixel variance.
+fn mean_and_stderr(img: &Rendered, spp: u32, channel: usize) -> (f64, f64) {
+    let n = (img.width * img.height) as f64;
+    let mean = img.rgb.chunks(3).map(|c| c[channel] as f64).sum::<f64>() / n;
+    // Var(mean of pixel means) = Σ var_i/spp / n².
+    let var = img
+        .variance
+        .chunks(3)
+        .map(|c| c[channel] as f64 / spp as f64)
+        .sum::<f64>()
+        / (n * n);
+    (mean, var.sqrt())
+}
+
+/// pbrt-v4's integrator test: a point light of intensity π at the centre of an albedo-0.5
+/// sphere gives L = 1 with all bounces; with maxdepth N, direct light is collected at
+/// vertices 1…N: L = a I/(π R²) · (1 − a^N)/(1 − a).
+#[test]
+fn point_light_in_closed_sphere_converges_to_geometric_series() {
+    let (a, i) = (0.5f64, std::f64::consts::PI);
+    let depth = 8;
+    let spp = 64;
+    let src = format!(
+        r#"LookAt 0 0 0  0 0 1  0 1 0
+Camera "perspective" "float fov" [90]
+Film "rgb" "integer xresolution" [16] "integer yresolution" [16]
+Sampler "independent" "integer pixelsamples" [{spp}]
+PixelFilter "box"
+Integrator "path" "integer maxdepth" [{depth}]
+WorldBegin
+LightSource "point" "rgb I" [{i} {i} {i}]
+Material "diffuse" "rgb reflectance" [{a} {a} {a}]
+Shape "sphere" "float radius" [1]
+"#
+    );
+    let img = render_str(&src, &Opts::default());
+    let want = a * i / std::f64::consts::PI * (1.0 - a.powi(depth)) / (1.0 - a);
+    let (mean, se) = mean_and_stderr(&img, spp, 1);
+    let z = (mean - want) / se.max(1e-9);
+    assert!(
+        z.abs() < 4.0,
+        "mean {mean} want {want} (z = {z:.2}, se {se:.2e})"
+    );
+}
+
+/// The furnace: inside a closed sphere that emits Le and reflects with albedo a, every pixel
+/// is Le·(1 − a^(N+1))/(1 − a) with maxdepth N (emission at vertices 1…N+1).
+#[test]
+fn emissive_furnace_matches_closed_form() {
+    let (a, le) = (0.5f64, 0.5f64);
+    let depth = 6;
+    let spp = 32;
+    let src = format!(
+        r#"LookAt 0 0 0  0 0 1  0 1 0
+Camera "perspective" "float fov" [90]
+Film "rgb" "integer xresolution" [16] "integer yresolution" [16]
+Sampler "independent" "integer pixelsamples" [{spp}]
+PixelFilter "box"
+Integrator "path" "integer maxdepth" [{depth}]
+WorldBegin
+AttributeBegin
+  ReverseOrientation
+  AreaLightSource "diffuse" "rgb L" [{le} {le} {le}]
+  Material "diffuse" "rgb reflectance" [{a} {a} {a}]
+  Shape "sphere" "float radius" [2]
+AttributeEnd
+"#
+    );
+    let img = render_str(&src, &Opts::default());
+    let want = le * (1.0 - a.powi(depth + 1)) / (1.0 - a);
+    let (mean, se) = mean_and_stderr(&img, spp, 0);
+    let z = (mean - want) / se.max(1e-9);
+    assert!(z.abs() < 4.0, "mean {mean} want {want} (z = {z:.2})");
+}
+
+/// Two facing mirrors: every camera ray bounces between them until the depth cap, so with
+/// maxdepth M each camera ray spawns exactly M − 1 reflection rays, and the render ends.
+#[test]
+fn facing_mirrors_stop_at_the_depth_cap() {
+    for depth in [1u32, 2, 8, 40] {
+        let src = format!(
+            r#"LookAt 0 0 0  0 0 1  0 1 0
+Camera "perspective" "float fov" [2]
+Film "rgb" "integer xresolution" [8] "integer yresolution" [8]
+Sampler "independent" "integer pixelsamples" [1]
+PixelFilter "box"
+Integrator "whitted" "integer maxdepth" [{depth}]
+WorldBegin
+LightSource "point" "rgb I" [1 1 1] "point3 from" [0 0 0.5]
+Material "conductor" "rgb reflectance" [0.9 0.9 0.9]
+Shape "trianglemesh" "point3 P" [-1e4 -1e4 1  1e4 -1e4 1  1e4 1e4 1  -1e4 1e4 1] "integer indices" [0 1 2 0 2 3]
+Shape "trianglemesh" "point3 P" [-1e4 -1e4 -1  1e4 -1e4 -1  1e4 1e4 -1  -1e4 1e4 -1] "integer indices" [0 1 2 0 2 3]
+"#
+        );
+        let img = render_str(&src, &Opts::default());
+        let c = img.counters();
+        assert_eq!(c.camera_rays, 64);
+        assert_eq!(c.indirect_rays, 64 * (depth as u64 - 1), "maxdepth {depth}");
+        assert!(
+            img.rgb.iter().all(|v| *v == 0.0),
+            "nothing emits and the point light is invisible"
+        );
+    }
+}

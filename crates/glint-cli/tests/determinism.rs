@@ -1,0 +1,67 @@
+//! Every random number is a pure function of (seed, pixel, sample index, dimension), so the
+//! image is bit-identical for any thread count and tile size, and a crop renders exactly the
+//! pixels of the full image.
+
+mod common;
+use common::*;
+
+#[test]
+fn same_bits_for_one_and_two_threads_and_any_tile_size() {
+    let scene = shared_data("refs/whitted/scene.pbrt");
+    let base = Opts {
+        threads: 1,
+        tile_size: 16,
+        ..Opts::default()
+    }
+    .spp(4);
+    let a = render_file(&scene, &base);
+    for (threads, tile) in [(2, 16), (2, 7), (1, 64)] {
+        let b = render_file(
+            &scene,
+            &Opts {
+                threads,
+                tile_size: tile,
+                ..base.clone()
+            },
+        );
+        assert!(
+            a.rgb
+                .iter()
+                .zip(&b.rgb)
+                .all(|(x, y)| x.to_bits() == y.to_bits()),
+            "image differs with {threads} threads and tile size {tile}"
+        );
+    }
+    // A different seed changes the image: the test can fail.
+    let mut other = base.clone();
+    other.build.seed = Some(12345);
+    let c = render_file(&scene, &other);
+    assert!(a
+        .rgb
+        .iter()
+        .zip(&c.rgb)
+        .any(|(x, y)| x.to_bits() != y.to_bits()));
+}
+
+#[test]
+fn path_tracing_is_deterministic_across_threads_too() {
+    let scene = shared_data("refs/cornell/scene.pbrt");
+    let o1 = Opts {
+        threads: 1,
+        tile_size: 8,
+        ..Opts::default()
+    }
+    .spp(2);
+    let o2 = Opts {
+        threads: 2,
+        tile_size: 13,
+        ..o1.clone()
+    };
+    let a = render_file(&scene, &o1);
+    let b = render_file(&scene, &o2);
+    assert!(a
+        .rgb
+        .iter()
+        .zip(&b.rgb)
+        .all(|(x, y)| x.to_bits() == y.to_bits()));
+}

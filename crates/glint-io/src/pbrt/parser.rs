@@ -1,0 +1,1782 @@
+//! The pbrt-v4 scene-language parser: tokens → directives → graphics state → `SceneDesc`.
+
+use super::lexer::{decode_string, parse_int, parse_number, Lexer, TokKind, Token};
+use super::params::{PType, Param, ParamList, SpecKind, Values};
+use crate::error::{SceneError, Warning};
+use glam::{Mat4, Vec2, Vec3};
+use glint::desc::*;
+use glint::math::{Rgb, Transform};
+use std::cell::Cell;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+type R<T> = Result<T, SceneError>;
+
+/// Deepest `Include` nesting accepted (catches include cycles).
+pub const MAX_INCLUDE_DEPTH: usize = 64;
+
+struct Source {
+    name: Arc<str>,
+    text: Vec<u8>,
+}
+
+/// What the current material is.
+#[derive(Clone, Debug)]
+enum MatRef {
+    Default,
+    Index(u32),
+    Named(String, SourceLoc),
+}
+
+const ATTR_TARGETS: [&str; 5] = ["shape", "light", "material", "medium", "texture"];
+
+#[derive(Clone)]
+struct GraphicsState {
+    ctm: Transform,
+    active_start: bool,
+    active_end: bool,
+    material: MatRef,
+    area_light: Option<AreaLightDesc>,
+    reverse_orientation: bool,
+    /// `Attribute` defaults per target (shape, light, material, medium, texture).
+    attributes: [Vec<Param>; 5],
+}
+
+impl Default for GraphicsState {
+    fn default() -> Self {
+        GraphicsState {
+            ctm: Transform::IDENTITY,
+            active_start: true,
+            active_end: true,
+            material: MatRef::Default,
+            area_light: None,
+            reverse_orientation: false,
+            attributes: Default::default(),
+        }
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum PushKind {
+    Attribute,
+    Object,
+}
+
+pub struct Parser {
+    sources: Vec<Source>,
+    stack: Vec<Lexer>,
+    peeked: Option<Token>,
+    /// Where the last file that ended ended (for "the file ended" errors).
+    eof_loc: SourceLoc,
+    /// pbrt-v4's search directory: relative paths resolve against it.
+    base_dir: PathBuf,
+    pub warnings: Vec<Warning>,
+    pub desc: SceneDesc,
+
+    gs: GraphicsState,
+    pushed: Vec<(GraphicsState, PushKind, SourceLoc)>,
+    in_world: bool,
+    named_coord_sys: HashMap<String, Transform>,
+    named_materials: HashMap<String, u32>,
+    default_material: Option<u32>,
+    /// NamedMaterial directives, checked once the whole scene is read.
+    named_material_uses: Vec<(String, SourceLoc)>,
+    /// Shapes whose named material was not defined yet when they appeared.
+    pending_shape_materials: Vec<(usize, String, SourceLoc)>,
+    /// Mix materials: (material index, names, location of "materials").
+    pending_mix: Vec<(usize, [String; 2], SourceLoc)>,
+    objects: HashMap<String, Vec<ShapeDesc>>,
+    current_object: Option<(String, Vec<ShapeDesc>)>,
+    option_seed: Option<i64>,
+    sampler_seed: Option<i32>,
+    warned_transform_begin: bool,
+}
+
+fn describe(kind: TokKind, text: &[u8]) -> String {
+    let s = String::from_utf8_lossy(text);
+    let s: String = if s.chars().count() > 40 {
+        s.chars().take(40).collect::<String>() + "…"
+    } else {
+        s.into_owned()
+    };
+    match kind {
+        TokKind::Str { .. } => format!("the string \"{s}\""),
+        TokKind::LBracket => "'['".into(),
+        TokKind::RBracket => "']'".into(),
+        TokKind::Word => format!("'{s}'"),
+    }
+}
+
+impl Parser {
+    pub fn new(base_dir: &Path) -> Parser {
+        Parser {
+            sources: Vec::new(),
+            stack: Vec::new(),
+            peeked: None,
+            eof_loc: SourceLoc::default(),
+            base_dir: base_dir.to_path_buf(),
+            warnings: Vec::new(),
+            desc: SceneDesc::default(),
+            gs: GraphicsState::default(),
+            pushed: Vec::new(),
+            in_world: false,
+            named_coord_sys: HashMap::new(),
+            named_materials: HashMap::new(),
+            default_material: None,
+            named_material_uses: Vec::new(),
+            pending_shape_materials: Vec::new(),
+            pending_mix: Vec::new(),
+            objects: HashMap::new(),
+            current_object: None,
+            option_seed: None,
+            sampler_seed: None,
+            warned_transform_begin: false,
+        }
+    }
+
+    /// Parses a whole source (and what it includes), then finishes the scene.
+    pub fn parse_source(&mut self, name: &str, text: Vec<u8>) -> R<()> {
+        self.push_source(name, text);
+        self.run()?;
+        self.finish()
+    }
+
+    fn push_source(&mut self, name: &str, text: Vec<u8>) {
+        let id = self.sources.len() as u32;
+        self.sources.push(Source {
+            name: name.into(),
+            text,
+        });
+        self.stack.push(Lexer::new(id));
+    }
+
+    // -----------------------------------------------------------------------------------
+    // Tokens
+
+    fn loc(&self, t: &Token) -> SourceLoc {
+        SourceLoc {
+            file: self.sources[t.src as usize].name.clone(),
+            line: t.line,
+            col: t.col,
+        }
+    }
+
+    fn text(&self, t: &Token) -> &[u8] {
+        &self.sources[t.src as usize].text[t.start..t.end]
+    }
+
+    fn next_token(&mut self) -> R<Option<Token>> {
+        if let Some(t) = self.peeked.take() {
+            return Ok(Some(t));
+        }
+        loop {
+            let Some(lx) = self.stack.last_mut() else {
+                return Ok(None);
+            };
+            let src = &self.sources[lx.src as usize];
+            match lx.next(&src.text) {
+                Ok(Some(t)) => return Ok(Some(t)),
+                Ok(None) => {
+                    let (line, col) = lx.position();
+                    self.eof_loc = SourceLoc {
+                        file: src.name.clone(),
+                        line,
+                        col,
+                    };
+                    self.stack.pop();
+                }
+                Err(e) => {
+                    return Err(SceneError::parse(
+                        SourceLoc {
+                            file: src.name.clone(),
+                            line: e.line,
+                            col: e.col,
+                        },
+                        e.message,
+                    ))
+                }
+            }
+        }
+    }
+
+    fn peek_token(&mut self) -> R<Option<Token>> {
+        if self.peeked.is_none() {
+            self.peeked = self.next_token()?;
+        }
+        Ok(self.peeked)
+    }
+
+    /// The next token, or an error "expected `what`" at the end of the file.
+    fn require(&mut self, what: &str, ctx: &str) -> R<Token> {
+        match self.next_token()? {
+            Some(t) => Ok(t),
+            None => Err(SceneError::parse(
+                self.eof_loc.clone(),
+                format!("{ctx}: expected {what}, but the file ended"),
+            )),
+        }
+    }
+
+    fn unexpected(&self, t: &Token, what: &str, ctx: &str) -> SceneError {
+        SceneError::parse(
+            self.loc(t),
+            format!(
+                "{ctx}: expected {what}, found {}",
+                describe(t.kind, self.text(t))
+            ),
+        )
+    }
+
+    fn expect_string(&mut self, what: &str, ctx: &str) -> R<(String, SourceLoc)> {
+        let t = self.require(what, ctx)?;
+        match t.kind {
+            TokKind::Str { escaped } => Ok((decode_string(self.text(&t), escaped), self.loc(&t))),
+            _ => Err(self.unexpected(&t, what, ctx)),
+        }
+    }
+
+    fn expect_number(&mut self, ctx: &str) -> R<f32> {
+        let t = self.require("a number", ctx)?;
+        if t.kind == TokKind::Word {
+            if let Some(v) = parse_number(self.text(&t)) {
+                return Ok(v as f32);
+            }
+        }
+        Err(self.unexpected(&t, "a number", ctx))
+    }
+
+    fn numbers<const N: usize>(&mut self, ctx: &str) -> R<[f32; N]> {
+        let mut v = [0.0; N];
+        for x in v.iter_mut() {
+            *x = self.expect_number(ctx)?;
+        }
+        Ok(v)
+    }
+
+    /// `[ 16 numbers ]` (the brackets are optional).
+    fn matrix(&mut self, ctx: &str) -> R<[f32; 16]> {
+        let bracket = matches!(self.peek_token()?, Some(t) if t.kind == TokKind::LBracket);
+        if bracket {
+            self.next_token()?;
+        }
+        let m = self.numbers::<16>(ctx)?;
+        if bracket {
+            let t = self.require("']' after the 16 matrix values", ctx)?;
+            if t.kind != TokKind::RBracket {
+                return Err(self.unexpected(&t, "']' after the 16 matrix values", ctx));
+            }
+        }
+        Ok(m)
+    }
+
+    // -----------------------------------------------------------------------------------
+    // Parameter lists
+
+    fn param_list(&mut self, ctx: &str) -> R<ParamList> {
+        let mut params = Vec::new();
+        while let Some(t) = self.peek_token()? {
+            let TokKind::Str { escaped } = t.kind else {
+                break;
+            };
+            self.next_token()?;
+            params.push(self.param(&t, escaped, ctx)?);
+        }
+        Ok(ParamList::new(params))
+    }
+
+    fn param(&mut self, decl_tok: &Token, escaped: bool, ctx: &str) -> R<Param> {
+        let loc = self.loc(decl_tok);
+        let decl = decode_string(self.text(decl_tok), escaped);
+        let words: Vec<&str> = decl.split_whitespace().collect();
+        if words.len() != 2 {
+            return Err(SceneError::parse(
+                loc,
+                format!("{ctx}: expected a parameter declaration \"type name\", found \"{decl}\""),
+            ));
+        }
+        let Some(ty) = PType::from_decl(words[0]) else {
+            return Err(SceneError::parse(
+                loc,
+                format!(
+                    "{ctx}: unknown parameter type \"{}\" in \"{decl}\" (expected integer, float, \
+                     point2, vector2, point3, vector3, normal, rgb, spectrum, blackbody, bool, \
+                     string or texture)",
+                    words[0]
+                ),
+            ));
+        };
+        let name = words[1].to_string();
+        let pctx = format!("{ctx}: parameter \"{decl}\"");
+
+        let first = self.require("a value or '['", &pctx)?;
+        let bracket_loc = self.loc(&first);
+        let mut values: Option<Values> = None;
+        let mut push = |this: &mut Parser, t: &Token| -> R<()> {
+            let text = this.text(t);
+            let is_str = matches!(t.kind, TokKind::Str { .. });
+            let what: &str = match ty {
+                PType::Integer => "an integer",
+                PType::Bool => "true or false",
+                PType::String | PType::Texture => "a quoted string",
+                PType::Spectrum => "a number or a quoted spectrum name",
+                _ => "a number",
+            };
+            let bad = |this: &Parser| this.unexpected(t, what, &pctx);
+            match ty {
+                PType::Integer => {
+                    let v = match (t.kind, parse_int(text)) {
+                        (TokKind::Word, Some(v))
+                            if (i32::MIN as i64..=i32::MAX as i64).contains(&v) =>
+                        {
+                            v as i32
+                        }
+                        (TokKind::Word, Some(_)) => {
+                            return Err(SceneError::parse(
+                                this.loc(t),
+                                format!("{pctx}: integer value out of the 32-bit range"),
+                            ))
+                        }
+                        _ => return Err(bad(this)),
+                    };
+                    match values.get_or_insert_with(|| Values::Ints(Vec::new())) {
+                        Values::Ints(a) => a.push(v),
+                        _ => return Err(bad(this)),
+                    }
+                }
+                PType::Bool => {
+                    let v = match text {
+                        b"true" => true,
+                        b"false" => false,
+                        _ => return Err(bad(this)),
+                    };
+                    match values.get_or_insert_with(|| Values::Bools(Vec::new())) {
+                        Values::Bools(a) => a.push(v),
+                        _ => return Err(bad(this)),
+                    }
+                }
+                PType::String | PType::Texture => {
+                    let TokKind::Str { escaped } = t.kind else {
+                        return Err(bad(this));
+                    };
+                    let s = decode_string(text, escaped);
+                    match values.get_or_insert_with(|| Values::Strs(Vec::new())) {
+                        Values::Strs(a) => a.push(s),
+                        _ => return Err(bad(this)),
+                    }
+                }
+                _ => {
+                    if is_str {
+                        if ty != PType::Spectrum {
+                            return Err(bad(this));
+                        }
+                        let TokKind::Str { escaped } = t.kind else {
+                            unreachable!()
+                        };
+                        let s = decode_string(text, escaped);
+                        match values.get_or_insert_with(|| Values::Strs(Vec::new())) {
+                            Values::Strs(a) => a.push(s),
+                            _ => return Err(bad(this)),
+                        }
+                    } else {
+                        let Some(v) = parse_number(text) else {
+                            return Err(bad(this));
+                        };
+                        match values.get_or_insert_with(|| Values::Nums(Vec::new())) {
+                            Values::Nums(a) => a.push(v),
+                            _ => return Err(bad(this)),
+                        }
+                    }
+                }
+            }
+            Ok(())
+        };
+
+        match first.kind {
+            TokKind::LBracket => loop {
+                let Some(t) = self.next_token()? else {
+                    return Err(SceneError::parse(
+                        self.eof_loc.clone(),
+                        format!(
+                            "{pctx}: expected ']' to close the '[' at {}:{}, but the file ended",
+                            bracket_loc.line, bracket_loc.col
+                        ),
+                    ));
+                };
+                if t.kind == TokKind::RBracket {
+                    break;
+                }
+                if t.kind == TokKind::LBracket {
+                    return Err(self.unexpected(&t, "a value or ']'", &pctx));
+                }
+                push(self, &t)?;
+            },
+            TokKind::RBracket => return Err(self.unexpected(&first, "a value or '['", &pctx)),
+            _ => push(self, &first)?,
+        }
+
+        let Some(values) = values else {
+            return Err(SceneError::parse(loc, format!("{pctx}: no values given")));
+        };
+        let n = values.len();
+        let per = match (&values, ty) {
+            (Values::Nums(_), t) => t.per_item(),
+            _ => 1,
+        };
+        if n % per != 0 {
+            return Err(SceneError::parse(
+                loc,
+                format!("{pctx}: expected a multiple of {per} values, but {n} were given"),
+            ));
+        }
+        if ty == PType::Blackbody && n != 1 {
+            return Err(SceneError::parse(
+                loc,
+                format!("{pctx}: expected 1 value (the temperature in kelvin), but {n} were given"),
+            ));
+        }
+        Ok(Param {
+            ty,
+            name,
+            loc,
+            values,
+            used: Cell::new(false),
+            may_be_unused: false,
+        })
+    }
+
+    // -----------------------------------------------------------------------------------
+    // Helpers for directives
+
+    fn warn(&mut self, loc: SourceLoc, msg: impl Into<String>) {
+        self.warnings.push(Warning::new(loc, msg));
+    }
+
+    fn verify_options(&self, name: &str, loc: &SourceLoc) -> R<()> {
+        if self.in_world {
+            return Err(SceneError::parse(
+                loc.clone(),
+                format!(
+                    "{name} is not allowed after WorldBegin (rendering options must come before it)"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn verify_world(&self, name: &str, loc: &SourceLoc) -> R<()> {
+        if !self.in_world {
+            return Err(SceneError::parse(
+                loc.clone(),
+                format!(
+                    "{name} is not allowed before WorldBegin (the scene description must come after it)"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn apply(&mut self, t: Transform) {
+        if self.gs.active_start {
+            self.gs.ctm = self.gs.ctm * t;
+        }
+    }
+
+    fn set_ctm(&mut self, t: Transform) {
+        if self.gs.active_start {
+            self.gs.ctm = t;
+        }
+    }
+
+    fn resolve_path(&self, name: &str) -> PathBuf {
+        let p = Path::new(name);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.base_dir.join(p)
+        }
+    }
+
+    fn attrs(&self, target: usize) -> &[Param] {
+        &self.gs.attributes[target]
+    }
+
+    // -----------------------------------------------------------------------------------
+    // The directive loop
+
+    fn run(&mut self) -> R<()> {
+        while let Some(t) = self.next_token()? {
+            if t.kind != TokKind::Word {
+                return Err(self.unexpected(&t, "a directive", "syntax error"));
+            }
+            let loc = self.loc(&t);
+            let name = String::from_utf8_lossy(self.text(&t)).into_owned();
+            self.directive(&name, &t, loc)?;
+        }
+        Ok(())
+    }
+
+    fn directive(&mut self, name: &str, tok: &Token, loc: SourceLoc) -> R<()> {
+        match name {
+            "Translate" => {
+                let v = self.numbers::<3>(name)?;
+                self.apply(Transform::translate(Vec3::from_array(v)));
+            }
+            "Scale" => {
+                let v = self.numbers::<3>(name)?;
+                self.apply(Transform::scale(Vec3::from_array(v)));
+            }
+            "Rotate" => {
+                let v = self.numbers::<4>(name)?;
+                let axis = Vec3::new(v[1], v[2], v[3]);
+                if axis.length_squared().is_nan()
+                    || axis.length_squared() <= 0.0
+                    || !axis.is_finite()
+                {
+                    return Err(SceneError::parse(
+                        loc,
+                        "Rotate: the rotation axis must be a non-zero vector",
+                    ));
+                }
+                self.apply(Transform::rotate(v[0], axis));
+            }
+            "LookAt" => {
+                let v = self.numbers::<9>(name)?;
+                let (eye, look, up) = (
+                    Vec3::new(v[0], v[1], v[2]),
+                    Vec3::new(v[3], v[4], v[5]),
+                    Vec3::new(v[6], v[7], v[8]),
+                );
+                match Transform::look_at(eye, look, up) {
+                    Some(t) => self.apply(t),
+                    None => {
+                        return Err(SceneError::parse(
+                            loc,
+                            "LookAt: the eye and look-at points must differ and the up vector \
+                             must not be parallel to the viewing direction",
+                        ))
+                    }
+                }
+            }
+            "Transform" | "ConcatTransform" => {
+                let m = self.matrix(name)?;
+                let m = Mat4::from_cols_array(&m);
+                let t = match Transform::from_matrix(m) {
+                    Some(t) => t,
+                    None => {
+                        self.warn(loc.clone(), format!("{name}: the matrix is singular"));
+                        Transform::new(m, m.inverse())
+                    }
+                };
+                if name == "Transform" {
+                    self.set_ctm(t);
+                } else {
+                    self.apply(t);
+                }
+            }
+            "Identity" => self.set_ctm(Transform::IDENTITY),
+            "CoordinateSystem" => {
+                let (n, _) = self.expect_string("a coordinate system name", name)?;
+                self.named_coord_sys.insert(n, self.gs.ctm);
+            }
+            "CoordSysTransform" => {
+                let (n, _) = self.expect_string("a coordinate system name", name)?;
+                match self.named_coord_sys.get(&n) {
+                    Some(&t) => self.set_ctm(t),
+                    None => self.warn(
+                        loc,
+                        format!("CoordSysTransform: no coordinate system named \"{n}\"; ignored"),
+                    ),
+                }
+            }
+            "ActiveTransform" => {
+                let t = self.require("All, StartTime or EndTime", name)?;
+                match self.text(&t) {
+                    b"All" => {
+                        self.gs.active_start = true;
+                        self.gs.active_end = true;
+                    }
+                    b"StartTime" => {
+                        self.gs.active_start = true;
+                        self.gs.active_end = false;
+                    }
+                    b"EndTime" => {
+                        self.gs.active_start = false;
+                        self.gs.active_end = true;
+                        self.warn(
+                            loc,
+                            "ActiveTransform EndTime: motion blur is not supported yet; \
+                             transforms for the end time are ignored",
+                        );
+                    }
+                    _ => return Err(self.unexpected(&t, "All, StartTime or EndTime", name)),
+                }
+            }
+            "TransformTimes" => {
+                self.numbers::<2>(name)?;
+                self.warn(
+                    loc,
+                    "TransformTimes: motion blur is not supported yet; ignored",
+                );
+            }
+            "Option" => self.option(loc)?,
+            "ColorSpace" => {
+                let (n, _) = self.expect_string("a color space name", name)?;
+                if n != "srgb" {
+                    self.warn(
+                        loc,
+                        format!("ColorSpace \"{n}\": only \"srgb\" is supported; using srgb"),
+                    );
+                }
+            }
+            "Camera" => self.camera(loc)?,
+            "Film" => self.film(loc)?,
+            "Sampler" => self.sampler(loc)?,
+            "PixelFilter" => self.filter(loc)?,
+            "Integrator" => self.integrator(loc)?,
+            "Accelerator" => {
+                self.verify_options(name, &loc)?;
+                let (n, _) = self.expect_string("an accelerator type", name)?;
+                self.param_list(name)?;
+                self.warn(
+                    loc,
+                    format!("Accelerator \"{n}\": ignored (glint always builds its own BVH)"),
+                );
+            }
+            "MakeNamedMedium" => {
+                let (n, _) = self.expect_string("a medium name", name)?;
+                self.param_list(name)?;
+                self.warn(
+                    loc,
+                    format!("MakeNamedMedium \"{n}\": participating media are not supported yet; ignored"),
+                );
+            }
+            "MediumInterface" => {
+                let (inside, _) = self.expect_string("a medium name", name)?;
+                let mut outside = inside.clone();
+                if let Some(t) = self.peek_token()? {
+                    if let TokKind::Str { escaped } = t.kind {
+                        self.next_token()?;
+                        outside = decode_string(self.text(&t), escaped);
+                    }
+                }
+                if !inside.is_empty() || !outside.is_empty() {
+                    self.warn(
+                        loc,
+                        "MediumInterface: participating media are not supported yet; ignored",
+                    );
+                }
+            }
+            "WorldBegin" => {
+                self.verify_options(name, &loc)?;
+                self.in_world = true;
+                self.gs.ctm = Transform::IDENTITY;
+                self.gs.active_start = true;
+                self.gs.active_end = true;
+                self.named_coord_sys
+                    .insert("world".into(), Transform::IDENTITY);
+            }
+            "WorldEnd" => self.warn(loc, "WorldEnd is pbrt-v3 syntax; ignored"),
+            "AttributeBegin" => {
+                self.verify_world(name, &loc)?;
+                self.pushed
+                    .push((self.gs.clone(), PushKind::Attribute, loc));
+            }
+            "AttributeEnd" => {
+                self.verify_world(name, &loc)?;
+                self.pop_state(PushKind::Attribute, name, loc)?;
+            }
+            "TransformBegin" => {
+                // pbrt-v4 treats these as AttributeBegin / AttributeEnd.
+                self.verify_world(name, &loc)?;
+                if !self.warned_transform_begin {
+                    self.warned_transform_begin = true;
+                    self.warn(
+                        loc.clone(),
+                        "TransformBegin/TransformEnd are deprecated; they act as \
+                         AttributeBegin/AttributeEnd (as in pbrt-v4)",
+                    );
+                }
+                self.pushed
+                    .push((self.gs.clone(), PushKind::Attribute, loc));
+            }
+            "TransformEnd" => {
+                self.verify_world(name, &loc)?;
+                self.pop_state(PushKind::Attribute, name, loc)?;
+            }
+            "Attribute" => {
+                self.verify_world(name, &loc)?;
+                let (target, tloc) = self.expect_string("an attribute target", name)?;
+                let params = self.param_list(name)?;
+                let Some(i) = ATTR_TARGETS.iter().position(|&t| t == target) else {
+                    return Err(SceneError::parse(
+                        tloc,
+                        format!(
+                            "Attribute: unknown target \"{target}\" (expected shape, light, \
+                             material, medium or texture)"
+                        ),
+                    ));
+                };
+                for mut p in params.params {
+                    p.may_be_unused = true;
+                    self.gs.attributes[i].push(p);
+                }
+            }
+            "ReverseOrientation" => {
+                self.verify_world(name, &loc)?;
+                self.gs.reverse_orientation = !self.gs.reverse_orientation;
+            }
+            "Material" => {
+                self.verify_world(name, &loc)?;
+                let (ty, _) = self.expect_string("a material type", name)?;
+                let params = self.param_list(name)?.with_defaults(self.attrs(2));
+                let idx = self.make_material(None, &ty, &params, loc)?;
+                self.gs.material = MatRef::Index(idx);
+            }
+            "MakeNamedMaterial" => {
+                self.verify_world(name, &loc)?;
+                let (n, _) = self.expect_string("a material name", name)?;
+                let params = self.param_list(name)?.with_defaults(self.attrs(2));
+                let Some(ty) = params.string("type")? else {
+                    return Err(SceneError::parse(
+                        loc,
+                        format!("MakeNamedMaterial \"{n}\": no \"string type\" parameter given"),
+                    ));
+                };
+                if self.named_materials.contains_key(&n) {
+                    return Err(SceneError::parse(
+                        loc,
+                        format!("MakeNamedMaterial: named material \"{n}\" is already defined"),
+                    ));
+                }
+                let idx = self.make_material(Some(n.clone()), &ty, &params, loc)?;
+                self.named_materials.insert(n, idx);
+            }
+            "NamedMaterial" => {
+                self.verify_world(name, &loc)?;
+                let (n, _) = self.expect_string("a material name", name)?;
+                self.named_material_uses.push((n.clone(), loc.clone()));
+                self.gs.material = match self.named_materials.get(&n) {
+                    Some(&i) => MatRef::Index(i),
+                    None => MatRef::Named(n, loc),
+                };
+            }
+            "Texture" => {
+                self.verify_world(name, &loc)?;
+                let (n, _) = self.expect_string("a texture name", name)?;
+                self.expect_string("a texture type (\"float\" or \"spectrum\")", name)?;
+                let (class, _) = self.expect_string("a texture class", name)?;
+                self.param_list(name)?;
+                self.warn(
+                    loc,
+                    format!(
+                        "Texture \"{n}\" (\"{class}\"): textures are not supported yet; ignored"
+                    ),
+                );
+            }
+            "LightSource" => self.light(loc)?,
+            "AreaLightSource" => self.area_light(loc)?,
+            "Shape" => self.shape(loc)?,
+            "ObjectBegin" => {
+                self.verify_world(name, &loc)?;
+                let (n, _) = self.expect_string("an object name", name)?;
+                if self.current_object.is_some() {
+                    return Err(SceneError::parse(
+                        loc,
+                        "ObjectBegin: nested object definitions are not allowed",
+                    ));
+                }
+                if self.objects.contains_key(&n) {
+                    return Err(SceneError::parse(
+                        loc,
+                        format!("ObjectBegin: object \"{n}\" is already defined"),
+                    ));
+                }
+                self.pushed.push((self.gs.clone(), PushKind::Object, loc));
+                self.current_object = Some((n, Vec::new()));
+            }
+            "ObjectEnd" => {
+                self.verify_world(name, &loc)?;
+                self.pop_state(PushKind::Object, name, loc)?;
+                if let Some((n, shapes)) = self.current_object.take() {
+                    self.objects.insert(n, shapes);
+                }
+            }
+            "ObjectInstance" => {
+                self.verify_world(name, &loc)?;
+                let (n, _) = self.expect_string("an object name", name)?;
+                if self.current_object.is_some() {
+                    return Err(SceneError::parse(
+                        loc,
+                        "ObjectInstance is not allowed inside an object definition",
+                    ));
+                }
+                let Some(shapes) = self.objects.get(&n) else {
+                    return Err(SceneError::parse(
+                        loc,
+                        format!("ObjectInstance: no object named \"{n}\""),
+                    ));
+                };
+                // Instances are flattened: each instance gets its own copy of the shapes.
+                let ctm = self.gs.ctm;
+                let copies: Vec<ShapeDesc> = shapes
+                    .iter()
+                    .map(|s| {
+                        let mut s = s.clone();
+                        s.world_from_object = ctm * s.world_from_object;
+                        s.loc = loc.clone();
+                        s
+                    })
+                    .collect();
+                self.desc.shapes.extend(copies);
+            }
+            "Include" | "Import" => {
+                let (file, _) = self.expect_string("a file name", name)?;
+                if name == "Import" {
+                    self.verify_world(name, &loc)?;
+                }
+                if self.stack.len() >= MAX_INCLUDE_DEPTH {
+                    return Err(SceneError::parse(
+                        loc,
+                        format!(
+                            "{name} \"{file}\": files are nested more than {MAX_INCLUDE_DEPTH} deep \
+                             (does a file include itself?)"
+                        ),
+                    ));
+                }
+                let path = self.resolve_path(&file);
+                let text = std::fs::read(&path).map_err(|e| {
+                    SceneError::parse(
+                        loc.clone(),
+                        format!("{name}: cannot read \"{}\": {e}", path.display()),
+                    )
+                })?;
+                // Whatever was peeked belongs to the including file, so nothing can be.
+                debug_assert!(self.peeked.is_none());
+                self.push_source(&path.display().to_string(), text);
+            }
+            _ => {
+                return Err(SceneError::parse(
+                    loc,
+                    format!("unknown directive {}", describe(tok.kind, self.text(tok))),
+                ))
+            }
+        }
+        Ok(())
+    }
+
+    fn pop_state(&mut self, kind: PushKind, name: &str, loc: SourceLoc) -> R<()> {
+        match self.pushed.last() {
+            None => Err(SceneError::parse(
+                loc,
+                match kind {
+                    PushKind::Attribute => {
+                        format!("{name} without a matching AttributeBegin")
+                    }
+                    PushKind::Object => format!("{name} without a matching ObjectBegin"),
+                },
+            )),
+            Some((_, k, open)) if *k != kind => Err(SceneError::parse(
+                loc,
+                format!(
+                    "{name} does not match the {} at {open}",
+                    match k {
+                        PushKind::Attribute => "AttributeBegin",
+                        PushKind::Object => "ObjectBegin",
+                    }
+                ),
+            )),
+            Some(_) => {
+                let (gs, _, _) = self.pushed.pop().unwrap();
+                self.gs = gs;
+                Ok(())
+            }
+        }
+    }
+
+    fn option(&mut self, loc: SourceLoc) -> R<()> {
+        let (name, _) = self.expect_string("an option name", "Option")?;
+        let t = self.require("an option value", "Option")?;
+        let value = String::from_utf8_lossy(self.text(&t)).into_owned();
+        match name.as_str() {
+            "seed" => match parse_int(value.as_bytes()) {
+                Some(v) if t.kind == TokKind::Word => self.option_seed = Some(v),
+                _ => return Err(self.unexpected(&t, "an integer seed", "Option \"seed\"")),
+            },
+            _ => self.warn(
+                loc,
+                format!("Option \"{name}\" is not supported yet; ignored"),
+            ),
+        }
+        Ok(())
+    }
+
+    // -----------------------------------------------------------------------------------
+    // Rendering options
+
+    fn camera(&mut self, loc: SourceLoc) -> R<()> {
+        self.verify_options("Camera", &loc)?;
+        let (ty, _) = self.expect_string("a camera type", "Camera")?;
+        let p = self.param_list("Camera")?;
+        let w = &mut self.warnings;
+        let mut cam = CameraDesc {
+            camera_from_world: self.gs.ctm,
+            loc: loc.clone(),
+            ..CameraDesc::default()
+        };
+        self.named_coord_sys
+            .insert("camera".into(), self.gs.ctm.inverse());
+        let what = format!("Camera \"{ty}\"");
+        match ty.as_str() {
+            "perspective" | "orthographic" => {
+                cam.shutter_open = p.float("shutteropen", 0.0)?;
+                cam.shutter_close = p.float("shutterclose", 1.0)?;
+                if cam.shutter_close < cam.shutter_open {
+                    w.push(Warning::new(
+                        loc.clone(),
+                        "Camera: shutterclose < shutteropen; swapping them",
+                    ));
+                    std::mem::swap(&mut cam.shutter_open, &mut cam.shutter_close);
+                }
+                cam.lens_radius = p.float("lensradius", 0.0)?;
+                cam.focal_distance = p.float("focaldistance", 1e6)?;
+                cam.frame_aspect_ratio = p.float_opt("frameaspectratio")?;
+                if let Some((sw, sloc)) = p.floats("screenwindow") {
+                    if sw.len() != 4 {
+                        return Err(SceneError::parse(
+                            sloc.clone(),
+                            format!("\"screenwindow\" needs 4 values, {} were given", sw.len()),
+                        ));
+                    }
+                    cam.screen_window =
+                        Some([sw[0] as f32, sw[1] as f32, sw[2] as f32, sw[3] as f32]);
+                }
+                if ty == "perspective" {
+                    let mut fov = p.float("fov", 90.0)?;
+                    if let Some(h) = p.float_opt("halffov")? {
+                        fov = 2.0 * h;
+                    }
+                    cam.kind = CameraKind::Perspective { fov };
+                } else {
+                    cam.kind = CameraKind::Orthographic;
+                }
+                p.report_unused(&what, w)?;
+            }
+            _ => {
+                p.take_all();
+                w.push(Warning::new(
+                    loc,
+                    format!(
+                        "Camera \"{ty}\" is not supported yet; using a perspective camera with fov 90"
+                    ),
+                ));
+            }
+        }
+        self.desc.camera = cam;
+        Ok(())
+    }
+
+    fn film(&mut self, loc: SourceLoc) -> R<()> {
+        self.verify_options("Film", &loc)?;
+        let (ty, _) = self.expect_string("a film type", "Film")?;
+        let p = self.param_list("Film")?;
+        let w = &mut self.warnings;
+        if !matches!(ty.as_str(), "rgb" | "gbuffer" | "spectral") {
+            w.push(Warning::new(
+                loc.clone(),
+                format!("Film \"{ty}\" is not supported; using an \"rgb\" film"),
+            ));
+        }
+        let mut f = FilmDesc {
+            loc: loc.clone(),
+            ..FilmDesc::default()
+        };
+        let xres = p.int("xresolution", 1280)?;
+        let yres = p.int("yresolution", 720)?;
+        for (n, v) in [("xresolution", xres), ("yresolution", yres)] {
+            if v <= 0 {
+                return Err(SceneError::parse(
+                    p.take(n).unwrap_or(loc.clone()),
+                    format!("Film: \"{n}\" must be positive, got {v}"),
+                ));
+            }
+        }
+        f.x_resolution = xres as u32;
+        f.y_resolution = yres as u32;
+        if let Some(name) = p.string("filename")? {
+            f.filename = name;
+        }
+        if let Some((c, cloc)) = p.floats("cropwindow") {
+            if c.len() != 4 {
+                return Err(SceneError::parse(
+                    cloc.clone(),
+                    format!("\"cropwindow\" needs 4 values, {} were given", c.len()),
+                ));
+            }
+            let c: Vec<f32> = c.iter().map(|&v| v as f32).collect();
+            f.crop_window = [
+                c[0].min(c[1]).clamp(0.0, 1.0),
+                c[0].max(c[1]).clamp(0.0, 1.0),
+                c[2].min(c[3]).clamp(0.0, 1.0),
+                c[2].max(c[3]).clamp(0.0, 1.0),
+            ];
+        }
+        if let Some((b, bloc)) = p.ints("pixelbounds") {
+            if b.len() != 4 {
+                return Err(SceneError::parse(
+                    bloc.clone(),
+                    format!("\"pixelbounds\" needs 4 values, {} were given", b.len()),
+                ));
+            }
+            f.pixel_bounds = Some([b[0], b[1], b[2], b[3]]);
+        }
+        f.max_component_value = p.float("maxcomponentvalue", f32::INFINITY)?;
+        // pbrt-v4 film parameters that do not change an RGB image here.
+        for n in [
+            "savefp16",
+            "diagonal",
+            "writefp16",
+            "nbuckets",
+            "lambdamin",
+            "lambdamax",
+            "coordinatesystem",
+        ] {
+            p.take(n);
+        }
+        for n in ["iso", "exposuretime", "whitebalance", "sensor"] {
+            if let Some(l) = p.take(n) {
+                w.push(Warning::new(
+                    l,
+                    format!("Film: \"{n}\" is not supported yet; ignored"),
+                ));
+            }
+        }
+        p.report_unused(&format!("Film \"{ty}\""), w)?;
+        self.desc.film = f;
+        Ok(())
+    }
+
+    fn sampler(&mut self, loc: SourceLoc) -> R<()> {
+        self.verify_options("Sampler", &loc)?;
+        let (ty, _) = self.expect_string("a sampler type", "Sampler")?;
+        let p = self.param_list("Sampler")?;
+        let w = &mut self.warnings;
+        let mut spp = None;
+        let kind = match ty.as_str() {
+            "independent" => SamplerKind::Independent,
+            "stratified" => {
+                let x = p.int("xsamples", 4)?;
+                let y = p.int("ysamples", 4)?;
+                if x <= 0 || y <= 0 {
+                    return Err(SceneError::parse(
+                        loc,
+                        "Sampler \"stratified\": \"xsamples\" and \"ysamples\" must be positive",
+                    ));
+                }
+                let Some(n) = x.checked_mul(y) else {
+                    return Err(SceneError::parse(
+                        loc,
+                        "Sampler \"stratified\": xsamples × ysamples is too large",
+                    ));
+                };
+                spp = Some(n as u32);
+                SamplerKind::Stratified {
+                    x_samples: x as u32,
+                    y_samples: y as u32,
+                    jitter: p.bool("jitter", true)?,
+                }
+            }
+            "halton" => SamplerKind::Halton,
+            "sobol" => SamplerKind::Sobol,
+            "paddedsobol" => SamplerKind::PaddedSobol,
+            "zsobol" => SamplerKind::ZSobol,
+            _ => {
+                w.push(Warning::new(
+                    loc.clone(),
+                    format!("Sampler \"{ty}\" is not supported yet; using \"zsobol\""),
+                ));
+                SamplerKind::ZSobol
+            }
+        };
+        let spp = match spp {
+            Some(s) => s,
+            None => {
+                let s = p.int("pixelsamples", 16)?;
+                if s <= 0 {
+                    return Err(SceneError::parse(
+                        p.take("pixelsamples").unwrap_or(loc.clone()),
+                        format!("Sampler: \"pixelsamples\" must be positive, got {s}"),
+                    ));
+                }
+                s as u32
+            }
+        };
+        if p.has("seed") {
+            self.sampler_seed = Some(p.int("seed", 0)?);
+        }
+        if let Some(l) = p.take("randomization") {
+            w.push(Warning::new(
+                l,
+                "Sampler: \"randomization\" is not supported yet; ignored",
+            ));
+        }
+        p.report_unused(&format!("Sampler \"{ty}\""), w)?;
+        self.desc.sampler = SamplerDesc {
+            kind,
+            spp,
+            seed: 0,
+            loc,
+        };
+        Ok(())
+    }
+
+    fn filter(&mut self, loc: SourceLoc) -> R<()> {
+        self.verify_options("PixelFilter", &loc)?;
+        let (ty, _) = self.expect_string("a filter type", "PixelFilter")?;
+        let p = self.param_list("PixelFilter")?;
+        let w = &mut self.warnings;
+        let kind = match ty.as_str() {
+            "box" => FilterKind::Box,
+            "triangle" => FilterKind::Triangle,
+            "gaussian" => FilterKind::Gaussian {
+                sigma: p.float("sigma", 0.5)?,
+            },
+            "mitchell" => FilterKind::Mitchell {
+                b: p.float("B", 1.0 / 3.0)?,
+                c: p.float("C", 1.0 / 3.0)?,
+            },
+            "sinc" => FilterKind::LanczosSinc {
+                tau: p.float("tau", 3.0)?,
+            },
+            _ => {
+                w.push(Warning::new(
+                    loc.clone(),
+                    format!("PixelFilter \"{ty}\" is not supported; using \"gaussian\""),
+                ));
+                FilterKind::Gaussian { sigma: 0.5 }
+            }
+        };
+        let r = kind.default_radius();
+        let radius = Vec2::new(p.float("xradius", r)?, p.float("yradius", r)?);
+        p.report_unused(&format!("PixelFilter \"{ty}\""), w)?;
+        self.desc.filter = FilterDesc { kind, radius, loc };
+        Ok(())
+    }
+
+    fn integrator(&mut self, loc: SourceLoc) -> R<()> {
+        self.verify_options("Integrator", &loc)?;
+        let (ty, _) = self.expect_string("an integrator type", "Integrator")?;
+        let p = self.param_list("Integrator")?;
+        let d = IntegratorDesc::default();
+        let light_samples = p.int("lightsamples", d.light_samples as i32)?;
+        if light_samples < 1 {
+            return Err(SceneError::parse(
+                p.take("lightsamples").unwrap_or(loc),
+                format!("Integrator: \"lightsamples\" must be at least 1, got {light_samples}"),
+            ));
+        }
+        // `..d` keeps this compiling when IntegratorDesc gains fields.
+        #[allow(clippy::needless_update)]
+        let integrator = IntegratorDesc {
+            name: ty.clone(),
+            max_depth: p.int("maxdepth", d.max_depth)?,
+            regularize: p.bool("regularize", d.regularize)?,
+            light_sampler: p.string("lightsampler")?.unwrap_or(d.light_sampler.clone()),
+            cos_sample: p.bool("cossample", d.cos_sample)?,
+            max_distance: p.float("maxdistance", d.max_distance)?,
+            light_samples: light_samples as u32,
+            loc,
+            ..d
+        };
+        self.desc.integrator = integrator;
+        p.report_unused(&format!("Integrator \"{ty}\""), &mut self.warnings)
+    }
+
+    // -----------------------------------------------------------------------------------
+    // Materials
+
+    fn roughness(&mut self, p: &ParamList, prefix: &str) -> R<Roughness> {
+        let w = &mut self.warnings;
+        // Parameter names must be 'static for the look-up bookkeeping.
+        let (r, u, v) = match prefix {
+            "interface." => (
+                "interface.roughness",
+                "interface.uroughness",
+                "interface.vroughness",
+            ),
+            "conductor." => (
+                "conductor.roughness",
+                "conductor.uroughness",
+                "conductor.vroughness",
+            ),
+            _ => ("roughness", "uroughness", "vroughness"),
+        };
+        let rough = p.float_tex(r, 0.0, w)?;
+        Ok(Roughness {
+            u: p.float_tex(u, rough, w)?,
+            v: p.float_tex(v, rough, w)?,
+            remap: p.bool("remaproughness", true)?,
+        })
+    }
+
+    fn make_material(
+        &mut self,
+        name: Option<String>,
+        ty: &str,
+        p: &ParamList,
+        loc: SourceLoc,
+    ) -> R<u32> {
+        let idx = self.desc.materials.len();
+        let what = match &name {
+            Some(n) => format!("material \"{n}\" (\"{ty}\")"),
+            None => format!("Material \"{ty}\""),
+        };
+        let kind = self.material_kind(ty, p, idx, &what, &loc)?;
+        for n in ["displacement", "normalmap"] {
+            if let Some(l) = p.take(n) {
+                self.warn(l, format!("{what}: \"{n}\" is not supported yet; ignored"));
+            }
+        }
+        p.report_unused(&what, &mut self.warnings)?;
+        self.desc.materials.push(MaterialDesc { name, kind, loc });
+        Ok(idx as u32)
+    }
+
+    fn material_kind(
+        &mut self,
+        ty: &str,
+        p: &ParamList,
+        idx: usize,
+        what: &str,
+        loc: &SourceLoc,
+    ) -> R<MaterialKind> {
+        let cu_eta = super::spectra::named_rgb("metal-Cu-eta").unwrap();
+        let cu_k = super::spectra::named_rgb("metal-Cu-k").unwrap();
+        Ok(match ty {
+            "diffuse" => {
+                let w = &mut self.warnings;
+                MaterialKind::Diffuse {
+                    reflectance: p
+                        .spectrum("reflectance", SpecKind::Albedo, true, w)?
+                        .unwrap_or(Rgb::splat(0.5)),
+                }
+            }
+            "conductor" => {
+                let roughness = self.roughness(p, "")?;
+                let w = &mut self.warnings;
+                let eta = p.spectrum("eta", SpecKind::Unbounded, true, w)?;
+                let k = p.spectrum("k", SpecKind::Unbounded, true, w)?;
+                let reflectance = p.spectrum("reflectance", SpecKind::Albedo, true, w)?;
+                if reflectance.is_some() && (eta.is_some() || k.is_some()) {
+                    w.push(Warning::new(
+                        loc.clone(),
+                        format!("{what}: both \"reflectance\" and \"eta\"/\"k\" given; \"reflectance\" is used"),
+                    ));
+                }
+                MaterialKind::Conductor {
+                    eta: eta.unwrap_or(cu_eta),
+                    k: k.unwrap_or(cu_k),
+                    reflectance,
+                    roughness,
+                }
+            }
+            "dielectric" => {
+                let roughness = self.roughness(p, "")?;
+                MaterialKind::Dielectric {
+                    eta: p.ior("eta", 1.5, &mut self.warnings)?,
+                    roughness,
+                }
+            }
+            "thindielectric" => MaterialKind::ThinDielectric {
+                eta: p.ior("eta", 1.5, &mut self.warnings)?,
+            },
+            "diffusetransmission" => {
+                let w = &mut self.warnings;
+                MaterialKind::DiffuseTransmission {
+                    reflectance: p
+                        .spectrum("reflectance", SpecKind::Albedo, true, w)?
+                        .unwrap_or(Rgb::splat(0.25)),
+                    transmittance: p
+                        .spectrum("transmittance", SpecKind::Albedo, true, w)?
+                        .unwrap_or(Rgb::splat(0.25)),
+                    scale: p.float("scale", 1.0)?,
+                }
+            }
+            "coateddiffuse" => {
+                let roughness = self.roughness(p, "")?;
+                let w = &mut self.warnings;
+                MaterialKind::CoatedDiffuse {
+                    reflectance: p
+                        .spectrum("reflectance", SpecKind::Albedo, true, w)?
+                        .unwrap_or(Rgb::splat(0.5)),
+                    albedo: p
+                        .spectrum("albedo", SpecKind::Albedo, true, w)?
+                        .unwrap_or(Rgb::splat(0.0)),
+                    g: p.float_tex("g", 0.0, w)?,
+                    thickness: p.float_tex("thickness", 0.01, w)?,
+                    eta: p.ior("eta", 1.5, w)?,
+                    roughness,
+                    max_depth: p.int("maxdepth", 10)?.max(0) as u32,
+                    n_samples: p.int("nsamples", 1)?.max(1) as u32,
+                }
+            }
+            "coatedconductor" => {
+                let interface_roughness = self.roughness(p, "interface.")?;
+                let conductor_roughness = self.roughness(p, "conductor.")?;
+                let w = &mut self.warnings;
+                let reflectance = p.spectrum("reflectance", SpecKind::Albedo, true, w)?;
+                MaterialKind::CoatedConductor {
+                    interface_eta: p.ior("interface.eta", 1.5, w)?,
+                    interface_roughness,
+                    conductor_eta: p
+                        .spectrum("conductor.eta", SpecKind::Unbounded, true, w)?
+                        .unwrap_or(cu_eta),
+                    conductor_k: p
+                        .spectrum("conductor.k", SpecKind::Unbounded, true, w)?
+                        .unwrap_or(cu_k),
+                    reflectance,
+                    conductor_roughness,
+                    albedo: p
+                        .spectrum("albedo", SpecKind::Albedo, true, w)?
+                        .unwrap_or(Rgb::splat(0.0)),
+                    g: p.float_tex("g", 0.0, w)?,
+                    thickness: p.float_tex("thickness", 0.01, w)?,
+                    max_depth: p.int("maxdepth", 10)?.max(0) as u32,
+                    n_samples: p.int("nsamples", 1)?.max(1) as u32,
+                }
+            }
+            "mix" => {
+                let amount = p.float_tex("amount", 0.5, &mut self.warnings)?;
+                let Some((names, mloc)) = p.strings("materials") else {
+                    return Err(SceneError::parse(
+                        loc.clone(),
+                        format!("{what}: no \"string materials\" parameter given"),
+                    ));
+                };
+                if names.len() != 2 {
+                    return Err(SceneError::parse(
+                        mloc.clone(),
+                        format!(
+                            "{what}: \"materials\" needs exactly 2 material names, {} were given",
+                            names.len()
+                        ),
+                    ));
+                }
+                self.pending_mix
+                    .push((idx, [names[0].clone(), names[1].clone()], mloc.clone()));
+                MaterialKind::Mix {
+                    materials: [0, 0],
+                    amount,
+                }
+            }
+            "interface" | "" | "none" => MaterialKind::Interface,
+            _ => {
+                p.take_all();
+                self.warn(
+                    loc.clone(),
+                    format!(
+                        "{what}: material type \"{ty}\" is not supported yet; using a diffuse material with reflectance 0.5"
+                    ),
+                );
+                MaterialKind::default()
+            }
+        })
+    }
+
+    fn current_material(&mut self, shape_index: Option<usize>) -> u32 {
+        match self.gs.material.clone() {
+            MatRef::Index(i) => i,
+            MatRef::Named(n, nloc) => match self.named_materials.get(&n) {
+                Some(&i) => i,
+                None => {
+                    if let Some(s) = shape_index {
+                        self.pending_shape_materials.push((s, n, nloc));
+                    }
+                    0
+                }
+            },
+            MatRef::Default => match self.default_material {
+                Some(i) => i,
+                None => {
+                    let i = self.desc.materials.len() as u32;
+                    self.desc.materials.push(MaterialDesc {
+                        name: None,
+                        kind: MaterialKind::default(),
+                        loc: SourceLoc::default(),
+                    });
+                    self.default_material = Some(i);
+                    i
+                }
+            },
+        }
+    }
+
+    // -----------------------------------------------------------------------------------
+    // Lights
+
+    fn light(&mut self, loc: SourceLoc) -> R<()> {
+        self.verify_world("LightSource", &loc)?;
+        let (ty, _) = self.expect_string("a light type", "LightSource")?;
+        let p = self.param_list("LightSource")?.with_defaults(self.attrs(1));
+        let what = format!("LightSource \"{ty}\"");
+        let w = &mut self.warnings;
+        let white = Rgb::splat(1.0);
+        let scale = p.float("scale", 1.0)?;
+        let kind = match ty.as_str() {
+            "point" => LightKind::Point {
+                i: p.spectrum("I", SpecKind::Illuminant, false, w)?
+                    .unwrap_or(white),
+                scale,
+                power: p.float_opt("power")?,
+                from: p.point3("from", Vec3::ZERO)?,
+            },
+            "spot" => LightKind::Spot {
+                i: p.spectrum("I", SpecKind::Illuminant, false, w)?
+                    .unwrap_or(white),
+                scale,
+                power: p.float_opt("power")?,
+                from: p.point3("from", Vec3::ZERO)?,
+                to: p.point3("to", Vec3::Z)?,
+                cone_angle: p.float("coneangle", 30.0)?,
+                cone_delta: p.float("conedelta", 5.0)?,
+            },
+            "distant" => LightKind::Distant {
+                l: p.spectrum("L", SpecKind::Illuminant, false, w)?
+                    .unwrap_or(white),
+                scale,
+                from: p.point3("from", Vec3::ZERO)?,
+                to: p.point3("to", Vec3::Z)?,
+                illuminance: p.float_opt("illuminance")?,
+            },
+            "infinite" => {
+                let l = p.spectrum("L", SpecKind::Illuminant, false, w)?;
+                let filename = p.string("filename")?;
+                if l.is_some() && filename.is_some() {
+                    return Err(SceneError::parse(
+                        loc,
+                        "LightSource \"infinite\": \"L\" and \"filename\" cannot both be given",
+                    ));
+                }
+                let filename = filename.map(|f| self.resolve_path(&f).display().to_string());
+                let w = &mut self.warnings;
+                if let Some(l) = p.take("portal") {
+                    w.push(Warning::new(
+                        l,
+                        "LightSource \"infinite\": \"portal\" is not supported yet; ignored",
+                    ));
+                }
+                LightKind::Infinite {
+                    l: l.unwrap_or(white),
+                    scale,
+                    filename,
+                    illuminance: p.float_opt("illuminance")?,
+                }
+            }
+            _ => {
+                p.take_all();
+                w.push(Warning::new(
+                    loc,
+                    format!("LightSource \"{ty}\" is not supported yet; the light is skipped"),
+                ));
+                return Ok(());
+            }
+        };
+        p.report_unused(&what, &mut self.warnings)?;
+        if self.current_object.is_some() {
+            self.warn(
+                loc.clone(),
+                "LightSource inside ObjectBegin/ObjectEnd: added once, not per instance",
+            );
+        }
+        self.desc.lights.push(LightDesc {
+            world_from_light: self.gs.ctm,
+            kind,
+            loc,
+        });
+        Ok(())
+    }
+
+    fn area_light(&mut self, loc: SourceLoc) -> R<()> {
+        self.verify_world("AreaLightSource", &loc)?;
+        let (ty, _) = self.expect_string("an area light type", "AreaLightSource")?;
+        let p = self
+            .param_list("AreaLightSource")?
+            .with_defaults(self.attrs(1));
+        if ty != "diffuse" {
+            p.take_all();
+            self.warn(
+                loc,
+                format!("AreaLightSource \"{ty}\" is not supported (only \"diffuse\"); ignored"),
+            );
+            self.gs.area_light = None;
+            return Ok(());
+        }
+        let w = &mut self.warnings;
+        let light = AreaLightDesc {
+            l: p.spectrum("L", SpecKind::Illuminant, false, w)?
+                .unwrap_or(Rgb::splat(1.0)),
+            scale: p.float("scale", 1.0)?,
+            two_sided: p.bool("twosided", false)?,
+            power: p.float_opt("power")?,
+            loc: loc.clone(),
+        };
+        if let Some(l) = p.take("filename") {
+            w.push(Warning::new(
+                l,
+                "AreaLightSource: image \"filename\" is not supported yet; using \"L\"",
+            ));
+        }
+        p.report_unused("AreaLightSource \"diffuse\"", w)?;
+        self.gs.area_light = Some(light);
+        Ok(())
+    }
+
+    // -----------------------------------------------------------------------------------
+    // Shapes
+
+    fn shape(&mut self, loc: SourceLoc) -> R<()> {
+        self.verify_world("Shape", &loc)?;
+        let (ty, _) = self.expect_string("a shape type", "Shape")?;
+        let p = self.param_list("Shape")?.with_defaults(self.attrs(0));
+        let what = format!("Shape \"{ty}\"");
+        let geom = match ty.as_str() {
+            "sphere" => {
+                let radius = p.float("radius", 1.0)?;
+                ShapeGeom::Sphere {
+                    radius,
+                    z_min: p.float("zmin", -radius)?,
+                    z_max: p.float("zmax", radius)?,
+                    phi_max: p.float("phimax", 360.0)?,
+                }
+            }
+            "disk" => ShapeGeom::Disk {
+                height: p.float("height", 0.0)?,
+                radius: p.float("radius", 1.0)?,
+                inner_radius: p.float("innerradius", 0.0)?,
+                phi_max: p.float("phimax", 360.0)?,
+            },
+            "cylinder" => ShapeGeom::Cylinder {
+                radius: p.float("radius", 1.0)?,
+                z_min: p.float("zmin", -1.0)?,
+                z_max: p.float("zmax", 1.0)?,
+                phi_max: p.float("phimax", 360.0)?,
+            },
+            "trianglemesh" => ShapeGeom::TriangleMesh(triangle_mesh(&p, &loc)?),
+            "plymesh" => {
+                let Some(file) = p.string("filename")? else {
+                    return Err(SceneError::parse(
+                        loc,
+                        "Shape \"plymesh\": no \"string filename\" parameter given",
+                    ));
+                };
+                let path = self.resolve_path(&file);
+                let mesh = crate::ply::read_ply(&path).map_err(|e| {
+                    let msg = match e {
+                        SceneError::File { message, .. } => message,
+                        other => other.to_string(),
+                    };
+                    SceneError::parse(
+                        loc.clone(),
+                        format!(
+                            "Shape \"plymesh\": cannot read \"{}\": {msg}",
+                            path.display()
+                        ),
+                    )
+                })?;
+                for n in ["displacement", "edgelength"] {
+                    if let Some(l) = p.take(n) {
+                        self.warn(
+                            l,
+                            format!("Shape \"plymesh\": \"{n}\" is not supported yet; ignored"),
+                        );
+                    }
+                }
+                ShapeGeom::TriangleMesh(mesh)
+            }
+            _ => {
+                p.take_all();
+                self.warn(
+                    loc,
+                    format!("Shape \"{ty}\" is not supported yet; the shape is skipped"),
+                );
+                return Ok(());
+            }
+        };
+        for n in ["alpha", "emissionfilename"] {
+            if let Some(l) = p.take(n) {
+                self.warn(l, format!("{what}: \"{n}\" is not supported yet; ignored"));
+            }
+        }
+        p.report_unused(&what, &mut self.warnings)?;
+
+        let in_object = self.current_object.is_some();
+        let index = if in_object {
+            None
+        } else {
+            Some(self.desc.shapes.len())
+        };
+        let material = self.current_material(index);
+        let mut area_light = self.gs.area_light.clone();
+        if in_object && area_light.is_some() {
+            self.warn(
+                loc.clone(),
+                "area lights are not supported with object instancing; the area light is ignored",
+            );
+            area_light = None;
+        }
+        let shape = ShapeDesc {
+            geom,
+            world_from_object: self.gs.ctm,
+            reverse_orientation: self.gs.reverse_orientation,
+            material,
+            area_light,
+            loc,
+        };
+        match &mut self.current_object {
+            Some((_, shapes)) => shapes.push(shape),
+            None => self.desc.shapes.push(shape),
+        }
+        Ok(())
+    }
+
+    // -----------------------------------------------------------------------------------
+    // End of the scene
+
+    fn finish(&mut self) -> R<()> {
+        if let Some((_, kind, loc)) = self.pushed.last() {
+            let what = match kind {
+                PushKind::Attribute => "AttributeBegin",
+                PushKind::Object => "ObjectBegin",
+            };
+            let loc = loc.clone();
+            self.warn(loc, format!("{what} is never closed"));
+        }
+        for (n, loc) in &self.named_material_uses {
+            if !self.named_materials.contains_key(n) {
+                return Err(SceneError::parse(
+                    loc.clone(),
+                    format!("NamedMaterial: no material named \"{n}\" (define it with MakeNamedMaterial)"),
+                ));
+            }
+        }
+        for (s, n, loc) in std::mem::take(&mut self.pending_shape_materials) {
+            match self.named_materials.get(&n) {
+                Some(&i) => self.desc.shapes[s].material = i,
+                None => {
+                    return Err(SceneError::parse(
+                        loc,
+                        format!("NamedMaterial: no material named \"{n}\""),
+                    ))
+                }
+            }
+        }
+        for (m, names, loc) in std::mem::take(&mut self.pending_mix) {
+            let mut ids = [0u32; 2];
+            for (k, n) in names.iter().enumerate() {
+                match self.named_materials.get(n) {
+                    Some(&i) => ids[k] = i,
+                    None => {
+                        return Err(SceneError::parse(
+                            loc,
+                            format!("mix material: no material named \"{n}\""),
+                        ))
+                    }
+                }
+            }
+            if let MaterialKind::Mix { materials, .. } = &mut self.desc.materials[m].kind {
+                *materials = ids;
+            }
+        }
+        let seed = match self.sampler_seed {
+            Some(s) => s as i64,
+            None => self.option_seed.unwrap_or(0),
+        };
+        self.desc.sampler.seed = seed as u64;
+        Ok(())
+    }
+}
+
+fn triangle_mesh(p: &ParamList, loc: &SourceLoc) -> R<TriangleMeshDesc> {
+    let err = |l: &SourceLoc, m: String| SceneError::parse(l.clone(), m);
+    let Some((positions, ploc)) = p.point3s("P") else {
+        return Err(err(
+            loc,
+            "Shape \"trianglemesh\": no \"point3 P\" (vertex positions) given".into(),
+        ));
+    };
+    let ploc = ploc.clone();
+    if let Some(i) = positions.iter().position(|v| !v.is_finite()) {
+        return Err(err(
+            &ploc,
+            format!("Shape \"trianglemesh\": vertex {i} of \"P\" is not finite"),
+        ));
+    }
+    let n = positions.len();
+    let indices: Vec<u32> = match p.ints("indices") {
+        Some((idx, iloc)) => {
+            if idx.len() % 3 != 0 {
+                return Err(err(
+                    iloc,
+                    format!(
+                        "Shape \"trianglemesh\": the number of \"indices\" ({}) is not a multiple of 3",
+                        idx.len()
+                    ),
+                ));
+            }
+            if let Some(&bad) = idx.iter().find(|&&i| i < 0 || i as usize >= n) {
+                return Err(err(
+                    iloc,
+                    format!(
+                        "Shape \"trianglemesh\": vertex index {bad} is out of range ({n} vertices in \"P\")"
+                    ),
+                ));
+            }
+            idx.iter().map(|&i| i as u32).collect()
+        }
+        None if n == 3 => vec![0, 1, 2],
+        None => {
+            return Err(err(
+                loc,
+                format!(
+                    "Shape \"trianglemesh\": \"integer indices\" must be given (\"P\" has {n} vertices, not 3)"
+                ),
+            ))
+        }
+    };
+    let normals = match p.normals("N") {
+        Some((v, nloc)) => {
+            if v.len() != n {
+                return Err(err(
+                    nloc,
+                    format!(
+                        "Shape \"trianglemesh\": {} normals \"N\" given for {n} vertices \"P\"",
+                        v.len()
+                    ),
+                ));
+            }
+            v
+        }
+        None => Vec::new(),
+    };
+    let uvs = match p.point2s("uv") {
+        Some((v, uloc)) => {
+            if v.len() != n {
+                return Err(err(
+                    uloc,
+                    format!(
+                        "Shape \"trianglemesh\": {} \"uv\" given for {n} vertices \"P\"",
+                        v.len()
+                    ),
+                ));
+            }
+            v
+        }
+        None => Vec::new(),
+    };
+    Ok(TriangleMeshDesc {
+        positions,
+        normals,
+        uvs,
+        indices,
+    })
+}

@@ -1,0 +1,376 @@
+//! Binned-SAH BVH construction.
+//!
+//! Each node bins its primitives' centroids into [`BINS`] equal intervals of the centroid
+//! bounds on all three axes, evaluates the surface area heuristic at every bin boundary and
+//! splits at the cheapest one, or makes a leaf when that is cheaper (and the node holds at most
+//! [`MAX_LEAF_SIZE`] primitives). When the SAH cannot split (all centroids coincide, or the node
+//! has no area) a node that is too big for a leaf is split at the median by count. Subtrees
+//! above [`PARALLEL_SUBTREE`] primitives are built with `rayon::join`, and nodes above
+//! [`PARALLEL_BINNING`] primitives bin and bound in parallel chunks. The tree is then
+//! flattened depth-first into [`Node`]s.
+
+use super::{Bvh, Node, MAX_DEPTH, MAX_LEAF_SIZE, TRAVERSAL_COST};
+use crate::geometry::Aabb;
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Centroid bins per axis.
+const BINS: usize = 16;
+/// Subtrees at least this big are built in parallel.
+const PARALLEL_SUBTREE: usize = 4096;
+/// Nodes at least this big compute bounds and bins in parallel.
+const PARALLEL_BINNING: usize = 64 * 1024;
+const CHUNK: usize = 16 * 1024;
+
+#[derive(Clone, Copy)]
+struct Prim {
+    bounds: Aabb,
+    centroid: Vec3,
+    index: u32,
+}
+
+enum BuildNode {
+    Leaf {
+        bounds: Aabb,
+        first: u32,
+        count: u32,
+    },
+    Interior {
+        bounds: Aabb,
+        axis: u8,
+        children: Box<(BuildNode, BuildNode)>,
+    },
+}
+
+/// Node count, leaf count and max depth of a subtree.
+#[derive(Clone, Copy, Default)]
+struct Counts {
+    nodes: usize,
+    leaves: usize,
+    depth: usize,
+}
+
+#[derive(Clone, Copy)]
+struct Bin {
+    bounds: Aabb,
+    count: u32,
+}
+
+impl Default for Bin {
+    fn default() -> Self {
+        Bin {
+            bounds: Aabb::EMPTY,
+            count: 0,
+        }
+    }
+}
+
+type Bins = [[Bin; BINS]; 3];
+
+pub(super) fn build(bounds: &[Aabb]) -> Bvh {
+    assert!(
+        bounds.len() < u32::MAX as usize,
+        "too many primitives for one BVH"
+    );
+    let make = |(i, b): (usize, &Aabb)| {
+        let ok = !b.is_empty() && !b.min.is_nan() && !b.max.is_nan();
+        ok.then(|| {
+            let mut c = b.centroid();
+            // Infinite bounds: keep the primitive, bin it anywhere.
+            for k in 0..3 {
+                if !c[k].is_finite() {
+                    c[k] = 0.0;
+                }
+            }
+            Prim {
+                bounds: *b,
+                centroid: c,
+                index: i as u32,
+            }
+        })
+    };
+    let mut prims: Vec<Prim> = if bounds.len() >= PARALLEL_BINNING {
+        bounds.par_iter().enumerate().filter_map(make).collect()
+    } else {
+        bounds.iter().enumerate().filter_map(make).collect()
+    };
+
+    if prims.is_empty() {
+        return Bvh {
+            prim_count: bounds.len(),
+            ..Bvh::default()
+        };
+    }
+
+    let (root, counts) = build_node(&mut prims, 0, 0);
+    let mut nodes = Vec::with_capacity(counts.nodes);
+    flatten(&root, &mut nodes);
+    debug_assert_eq!(nodes.len(), counts.nodes);
+    drop_tree(root);
+    let prim_indices = prims.iter().map(|p| p.index).collect();
+    Bvh {
+        nodes,
+        prim_indices,
+        prim_count: bounds.len(),
+        leaf_count: counts.leaves,
+        max_depth: counts.depth,
+    }
+}
+
+/// Frees the temporary tree, the two halves of the root in parallel.
+fn drop_tree(n: BuildNode) {
+    if let BuildNode::Interior { children, .. } = n {
+        let (a, b) = *children;
+        rayon::join(|| drop(a), || drop(b));
+    }
+}
+
+fn flatten(n: &BuildNode, out: &mut Vec<Node>) {
+    let idx = out.len();
+    match n {
+        BuildNode::Leaf {
+            bounds,
+            first,
+            count,
+        } => out.push(Node {
+            min: bounds.min.to_array(),
+            max: bounds.max.to_array(),
+            offset: *first,
+            count: *count as u16,
+            axis: 0,
+            _pad: 0,
+        }),
+        BuildNode::Interior {
+            bounds,
+            axis,
+            children,
+        } => {
+            out.push(Node {
+                min: bounds.min.to_array(),
+                max: bounds.max.to_array(),
+                offset: 0,
+                count: 0,
+                axis: *axis,
+                _pad: 0,
+            });
+            flatten(&children.0, out);
+            out[idx].offset = out.len() as u32;
+            flatten(&children.1, out);
+        }
+    }
+}
+
+/// Bounds of the primitives and of their centroids.
+fn node_bounds(prims: &[Prim]) -> (Aabb, Aabb) {
+    let fold = |(b, c): (Aabb, Aabb), p: &Prim| (b.union(&p.bounds), c.union_point(p.centroid));
+    let merge = |(b0, c0): (Aabb, Aabb), (b1, c1): (Aabb, Aabb)| (b0.union(&b1), c0.union(&c1));
+    if prims.len() >= PARALLEL_BINNING {
+        prims
+            .par_chunks(CHUNK)
+            .map(|c| c.iter().fold((Aabb::EMPTY, Aabb::EMPTY), fold))
+            .reduce(|| (Aabb::EMPTY, Aabb::EMPTY), merge)
+    } else {
+        prims.iter().fold((Aabb::EMPTY, Aabb::EMPTY), fold)
+    }
+}
+
+/// Maps centroids to bins on each axis; identical arithmetic is used for binning and for
+/// partitioning, so a primitive always lands on the side its bin was counted on.
+#[derive(Clone, Copy)]
+struct BinMap {
+    min: Vec3,
+    scale: Vec3,
+}
+
+impl BinMap {
+    fn new(cb: &Aabb) -> BinMap {
+        let ext = cb.diagonal();
+        let mut scale = Vec3::ZERO;
+        for k in 0..3 {
+            if ext[k] > 0.0 {
+                scale[k] = BINS as f32 / ext[k];
+            }
+        }
+        BinMap { min: cb.min, scale }
+    }
+    #[inline]
+    fn bin(&self, c: Vec3, axis: usize) -> usize {
+        // `as usize` saturates (NaN → 0), and the last boundary maps into the last bin.
+        (((c[axis] - self.min[axis]) * self.scale[axis]) as usize).min(BINS - 1)
+    }
+}
+
+fn bin_prims(prims: &[Prim], map: &BinMap) -> Bins {
+    let bin_chunk = |chunk: &[Prim]| {
+        let mut bins = [[Bin::default(); BINS]; 3];
+        for p in chunk {
+            for (axis, axis_bins) in bins.iter_mut().enumerate() {
+                let b = &mut axis_bins[map.bin(p.centroid, axis)];
+                b.count += 1;
+                b.bounds.grow(&p.bounds);
+            }
+        }
+        bins
+    };
+    let merge = |mut a: Bins, b: Bins| {
+        for axis in 0..3 {
+            for i in 0..BINS {
+                a[axis][i].count += b[axis][i].count;
+                a[axis][i].bounds.grow(&b[axis][i].bounds);
+            }
+        }
+        a
+    };
+    if prims.len() >= PARALLEL_BINNING {
+        prims
+            .par_chunks(CHUNK)
+            .map(bin_chunk)
+            .reduce(|| [[Bin::default(); BINS]; 3], merge)
+    } else {
+        bin_chunk(prims)
+    }
+}
+
+/// The cheapest SAH split: (cost, axis, last bin on the left side).
+fn best_split(bins: &Bins, map: &BinMap, area: f32) -> Option<(f32, usize, usize)> {
+    let mut best: Option<(f32, usize, usize)> = None;
+    for (axis, bins) in bins.iter().enumerate() {
+        if map.scale[axis] == 0.0 {
+            continue;
+        }
+        // Right-to-left sweep: cost contribution of the right side for a split after bin i.
+        let mut right = [0.0f32; BINS];
+        let mut b = Aabb::EMPTY;
+        let mut n = 0u32;
+        for i in (1..BINS).rev() {
+            b.grow(&bins[i].bounds);
+            n += bins[i].count;
+            right[i - 1] = if n > 0 {
+                n as f32 * b.surface_area()
+            } else {
+                f32::NAN
+            };
+        }
+        let mut b = Aabb::EMPTY;
+        let mut n = 0u32;
+        for i in 0..BINS - 1 {
+            b.grow(&bins[i].bounds);
+            n += bins[i].count;
+            if n == 0 || right[i].is_nan() {
+                continue;
+            }
+            let cost = TRAVERSAL_COST + (n as f32 * b.surface_area() + right[i]) / area;
+            if !matches!(best, Some((c, _, _)) if c <= cost) {
+                best = Some((cost, axis, i));
+            }
+        }
+    }
+    best
+}
+
+/// Lomuto partition: moves the elements satisfying `pred` to the front; returns their count.
+fn partition(prims: &mut [Prim], pred: impl Fn(&Prim) -> bool) -> usize {
+    let mut i = 0;
+    for j in 0..prims.len() {
+        if pred(&prims[j]) {
+            prims.swap(i, j);
+            i += 1;
+        }
+    }
+    i
+}
+
+fn ceil_log2(n: usize) -> usize {
+    if n <= 1 {
+        0
+    } else {
+        (usize::BITS - (n - 1).leading_zeros()) as usize
+    }
+}
+
+fn leaf(bounds: Aabb, first: usize, count: usize, depth: usize) -> (BuildNode, Counts) {
+    debug_assert!(count > 0 && count <= MAX_LEAF_SIZE);
+    (
+        BuildNode::Leaf {
+            bounds,
+            first: first as u32,
+            count: count as u32,
+        },
+        Counts {
+            nodes: 1,
+            leaves: 1,
+            depth,
+        },
+    )
+}
+
+/// Builds the subtree over `prims`, which start at `first` in the whole primitive array.
+fn build_node(prims: &mut [Prim], first: usize, depth: usize) -> (BuildNode, Counts) {
+    let n = prims.len();
+    let (bounds, cbounds) = node_bounds(prims);
+    if n == 1 {
+        return leaf(bounds, first, n, depth);
+    }
+
+    let area = bounds.surface_area();
+    let map = BinMap::new(&cbounds);
+    // Depth guard: if a median split would be needed from here to keep every leaf within
+    // MAX_DEPTH, stop using the SAH (which may split unevenly).
+    let median_depth = ceil_log2(n.div_ceil(MAX_LEAF_SIZE));
+    let sah_allowed = depth + median_depth + 1 < MAX_DEPTH;
+
+    let mut mid = None;
+    let mut axis = cbounds.max_extent_axis();
+    if sah_allowed && area > 0.0 && area.is_finite() && map.scale != Vec3::ZERO {
+        let bins = bin_prims(prims, &map);
+        if let Some((cost, a, split)) = best_split(&bins, &map, area) {
+            let leaf_cost = n as f32;
+            if n <= MAX_LEAF_SIZE && leaf_cost <= cost {
+                return leaf(bounds, first, n, depth);
+            }
+            let m = partition(prims, |p| map.bin(p.centroid, a) <= split);
+            debug_assert!(m > 0 && m < n);
+            if m > 0 && m < n {
+                mid = Some(m);
+                axis = a;
+            }
+        }
+    }
+    let mid = match mid {
+        Some(m) => m,
+        None => {
+            if n <= MAX_LEAF_SIZE {
+                return leaf(bounds, first, n, depth);
+            }
+            // Median split by count along the widest centroid axis.
+            let m = n / 2;
+            prims.select_nth_unstable_by(m, |a, b| a.centroid[axis].total_cmp(&b.centroid[axis]));
+            m
+        }
+    };
+
+    let (left, right) = prims.split_at_mut(mid);
+    let ((l, lc), (r, rc)) = if n >= PARALLEL_SUBTREE {
+        rayon::join(
+            || build_node(left, first, depth + 1),
+            || build_node(right, first + mid, depth + 1),
+        )
+    } else {
+        (
+            build_node(left, first, depth + 1),
+            build_node(right, first + mid, depth + 1),
+        )
+    };
+    (
+        BuildNode::Interior {
+            bounds,
+            axis: axis as u8,
+            children: Box::new((l, r)),
+        },
+        Counts {
+            nodes: 1 + lc.nodes + rc.nodes,
+            leaves: lc.leaves + rc.leaves,
+            depth: lc.depth.max(rc.depth),
+        },
+    )
+}

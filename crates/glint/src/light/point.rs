@@ -1,0 +1,45 @@
+//! Isotropic point lights (pbrt-v4 `PointLight`): radiant intensity I, falling off as 1/r².
+
+use super::{LightLiSample, LightSampleContext};
+use crate::math::{Rgb, PI};
+use glam::Vec3;
+
+#[derive(Clone, Debug)]
+pub struct PointLight {
+    pub p: Vec3,
+    /// Intensity with `scale` (and `power`) already applied.
+    pub i: Rgb,
+}
+
+impl PointLight {
+    /// pbrt-v4: "power" sets the total flux, Φ = 4π I.
+    pub fn new(p: Vec3, i: Rgb, scale: f32, power: Option<f32>) -> PointLight {
+        let mut s = scale;
+        if let Some(phi) = power.filter(|&p| p > 0.0) {
+            s *= phi / (4.0 * PI);
+        }
+        PointLight { p, i: i * s }
+    }
+
+    #[inline]
+    pub fn sample_li(&self, ctx: &LightSampleContext) -> Option<LightLiSample> {
+        let d = self.p - ctx.p;
+        let dist2 = d.length_squared();
+        if dist2 == 0.0 {
+            return None;
+        }
+        Some(LightLiSample {
+            l: self.i / dist2,
+            wi: d / dist2.sqrt(),
+            pdf: 1.0,
+            p_light: self.p,
+            p_light_error: Vec3::ZERO,
+            n_light: Vec3::ZERO,
+            at_infinity: false,
+        })
+    }
+
+    pub fn phi(&self) -> Rgb {
+        self.i * (4.0 * PI)
+    }
+}

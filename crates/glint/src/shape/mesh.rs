@@ -1,0 +1,208 @@
+//! Triangle meshes, stored in world space (pbrt-v4 transforms meshes once at load time).
+
+use super::triangle::TriangleHit;
+use super::ShapeSample;
+use crate::desc::TriangleMeshDesc;
+use crate::geometry::{Aabb, Ray, SurfaceInteraction};
+use crate::math::{gamma, sampling, Frame, Transform};
+use glam::{Vec2, Vec3};
+
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub uvs: Vec<Vec2>,
+    pub indices: Vec<u32>,
+    /// ReverseOrientation xor a handedness-swapping transform: flips geometric normals
+    /// (only used when the mesh has no per-vertex normals, as in pbrt-v4).
+    pub flip_normals: bool,
+}
+
+impl Mesh {
+    /// Transforms a mesh description into world space. Returns an error message if the
+    /// description is inconsistent (the importers check this too, with locations).
+    pub fn from_desc(
+        d: &TriangleMeshDesc,
+        world_from_object: &Transform,
+        reverse: bool,
+    ) -> Result<Mesh, String> {
+        if d.indices.len() % 3 != 0 {
+            return Err(format!(
+                "{} indices is not a multiple of 3",
+                d.indices.len()
+            ));
+        }
+        if let Some(&bad) = d.indices.iter().find(|&&i| i as usize >= d.positions.len()) {
+            return Err(format!(
+                "vertex index {bad} out of range ({} vertices)",
+                d.positions.len()
+            ));
+        }
+        if !d.normals.is_empty() && d.normals.len() != d.positions.len() {
+            return Err(format!(
+                "{} normals for {} vertices",
+                d.normals.len(),
+                d.positions.len()
+            ));
+        }
+        if !d.uvs.is_empty() && d.uvs.len() != d.positions.len() {
+            return Err(format!(
+                "{} uvs for {} vertices",
+                d.uvs.len(),
+                d.positions.len()
+            ));
+        }
+        let positions = d
+            .positions
+            .iter()
+            .map(|&p| world_from_object.point(p))
+            .collect();
+        let normals = d
+            .normals
+            .iter()
+            .map(|&n| {
+                let n = world_from_object.normal(n);
+                let n = if reverse { -n } else { n };
+                n.normalize_or_zero()
+            })
+            .collect();
+        Ok(Mesh {
+            positions,
+            normals,
+            uvs: d.uvs.clone(),
+            indices: d.indices.clone(),
+            flip_normals: reverse ^ world_from_object.swaps_handedness(),
+        })
+    }
+
+    #[inline]
+    pub fn num_triangles(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    #[inline]
+    pub fn vertices(&self, tri: u32) -> [Vec3; 3] {
+        let i = 3 * tri as usize;
+        [
+            self.positions[self.indices[i] as usize],
+            self.positions[self.indices[i + 1] as usize],
+            self.positions[self.indices[i + 2] as usize],
+        ]
+    }
+
+    pub fn triangle_bounds(&self, tri: u32) -> Aabb {
+        let [a, b, c] = self.vertices(tri);
+        Aabb::from_point(a).union_point(b).union_point(c)
+    }
+
+    pub fn triangle_area(&self, tri: u32) -> f32 {
+        let [a, b, c] = self.vertices(tri);
+        0.5 * (b - a).cross(c - a).length()
+    }
+
+    #[inline]
+    pub fn intersect(&self, tri: u32, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
+        let [p0, p1, p2] = self.vertices(tri);
+        super::triangle::intersect_triangle(ray.o, ray.d, t_max, p0, p1, p2)
+    }
+
+    fn tri_uvs(&self, i: usize) -> [Vec2; 3] {
+        if self.uvs.is_empty() {
+            [
+                Vec2::new(0.0, 0.0),
+                Vec2::new(1.0, 0.0),
+                Vec2::new(1.0, 1.0),
+            ]
+        } else {
+            [
+                self.uvs[self.indices[i] as usize],
+                self.uvs[self.indices[i + 1] as usize],
+                self.uvs[self.indices[i + 2] as usize],
+            ]
+        }
+    }
+
+    /// Geometric normal of a triangle as pbrt-v4 orients it: cross(p0 − p2, p1 − p2), flipped
+    /// for reverse orientation, then (with vertex normals) turned to the shading normal's side.
+    fn oriented_normal(&self, i: usize, b: [f32; 3], p: [Vec3; 3]) -> (Vec3, Vec3) {
+        let mut n = (p[0] - p[2]).cross(p[1] - p[2]).normalize_or_zero();
+        if self.flip_normals {
+            n = -n;
+        }
+        if self.normals.is_empty() {
+            return (n, n);
+        }
+        let ns = (b[0] * self.normals[self.indices[i] as usize]
+            + b[1] * self.normals[self.indices[i + 1] as usize]
+            + b[2] * self.normals[self.indices[i + 2] as usize])
+            .normalize_or_zero();
+        if ns == Vec3::ZERO {
+            return (n, n);
+        }
+        if n.dot(ns) < 0.0 {
+            n = -n;
+        }
+        (n, ns)
+    }
+
+    pub fn interaction(&self, tri: u32, ray: &Ray, hit: &TriangleHit) -> SurfaceInteraction {
+        let i = 3 * tri as usize;
+        let p = self.vertices(tri);
+        let b = [hit.b0, hit.b1, hit.b2];
+        let p_hit = b[0] * p[0] + b[1] * p[1] + b[2] * p[2];
+        // pbrt-v4 eq. 6.31: the barycentric interpolation's rounding error.
+        let p_error = gamma(7) * ((b[0] * p[0]).abs() + (b[1] * p[1]).abs() + (b[2] * p[2]).abs());
+        let uv = self.tri_uvs(i);
+        let uv_hit = b[0] * uv[0] + b[1] * uv[1] + b[2] * uv[2];
+        let (n, ns) = self.oriented_normal(i, b, p);
+        // dp/du from the uv parameterisation; any tangent when it is degenerate.
+        let duv02 = uv[0] - uv[2];
+        let duv12 = uv[1] - uv[2];
+        let dp02 = p[0] - p[2];
+        let dp12 = p[1] - p[2];
+        let det = duv02.x * duv12.y - duv02.y * duv12.x;
+        let mut dpdu = if det.abs() < 1e-9 {
+            Vec3::ZERO
+        } else {
+            (duv12.y * dp02 - duv02.y * dp12) / det
+        };
+        if dpdu.cross(n).length_squared() == 0.0 || !dpdu.is_finite() {
+            dpdu = Frame::from_z(n).x;
+        }
+        SurfaceInteraction {
+            p: p_hit,
+            p_error,
+            n,
+            ns,
+            uv: uv_hit,
+            dpdu,
+            wo: -ray.d.normalize(),
+            t: hit.t,
+            material: 0,
+            area_light: SurfaceInteraction::NO_LIGHT,
+            time: ray.time,
+        }
+    }
+
+    /// Uniform sampling by area of one triangle (pdf per area).
+    pub fn sample_area(&self, tri: u32, u: Vec2) -> ShapeSample {
+        let i = 3 * tri as usize;
+        let p = self.vertices(tri);
+        let b = sampling::sample_uniform_triangle(u);
+        let ps = b[0] * p[0] + b[1] * p[1] + b[2] * p[2];
+        let p_error = gamma(6) * ((b[0] * p[0]).abs() + (b[1] * p[1]).abs() + (b[2] * p[2]).abs());
+        let (n, _) = self.oriented_normal(i, b, p);
+        ShapeSample {
+            p: ps,
+            p_error,
+            n,
+            pdf: 1.0 / self.triangle_area(tri),
+        }
+    }
+
+    /// Normal of triangle `tri` at barycentrics `b`, oriented as for intersections.
+    pub fn normal_at(&self, tri: u32, b: [f32; 3]) -> Vec3 {
+        let i = 3 * tri as usize;
+        self.oriented_normal(i, b, self.vertices(tri)).0
+    }
+}
