@@ -87,9 +87,12 @@ Shape "trianglemesh" "point3 P" [-50 0 -50  50 0 -50  50 0 50  -50 0 50] "intege
 /// ray–sphere quadratic (the near one is behind the camera).
 #[test]
 fn camera_inside_sphere_sees_the_far_wall_lit_by_central_point_light() {
-    let (a, i, radius) = (0.5f32, PI, 1.0f32);
-    let src = format!(
-        r#"LookAt 0 0 0  0 0 1  0 1 0
+    // The scaled case is the unnormalised-direction regression: in the sphere's object
+    // space the ray direction has length 1/2, and t must still come out in world units.
+    for (radius, scale) in [(1.0f32, 1.0f32), (0.5, 2.0), (3.0, 0.25)] {
+        let (a, i) = (0.5f32, PI);
+        let src = format!(
+            r#"LookAt 0 0 0  0 0 1  0 1 0
 Camera "perspective" "float fov" [120]
 Film "rgb" "integer xresolution" [16] "integer yresolution" [16]
 Sampler "independent" "integer pixelsamples" [1]
@@ -98,14 +101,68 @@ Integrator "whitted"
 WorldBegin
 LightSource "point" "rgb I" [{i} {i} {i}]
 Material "diffuse" "rgb reflectance" [{a} {a} {a}]
+Scale {scale} {scale} {scale}
 Shape "sphere" "float radius" [{radius}]
 "#
-    );
-    let img = render_str(&src, &Opts::default());
-    let want = a * i / (PI * radius * radius);
-    for c in img.rgb.chunks(3) {
-        assert!(rel_err(c[0], want) < 1e-4, "{} vs {want}", c[0]);
+        );
+        let img = render_str(&src, &Opts::default());
+        let r = radius * scale;
+        let want = a * i / (PI * r * r);
+        for c in img.rgb.chunks(3) {
+            assert!(
+                rel_err(c[0], want) < 1e-4,
+                "radius {radius} scale {scale}: {} vs {want}",
+                c[0]
+            );
+        }
     }
+}
+
+/// Gamma and early clamping: the PNG holds the sRGB encoding of the *mean* linear radiance.
+/// A light of L = 0.2 seen directly must be stored as round(255·srgb(0.2)) = 124, not
+/// 51 (no transfer curve); a pixel whose samples are half 4.0 and half 0.0 averages to 2.0
+/// and is stored as 255, where clamping each sample first would give 188.
+#[test]
+fn png_encodes_the_mean_after_averaging() {
+    let src = r#"LookAt 0 0 0  0 0 1  0 1 0
+Camera "perspective" "float fov" [10]
+Film "rgb" "integer xresolution" [2] "integer yresolution" [1]
+Sampler "stratified" "integer xsamples" [16] "integer ysamples" [16] "bool jitter" false
+PixelFilter "box"
+Integrator "raycast"
+WorldBegin
+AttributeBegin
+  AreaLightSource "diffuse" "rgb L" [0.2 0.2 0.2]
+  Material "diffuse" "rgb reflectance" [0 0 0]
+  Shape "trianglemesh" "point3 P" [-10 -10 5  0 -10 5  0 10 5  -10 10 5] "integer indices" [0 2 1 0 3 2]
+AttributeEnd
+AttributeBegin
+  AreaLightSource "diffuse" "rgb L" [4 4 4]
+  Material "diffuse" "rgb reflectance" [0 0 0]
+  # Covers exactly the upper half of the right pixel: y > 0 at z = 5.
+  Shape "trianglemesh" "point3 P" [0 0 5  10 0 5  10 10 5  0 10 5] "integer indices" [0 2 1 0 3 2]
+AttributeEnd
+"#;
+    let img = render_str(src, &Opts::default());
+    assert!(
+        (img.pixel(0, 0)[0] - 0.2).abs() < 1e-6,
+        "{:?}",
+        img.pixel(0, 0)
+    );
+    assert!(
+        (img.pixel(1, 0)[0] - 2.0).abs() < 1e-6,
+        "{:?}",
+        img.pixel(1, 0)
+    );
+    let png = std::env::temp_dir().join(format!("glint-gamma-{}.png", std::process::id()));
+    let image = glint_io::image::Image {
+        width: 2,
+        height: 1,
+        data: img.rgb.clone(),
+    };
+    glint_io::image::write_image(&png, &image).unwrap();
+    let back = glint_io::image::read_png_u8_gray(&png).unwrap();
+    assert_eq!(back.2, vec![124, 255]);
 }
 
 /// Mean of a path-traced image with its standard error from the film's per-pixel variance.

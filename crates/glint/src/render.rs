@@ -7,7 +7,7 @@
 //! bit-identical for any thread count, tile size or pass split.
 
 use crate::camera::CameraSample;
-use crate::film::{Film, Tile};
+use crate::film::{clamp_max_component, Film, Tile};
 use crate::integrator::{Integrator, RayCounters, Tracer};
 use crate::scene::Scene;
 use glam::{IVec2, Vec2};
@@ -166,9 +166,8 @@ fn render_tile(
                     bad += 1;
                     continue;
                 }
-                let m = l.max_component();
-                let l = if m > max_cv { l * (max_cv / m) } else { l };
-                tile.pixel_mut(x, y).add(l, fs.weight);
+                tile.pixel_mut(x, y)
+                    .add(clamp_max_component(l, max_cv), fs.weight);
             }
         }
     }

@@ -22,10 +22,10 @@ impl Pixel {
     pub fn add(&mut self, l: Rgb, weight: f32) {
         let w = weight as f64;
         let c = [l.r as f64, l.g as f64, l.b as f64];
-        for i in 0..3 {
-            self.rgb_sum[i] += w * c[i];
-            self.l_sum[i] += c[i];
-            self.l2_sum[i] += c[i] * c[i];
+        for (i, ci) in c.into_iter().enumerate() {
+            self.rgb_sum[i] += w * ci;
+            self.l_sum[i] += ci;
+            self.l2_sum[i] += ci * ci;
         }
         self.weight_sum += w;
         self.n += 1;
@@ -58,6 +58,17 @@ impl Pixel {
             *vi = (self.l2_sum[i] / n - m * m).max(0.0) as f32;
         }
         v
+    }
+}
+
+/// Scales `l` down so its largest channel is at most `max` (pbrt-v4 `RGBFilm::AddSample`).
+#[inline]
+pub fn clamp_max_component(l: Rgb, max: f32) -> Rgb {
+    let m = l.max_component();
+    if m > max {
+        l * (max / m)
+    } else {
+        l
     }
 }
 
@@ -172,12 +183,7 @@ impl Film {
     /// Scales a sample down so its largest channel is at most `max_component_value`.
     #[inline]
     pub fn clamp_sample(&self, l: Rgb) -> Rgb {
-        let m = l.max_component();
-        if m > self.max_component_value {
-            l * (self.max_component_value / m)
-        } else {
-            l
-        }
+        clamp_max_component(l, self.max_component_value)
     }
 
     fn gather(&self, f: impl Fn(&Pixel) -> [f32; 3]) -> Vec<f32> {

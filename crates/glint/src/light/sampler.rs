@@ -21,7 +21,7 @@ impl LightSampler {
     /// Power sampling; falls back to uniform when every power is zero.
     pub fn power(powers: &[f32]) -> LightSampler {
         let total: f64 = powers.iter().map(|&p| p.max(0.0) as f64).sum();
-        if !(total > 0.0) || !total.is_finite() {
+        if total.is_nan() || total <= 0.0 || !total.is_finite() {
             return LightSampler::uniform(powers.len());
         }
         let pmf: Vec<f32> = powers

@@ -26,7 +26,7 @@ impl Mesh {
         world_from_object: &Transform,
         reverse: bool,
     ) -> Result<Mesh, String> {
-        if d.indices.len() % 3 != 0 {
+        if !d.indices.len().is_multiple_of(3) {
             return Err(format!(
                 "{} indices is not a multiple of 3",
                 d.indices.len()

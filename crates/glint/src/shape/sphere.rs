@@ -90,7 +90,7 @@ impl Sphere {
         }
         // Error bound on t, from the rounding of |o|, r and the quadratic's terms.
         let t_err = gamma(8) * (o.length() + r) / a.sqrt() + gamma(3) * t1.abs();
-        if !(t1 > t_err) || t0 > t_max {
+        if t1.is_nan() || t1 <= t_err || t0 > t_max {
             return None;
         }
         for t in [t0, t1] {
