@@ -1,5 +1,6 @@
 //! `glint`: the command-line renderer. A thin layer over the `glint` and `glint-io` crates.
 
+mod bench;
 mod info;
 mod render;
 
@@ -20,6 +21,9 @@ enum Command {
     Render(render::RenderArgs),
     /// Describe a scene: camera, film, geometry, lights and the acceleration structure.
     Info(info::InfoArgs),
+    /// Measure throughput.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
 }
 
 fn main() -> ExitCode {
@@ -27,6 +31,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(a) => render::run(a),
         Command::Info(a) => info::run(a),
+        Command::Bench(c) => bench::run(c),
     };
     match result {
         Ok(code) => code,

@@ -229,6 +229,8 @@ pub struct IntegratorDesc {
     pub max_distance: f32,
     /// whitted: "lightsamples" 4, shadow rays per area light at each diffuse hit.
     pub light_samples: u32,
+    /// simplepath: "samplelights" true (and "samplebsdf", which glint always does).
+    pub sample_lights: bool,
     pub loc: SourceLoc,
 }
 
@@ -242,6 +244,7 @@ impl Default for IntegratorDesc {
             cos_sample: true,
             max_distance: f32::INFINITY,
             light_samples: 4,
+            sample_lights: true,
             loc: SourceLoc::default(),
         }
     }

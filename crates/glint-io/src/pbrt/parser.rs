@@ -1185,9 +1185,19 @@ impl Parser {
             cos_sample: p.bool("cossample", d.cos_sample)?,
             max_distance: p.float("maxdistance", d.max_distance)?,
             light_samples: light_samples as u32,
+            sample_lights: p.bool("samplelights", d.sample_lights)?,
             loc,
             ..d
         };
+        // simplepath's "samplebsdf" false (light sampling only) is not offered: glint's
+        // simplepath always samples the BSDF, so say so rather than ignore it.
+        if !p.bool("samplebsdf", true)? {
+            self.warnings.push(Warning::new(
+                integrator.loc.clone(),
+                "Integrator: \"samplebsdf\" false is not supported; the BSDF is sampled"
+                    .to_string(),
+            ));
+        }
         self.desc.integrator = integrator;
         p.report_unused(&format!("Integrator \"{ty}\""), &mut self.warnings)
     }

@@ -3,11 +3,13 @@
 pub mod ao;
 pub mod path;
 pub mod raycast;
+pub mod simplepath;
 pub mod whitted;
 
 pub use ao::AmbientOcclusionIntegrator;
 pub use path::PathIntegrator;
 pub use raycast::{RayCastAov, RayCastIntegrator};
+pub use simplepath::SimplePathIntegrator;
 pub use whitted::WhittedIntegrator;
 
 use crate::accel::TraversalStats;
@@ -109,6 +111,7 @@ pub enum Integrator {
     Whitted(WhittedIntegrator),
     AmbientOcclusion(AmbientOcclusionIntegrator),
     Path(PathIntegrator),
+    SimplePath(SimplePathIntegrator),
 }
 
 /// Names `--integrator` and the `Integrator` directive accept.
@@ -158,8 +161,14 @@ impl Integrator {
                 }),
                 Some("volpath without media is rendered by the path integrator".into()),
             ),
-            "bdpt" | "mlt" | "sppm" | "lightpath" | "simplepath" | "randomwalk"
-            | "simplevolpath" => (
+            "simplepath" => (
+                Integrator::SimplePath(SimplePathIntegrator {
+                    max_depth,
+                    sample_lights: d.sample_lights,
+                }),
+                None,
+            ),
+            "bdpt" | "mlt" | "sppm" | "lightpath" | "randomwalk" | "simplevolpath" => (
                 Integrator::Path(PathIntegrator {
                     max_depth,
                     regularize: d.regularize,
@@ -187,6 +196,7 @@ impl Integrator {
             Integrator::Whitted(i) => i.li(t, ray, sampler),
             Integrator::AmbientOcclusion(i) => i.li(t, ray, sampler),
             Integrator::Path(i) => i.li(t, ray, sampler),
+            Integrator::SimplePath(i) => i.li(t, ray, sampler),
         }
     }
 }
