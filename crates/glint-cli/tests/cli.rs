@@ -224,3 +224,57 @@ fn help_lists_the_render_flags() {
         assert!(s.contains(flag), "{flag} missing from help: {s}");
     }
 }
+
+fn per_ray(stderr: &str, what: &str) -> f64 {
+    // "... per ray: 34.6 nodes visited, 3.0 primitives tested"
+    let line = stderr
+        .lines()
+        .find(|l| l.contains("per ray:"))
+        .unwrap_or_else(|| panic!("no stats in {stderr}"));
+    let tail = line.split("per ray:").nth(1).unwrap();
+    let part = tail.split(',').find(|p| p.contains(what)).unwrap();
+    part.split_whitespace().next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn stats_show_bvh_cost_is_logarithmic_and_linear_scan_is_not() {
+    let d = temp_dir("stats");
+    let bunny = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/meshes/stanford-bunny/bun_zipper.ply"
+    );
+    assert!(Path::new(bunny).exists(), "missing test mesh {bunny}");
+    let text = format!(
+        r#"LookAt -0.02 0.11 0.35  -0.02 0.11 0  0 1 0
+Camera "perspective" "float fov" [30]
+Film "rgb" "integer xresolution" [16] "integer yresolution" [16]
+Sampler "independent" "integer pixelsamples" [1]
+Integrator "raycast"
+WorldBegin
+Shape "plymesh" "string filename" "{bunny}"
+"#
+    );
+    let scene = write(&d, "bunny.pbrt", text.as_bytes());
+    let run = |accel: &str| {
+        let o = glint(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            d.join("b.exr").to_str().unwrap(),
+            "--quiet",
+            "--stats",
+            "--accel",
+            accel,
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stderr(&o)
+    };
+    let bvh = per_ray(&run("bvh"), "primitives tested");
+    let linear = per_ray(&run("none"), "primitives tested");
+    // 69,451 triangles: the linear scan tests every one of them for every ray.
+    assert!(
+        (linear - 69451.0).abs() < 1.0,
+        "linear scan tested {linear} per ray"
+    );
+    assert!(bvh < 50.0, "BVH tested {bvh} triangles per ray");
+}

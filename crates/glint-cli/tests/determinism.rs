@@ -65,3 +65,21 @@ fn path_tracing_is_deterministic_across_threads_too() {
         .zip(&b.rgb)
         .all(|(x, y)| x.to_bits() == y.to_bits()));
 }
+
+#[test]
+fn linear_scan_and_bvh_render_the_same_image() {
+    // The BVH changes the cost per ray, not the answer: closest hits are the same
+    // primitives, so the images agree bit for bit.
+    let scene = shared_data("refs/whitted/scene.pbrt");
+    let o = Opts::default().spp(2);
+    let a = render_file(&scene, &o);
+    let b = render_file(&scene, &o.clone().accel(glint::accel::AccelKind::None));
+    let differing = a
+        .rgb
+        .iter()
+        .zip(&b.rgb)
+        .filter(|(x, y)| x.to_bits() != y.to_bits())
+        .count();
+    assert_eq!(differing, 0);
+    assert!(b.stats.counters.camera_rays > 0);
+}
