@@ -37,9 +37,12 @@ fn check_against_reference(scene_dir: &str, integrator: &str, spp: u32) -> ZTest
         .and_then(|s| s.trim().parse().ok())
         .expect("spp in meta.json");
     let mut o = Opts::default().spp(spp).integrator(integrator);
-    // The reference uses independent samples; so do we, whatever the file names.
     o.build.seed = Some(7);
-    let img = render_file(&shared_data(&format!("{dir}/scene.pbrt")), &o);
+    // Independent samples, whatever the file names: then the per-sample variance the film
+    // records is exactly the variance of the estimator, and the Z-test is exact.
+    let img = render_file_with(&shared_data(&format!("{dir}/scene.pbrt")), &o, |d| {
+        d.sampler.kind = glint::desc::SamplerKind::Independent
+    });
     let (w, h) = (img.width as u32, img.height as u32);
     let test = Image {
         width: w,
@@ -96,4 +99,14 @@ fn path_matches_cornell_reference() {
 #[test]
 fn simplepath_matches_cornell_reference() {
     check_against_reference("cornell", "simplepath", 128);
+}
+
+/// Five BSDFs (diffuse, smooth dielectric, smooth conductor, rough conductor α 0.2, rough
+/// dielectric α 0.3) under a sphere light and a constant environment. The reference uses
+/// Mitsuba's separable Smith G; glint uses pbrt-v4's height-correlated G, which refs/README.md
+/// measures as ≈1% brighter on the rough spheres near their silhouettes — below what this
+/// spp resolves (z ≈ 3 needed 1024 spp there).
+#[test]
+fn path_matches_spheres_reference() {
+    check_against_reference("spheres", "path", 128);
 }

@@ -323,7 +323,7 @@ fn load_scene_rejects_other_formats_clearly() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("scene.xml") && e.contains("not supported yet"),
+        e.contains("scene.xml") && e.contains("not supported"),
         "{e}"
     );
     let e = glint_io::load_scene(Path::new("/nonexistent/scene.pbrt"))

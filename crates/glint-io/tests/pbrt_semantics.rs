@@ -286,7 +286,8 @@ fn named_materials_and_material_kinds() {
     assert_eq!(mat(0).name.as_deref(), Some("gold"));
     match &mat(0).kind {
         MaterialKind::Conductor { eta, roughness, .. } => {
-            assert!((eta.b - 1.44248).abs() < 1e-5);
+            // Au η reduced from pbrt-v4's measured table (spectra.rs).
+            assert!((eta.b - 1.56086).abs() < 1e-4, "{eta:?}");
             assert_eq!(
                 *roughness,
                 Roughness {
@@ -330,7 +331,10 @@ fn named_materials_and_material_kinds() {
             roughness,
         } => {
             // pbrt-v4's default conductor is copper.
-            assert!((eta.r - 0.200438).abs() < 1e-5 && (k.r - 3.91295).abs() < 1e-5);
+            assert!(
+                (eta.r - 0.105134).abs() < 1e-4 && (k.r - 3.27349).abs() < 1e-4,
+                "{eta:?} {k:?}"
+            );
             assert!(reflectance.is_none());
             assert_eq!(
                 *roughness,

@@ -143,6 +143,19 @@ pub enum SamplerKind {
     ZSobol,
 }
 
+/// "string randomization" of the low-discrepancy samplers (pbrt-v4's `RandomizeStrategy`).
+/// `Default` is the sampler's own default: "permutedigits" for halton, "fastowen" for
+/// sobol, paddedsobol and zsobol.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Randomization {
+    #[default]
+    Default,
+    None,
+    PermuteDigits,
+    FastOwen,
+    Owen,
+}
+
 #[derive(Clone, Debug)]
 pub struct SamplerDesc {
     pub kind: SamplerKind,
@@ -150,6 +163,8 @@ pub struct SamplerDesc {
     pub spp: u32,
     /// "seed" (also `Option "seed"`), 0.
     pub seed: u64,
+    /// "randomization" (halton, sobol, paddedsobol, zsobol).
+    pub randomization: Randomization,
     pub loc: SourceLoc,
 }
 
@@ -159,6 +174,7 @@ impl Default for SamplerDesc {
             kind: SamplerKind::ZSobol,
             spp: 16,
             seed: 0,
+            randomization: Randomization::Default,
             loc: SourceLoc::default(),
         }
     }
@@ -451,11 +467,22 @@ pub enum LightKind {
         to: Vec3,
         illuminance: Option<f32>,
     },
-    /// "L", "scale", "filename", "illuminance".
+    /// "L", "scale", "filename", "illuminance". `image` is the environment map read from
+    /// `filename` (kept for messages): square images are pbrt-v4 equal-area maps, others
+    /// equirectangular; `None` with no filename is a uniform light of radiance `l`.
     Infinite {
         l: Rgb,
         scale: f32,
         filename: Option<String>,
         illuminance: Option<f32>,
+        image: Option<std::sync::Arc<EnvImage>>,
     },
+}
+
+/// An environment map's pixels: linear RGB, `rgb[3 * (y * width + x) + c]`, top row first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvImage {
+    pub width: u32,
+    pub height: u32,
+    pub rgb: Vec<f32>,
 }

@@ -231,15 +231,15 @@ impl Scene {
             match b {
                 BuiltShape::Mesh(m) => {
                     let mesh = shapes.meshes.len() as u32;
-                    let total_area: f32 = (0..m.num_triangles() as u32)
-                        .map(|t| m.triangle_area(t))
-                        .sum();
                     let n = m.num_triangles() as u32;
+                    // pbrt-v4 makes one area light per triangle and applies "power" to each
+                    // triangle's own area; glint does the same so pbrt scenes match.
+                    let areas: Vec<f32> = (0..n).map(|t| m.triangle_area(t)).collect();
                     shapes.meshes.push(m);
                     for tri in 0..n {
                         add(
                             AreaShape::Triangle { mesh, tri },
-                            total_area,
+                            areas[tri as usize],
                             &mut prims,
                             &mut lights,
                         );
@@ -335,16 +335,47 @@ impl Scene {
                     scale,
                     filename,
                     illuminance,
+                    image,
                 } => {
-                    if let Some(f) = filename {
-                        warn(
-                            &mut warnings,
-                            &l.loc,
-                            format!("image environment maps are not supported yet; \"{f}\" is replaced by a uniform light of L"),
-                        );
-                    }
                     infinite_lights.push(lights.len() as u32);
-                    Light::UniformInfinite(UniformInfiniteLight::new(*rad, *scale, *illuminance))
+                    match (image, filename) {
+                        (Some(img), f) => {
+                            let (w, h) = (img.width as usize, img.height as usize);
+                            if w == 0 || h == 0 || img.rgb.len() != 3 * w * h {
+                                return Err(BuildError::Invalid {
+                                    loc: l.loc.clone(),
+                                    message: format!(
+                                        "environment map \"{}\": {} values for {w}x{h} RGB pixels",
+                                        f.as_deref().unwrap_or("(image)"),
+                                        img.rgb.len()
+                                    ),
+                                });
+                            }
+                            Light::ImageInfinite(Box::new(crate::light::ImageInfiniteLight::new(
+                                *t,
+                                img.clone(),
+                                *scale,
+                                *illuminance,
+                            )))
+                        }
+                        (None, Some(f)) => {
+                            warn(
+                                &mut warnings,
+                                &l.loc,
+                                format!("environment map \"{f}\" was not loaded; using a uniform light of L"),
+                            );
+                            Light::UniformInfinite(UniformInfiniteLight::new(
+                                *rad,
+                                *scale,
+                                *illuminance,
+                            ))
+                        }
+                        (None, None) => Light::UniformInfinite(UniformInfiniteLight::new(
+                            *rad,
+                            *scale,
+                            *illuminance,
+                        )),
+                    }
                 }
             };
             lights.push(light);
@@ -352,31 +383,36 @@ impl Scene {
 
         let light_sampler = match desc.integrator.light_sampler.as_str() {
             "uniform" => LightSampler::uniform(lights.len()),
-            name => {
-                if name != "power" && name != "bvh" {
-                    warn(
-                        &mut warnings,
-                        &desc.integrator.loc,
-                        format!("unknown light sampler \"{name}\"; using \"power\""),
-                    );
-                }
+            "power" => {
                 let powers: Vec<f32> = lights
                     .iter()
                     .map(|l| l.phi(&shapes, scene_radius).luminance())
                     .collect();
                 LightSampler::power(&powers)
             }
+            name => {
+                if name != "bvh" {
+                    warn(
+                        &mut warnings,
+                        &desc.integrator.loc,
+                        format!("unknown light sampler \"{name}\"; using \"bvh\""),
+                    );
+                }
+                LightSampler::bvh(&lights, &shapes)
+            }
         };
 
         let full_res = (desc.film.x_resolution.max(1), desc.film.y_resolution.max(1));
         let camera = Camera::from_desc(&desc.camera, full_res);
         let filter = Filter::from_desc(&desc.filter);
-        let (mut sampler, sampler_msg) = Sampler::from_desc(&desc.sampler, opts.seed);
-        if let Some(m) = sampler_msg {
+        let (sampler, sampler_msgs) = Sampler::new(
+            &desc.sampler,
+            full_res,
+            opts.seed,
+            opts.spp.map(|s| s.max(1)),
+        );
+        for m in sampler_msgs {
             warn(&mut warnings, &desc.sampler.loc, m);
-        }
-        if let Some(spp) = opts.spp {
-            sampler = sampler.with_spp(spp.max(1));
         }
         let mut integrator = desc.integrator.clone();
         if let Some(name) = &opts.integrator {

@@ -117,7 +117,18 @@ pub fn render_desc(desc: &glint::desc::SceneDesc, o: &Opts) -> Rendered {
 }
 
 pub fn render_file(path: &Path, o: &Opts) -> Rendered {
-    let loaded = glint_io::load_scene(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    render_file_with(path, o, |_| {})
+}
+
+/// Renders a scene file after `edit` has changed its description (e.g. its sampler).
+pub fn render_file_with(
+    path: &Path,
+    o: &Opts,
+    edit: impl FnOnce(&mut glint::desc::SceneDesc),
+) -> Rendered {
+    let mut loaded =
+        glint_io::load_scene(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    edit(&mut loaded.desc);
     render_desc(&loaded.desc, o)
 }
 

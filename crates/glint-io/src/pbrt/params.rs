@@ -425,21 +425,13 @@ impl ParamList {
                 }
             }
             (PType::Spectrum, Values::Nums(v)) => {
-                let mut rgb = spectra::sampled_rgb(v);
-                if kind == SpecKind::Illuminant {
-                    // Normalise like the blackbody: luminance 1.
-                    let lum = 0.2126 * rgb.r + 0.7152 * rgb.g + 0.0722 * rgb.b;
-                    if lum > 0.0 {
-                        rgb = Rgb::new(rgb.r / lum, rgb.g / lum, rgb.b / lum);
-                    }
-                }
-                w.push(Warning::new(
-                    loc.clone(),
-                    format!(
-                        "{}: sampled spectrum approximated by its values at 610/550/465 nm",
-                        p.decl()
-                    ),
-                ));
+                // Emission is normalised to luminance 1 like the blackbody; other spectra
+                // are reduced per channel (see spectra.rs).
+                let rgb = if kind == SpecKind::Illuminant {
+                    spectra::sampled_illuminant_rgb(v)
+                } else {
+                    spectra::sampled_rgb(v)
+                };
                 Ok(Some(rgb))
             }
             (PType::Texture, _) => {

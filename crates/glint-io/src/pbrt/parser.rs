@@ -1114,17 +1114,44 @@ impl Parser {
         if p.has("seed") {
             self.sampler_seed = Some(p.int("seed", 0)?);
         }
-        if let Some(l) = p.take("randomization") {
-            w.push(Warning::new(
-                l,
-                "Sampler: \"randomization\" is not supported yet; ignored",
-            ));
+        let mut randomization = Randomization::Default;
+        let low_discrepancy = matches!(
+            kind,
+            SamplerKind::Halton
+                | SamplerKind::Sobol
+                | SamplerKind::PaddedSobol
+                | SamplerKind::ZSobol
+        );
+        if let Some((v, l)) = p.strings("randomization").filter(|_| low_discrepancy) {
+            randomization = match v.first().map(String::as_str).unwrap_or("") {
+                "none" => Randomization::None,
+                "permutedigits" => Randomization::PermuteDigits,
+                "fastowen" if kind == SamplerKind::Halton => {
+                    return Err(SceneError::parse(
+                        l.clone(),
+                        "Sampler \"halton\": \"fastowen\" randomization is not supported \
+                         (expected \"permutedigits\", \"owen\" or \"none\")",
+                    ))
+                }
+                "fastowen" => Randomization::FastOwen,
+                "owen" => Randomization::Owen,
+                other => {
+                    return Err(SceneError::parse(
+                        l.clone(),
+                        format!(
+                            "Sampler \"{ty}\": unknown randomization \"{other}\" (expected \
+                             \"none\", \"permutedigits\", \"fastowen\" or \"owen\")"
+                        ),
+                    ))
+                }
+            };
         }
         p.report_unused(&format!("Sampler \"{ty}\""), w)?;
         self.desc.sampler = SamplerDesc {
             kind,
             spp,
             seed: 0,
+            randomization,
             loc,
         };
         Ok(())
@@ -1467,7 +1494,46 @@ impl Parser {
                         "LightSource \"infinite\": \"L\" and \"filename\" cannot both be given",
                     ));
                 }
-                let filename = filename.map(|f| self.resolve_path(&f).display().to_string());
+                let path = filename.map(|f| self.resolve_path(&f));
+                // pbrt-v4 reads the map at scene creation and rejects unreadable files and
+                // images with infinite or NaN pixels; report them here with the location.
+                let image = match &path {
+                    Some(path) => {
+                        let what = format!(
+                            "LightSource \"infinite\": cannot read \"{}\"",
+                            path.display()
+                        );
+                        let img = crate::image::read_image(path).map_err(|e| {
+                            let full = e.to_string();
+                            let prefix = format!("{}: ", path.display());
+                            let msg = full.strip_prefix(&prefix).unwrap_or(&full);
+                            SceneError::parse(loc.clone(), format!("{what}: {msg}"))
+                        })?;
+                        let n = img.width as usize * img.height as usize;
+                        if n == 0 || img.data.len() != 3 * n {
+                            return Err(SceneError::parse(
+                                loc,
+                                format!("{what}: the image has no RGB pixels"),
+                            ));
+                        }
+                        if let Some(bad) = img.data.iter().find(|v| !v.is_finite()) {
+                            return Err(SceneError::parse(
+                                loc,
+                                format!(
+                                    "{what}: the image has {bad} pixel values and so is not \
+                                     suitable as a light"
+                                ),
+                            ));
+                        }
+                        Some(std::sync::Arc::new(EnvImage {
+                            width: img.width,
+                            height: img.height,
+                            rgb: img.data,
+                        }))
+                    }
+                    None => None,
+                };
+                let filename = path.map(|p| p.display().to_string());
                 let w = &mut self.warnings;
                 if let Some(l) = p.take("portal") {
                     w.push(Warning::new(
@@ -1480,6 +1546,7 @@ impl Parser {
                     scale,
                     filename,
                     illuminance: p.float_opt("illuminance")?,
+                    image,
                 }
             }
             _ => {

@@ -26,6 +26,7 @@ impl PathIntegrator {
         let mut eta_scale = 1.0f32;
         let mut prev_ctx: Option<LightSampleContext> = None;
         let mut prev_pdf = 0.0f32;
+        let mut any_non_specular = false;
         loop {
             let Some(si) = t.intersect(&ray, f32::INFINITY) else {
                 for &li in &scene.infinite_lights {
@@ -34,8 +35,8 @@ impl PathIntegrator {
                     if depth == 0 || specular_bounce {
                         l += beta * le;
                     } else if let Some(ctx) = &prev_ctx {
-                        let p_l = scene.light_sampler.pmf(li)
-                            * light.pdf_li(ctx, ray.d, ray.o, ray.d, &scene.shapes);
+                        let p_l = scene.light_sampler.pmf(ctx, li)
+                            * light.pdf_li_mis(ctx, ray.d, ray.o, ray.d, &scene.shapes);
                         l += beta * le * power_heuristic(1.0, prev_pdf, 1.0, p_l);
                     }
                 }
@@ -48,8 +49,8 @@ impl PathIntegrator {
                     if depth == 0 || specular_bounce {
                         l += beta * le;
                     } else if let Some(ctx) = &prev_ctx {
-                        let p_l = scene.light_sampler.pmf(si.area_light)
-                            * light.pdf_li(ctx, ray.d, si.p, si.n, &scene.shapes);
+                        let p_l = scene.light_sampler.pmf(ctx, si.area_light)
+                            * light.pdf_li_mis(ctx, ray.d, si.p, si.n, &scene.shapes);
                         l += beta * le * power_heuristic(1.0, prev_pdf, 1.0, p_l);
                     }
                 }
@@ -59,7 +60,7 @@ impl PathIntegrator {
                 &scene.materials,
                 &si,
             );
-            let Some(bsdf) = m.bsdf(&si) else {
+            let Some(mut bsdf) = m.bsdf(&si) else {
                 // Interface: continue through without counting a bounce.
                 ray = si.spawn_ray(ray.d);
                 continue;
@@ -68,6 +69,11 @@ impl PathIntegrator {
                 break;
             }
             depth += 1;
+            // pbrt-v4 "regularize": widen near-specular lobes after a diffuse or glossy
+            // bounce, trading bias for fewer fireflies from caustic paths.
+            if self.regularize && any_non_specular {
+                bsdf.regularize();
+            }
 
             if !bsdf.bxdf.is_specular() {
                 l += beta * self.sample_ld(t, &si, &bsdf, sampler);
@@ -79,8 +85,15 @@ impl PathIntegrator {
                 break;
             };
             beta *= bs.f * bs.wi.dot(si.ns).abs() / bs.pdf;
-            prev_pdf = bs.pdf;
+            // Layered BSDFs return a sampling weight whose pdf is only proportional to the
+            // true density; MIS needs the density itself.
+            prev_pdf = if bs.pdf_is_proportional {
+                bsdf.pdf(si.wo, bs.wi)
+            } else {
+                bs.pdf
+            };
             specular_bounce = bs.kind.is_specular();
+            any_non_specular |= !specular_bounce;
             if bs.kind.is_transmission() {
                 eta_scale *= bs.eta * bs.eta;
             }
@@ -118,11 +131,11 @@ impl PathIntegrator {
         let ctx = LightSampleContext::from_interaction(si);
         let ul = sampler.get_1d();
         let u = sampler.get_2d();
-        let Some((li, p_choose)) = scene.light_sampler.sample(ul) else {
+        let Some((li, p_choose)) = scene.light_sampler.sample(&ctx, ul) else {
             return Rgb::BLACK;
         };
         let light = &scene.lights[li as usize];
-        let Some(ls) = light.sample_li(&ctx, u, &scene.shapes) else {
+        let Some(ls) = light.sample_li_mis(&ctx, u, &scene.shapes) else {
             return Rgb::BLACK;
         };
         let f = bsdf.f(si.wo, ls.wi, TransportMode::Radiance) * ls.wi.dot(si.ns).abs();

@@ -1,11 +1,24 @@
 //! Diffuse area lights on shapes (pbrt-v4 `DiffuseAreaLight`): constant radiance L leaving
 //! the side the surface normal points to (both sides if `twosided`).
+//!
+//! Sampling from a receiver follows pbrt-v4's `Shape::Sample(ctx, u)`: triangles are sampled
+//! uniformly in the solid angle they subtend (`SampleSphericalTriangle`), warped by a
+//! bilinear approximation of the receiver's cos θ (`SampleBilinear`), when that solid angle
+//! is in [3e-4, 6.22] sr, and by area otherwise; full spheres seen from outside sample their
+//! cone of directions; everything else samples by area. `pdf_li` is the density of exactly
+//! that strategy.
 
 use super::{LightLiSample, LightSampleContext};
-use crate::math::{Rgb, PI};
+use crate::math::{gamma, sampling, Rgb, PI};
 use crate::scene::Shapes;
 use crate::shape::{area_to_solid_angle_pdf, ShapeSample};
 use glam::{Vec2, Vec3};
+
+/// pbrt-v4 `Triangle::MinSphericalSampleArea` / `MaxSphericalSampleArea`: outside this
+/// range of solid angles (sr) spherical triangle sampling is either imprecise (tiny) or
+/// unstable (nearly a hemisphere), and triangles are sampled by area instead.
+pub const MIN_SPHERICAL_SAMPLE_AREA: f32 = 3e-4;
+pub const MAX_SPHERICAL_SAMPLE_AREA: f32 = 6.22;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AreaShape {
@@ -72,7 +85,13 @@ impl DiffuseAreaLight {
     ) -> Option<ShapeSample> {
         let mut s = match self.shape {
             AreaShape::Sphere(i) => return shapes.spheres[i as usize].sample_from(ctx.p, u),
-            AreaShape::Triangle { mesh, tri } => shapes.meshes[mesh as usize].sample_area(tri, u),
+            AreaShape::Triangle { mesh, tri } => {
+                let m = &shapes.meshes[mesh as usize];
+                match sample_triangle_spherical(m, tri, ctx, u) {
+                    TriangleSample::Spherical(s) => return s,
+                    TriangleSample::ByArea => m.sample_area(tri, u),
+                }
+            }
             AreaShape::Disk(i) => shapes.disks[i as usize].sample_area(u),
             AreaShape::Cylinder(i) => shapes.cylinders[i as usize].sample_area(u),
         };
@@ -108,15 +127,27 @@ impl DiffuseAreaLight {
         })
     }
 
+    /// Solid-angle density that `sample_li` from `ctx` yields direction `wi`, whose ray
+    /// first meets the light at `p_hit` with normal `n_hit`.
     pub fn pdf_li(
         &self,
         ctx: &LightSampleContext,
+        wi: Vec3,
         p_hit: Vec3,
         n_hit: Vec3,
         shapes: &Shapes,
     ) -> f32 {
         match self.shape {
             AreaShape::Sphere(i) => shapes.spheres[i as usize].pdf_from(ctx.p, p_hit, n_hit),
+            AreaShape::Triangle { mesh, tri } => {
+                let m = &shapes.meshes[mesh as usize];
+                match pdf_triangle_spherical(m, tri, ctx, wi) {
+                    Some(pdf) => pdf,
+                    None => {
+                        area_to_solid_angle_pdf(1.0 / m.triangle_area(tri), ctx.p, p_hit, n_hit)
+                    }
+                }
+            }
             _ => area_to_solid_angle_pdf(1.0 / self.area(shapes), ctx.p, p_hit, n_hit),
         }
     }
@@ -124,4 +155,79 @@ impl DiffuseAreaLight {
     pub fn phi(&self, shapes: &Shapes) -> Rgb {
         self.l * (PI * (if self.two_sided { 2.0 } else { 1.0 }) * self.area(shapes))
     }
+}
+
+enum TriangleSample {
+    /// Solid-angle sampling was used (`None`: it failed for this sample).
+    Spherical(Option<ShapeSample>),
+    /// The triangle's solid angle is outside the spherical-sampling range.
+    ByArea,
+}
+
+/// Whether pbrt-v4 samples the triangle `v` by solid angle from `p`.
+#[inline]
+fn use_spherical(v: [Vec3; 3], p: Vec3) -> Option<f32> {
+    let omega = sampling::triangle_solid_angle(v, p);
+    (MIN_SPHERICAL_SAMPLE_AREA..=MAX_SPHERICAL_SAMPLE_AREA)
+        .contains(&omega)
+        .then_some(omega)
+}
+
+/// pbrt-v4's corner weights of the bilinear cos θ warp: |n·ω| towards vertices
+/// (v1, v1, v0, v2) at the corners (0,0), (1,0), (0,1), (1,1) of the sample square, which
+/// is how `SampleSphericalTriangle` lays the square over the triangle.
+#[inline]
+fn cos_warp_weights(v: [Vec3; 3], ctx: &LightSampleContext) -> [f32; 4] {
+    let c = |q: Vec3| ctx.n.dot((q - ctx.p).normalize_or_zero()).abs().max(0.01);
+    let (c0, c1, c2) = (c(v[0]), c(v[1]), c(v[2]));
+    [c1, c1, c0, c2]
+}
+
+fn sample_triangle_spherical(
+    m: &crate::shape::Mesh,
+    tri: u32,
+    ctx: &LightSampleContext,
+    u: Vec2,
+) -> TriangleSample {
+    let v = m.vertices(tri);
+    if use_spherical(v, ctx.p).is_none() {
+        return TriangleSample::ByArea;
+    }
+    let (mut u, mut pdf) = (u, 1.0);
+    if ctx.n != Vec3::ZERO {
+        let w = cos_warp_weights(v, ctx);
+        u = sampling::sample_bilinear(u, w);
+        pdf = sampling::bilinear_pdf(u, w);
+    }
+    let Some((b, tri_pdf)) = sampling::sample_spherical_triangle(v, ctx.p, u) else {
+        return TriangleSample::Spherical(None);
+    };
+    pdf *= tri_pdf;
+    let p = b[0] * v[0] + b[1] * v[1] + b[2] * v[2];
+    let p_error = gamma(6) * ((b[0] * v[0]).abs() + (b[1] * v[1]).abs() + (b[2] * v[2]).abs());
+    let ok = pdf.is_finite() && pdf > 0.0;
+    TriangleSample::Spherical(ok.then(|| ShapeSample {
+        p,
+        p_error,
+        n: m.normal_at(tri, b),
+        pdf,
+    }))
+}
+
+/// The solid-angle pdf of spherical sampling for direction `wi`, or `None` when the
+/// triangle is sampled by area from `ctx`.
+fn pdf_triangle_spherical(
+    m: &crate::shape::Mesh,
+    tri: u32,
+    ctx: &LightSampleContext,
+    wi: Vec3,
+) -> Option<f32> {
+    let v = m.vertices(tri);
+    let omega = use_spherical(v, ctx.p)?;
+    let mut pdf = 1.0 / omega;
+    if ctx.n != Vec3::ZERO {
+        let u = sampling::invert_spherical_triangle_sample(v, ctx.p, wi);
+        pdf *= sampling::bilinear_pdf(u, cos_warp_weights(v, ctx));
+    }
+    Some(pdf)
 }

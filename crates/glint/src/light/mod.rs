@@ -1,15 +1,22 @@
-//! Lights: point, spot, distant, diffuse area lights on shapes, and uniform infinite light;
+//! Lights: point, spot, distant, diffuse area lights on shapes, uniform and image infinite
+//! lights;
 //! plus the light samplers that choose one light for next-event estimation.
 
 pub mod area;
+pub mod bounds;
+pub mod bvh;
 pub mod distant;
+pub mod image_infinite;
 pub mod infinite;
 pub mod point;
 pub mod sampler;
 pub mod spot;
+#[cfg(test)]
+mod tests;
 
 pub use area::{AreaShape, DiffuseAreaLight};
 pub use distant::DistantLight;
+pub use image_infinite::{EnvMapping, ImageInfiniteLight};
 pub use infinite::UniformInfiniteLight;
 pub use point::PointLight;
 pub use sampler::LightSampler;
@@ -61,6 +68,8 @@ pub enum Light {
     Distant(DistantLight),
     DiffuseArea(DiffuseAreaLight),
     UniformInfinite(UniformInfiniteLight),
+    /// Boxed: the distributions and transforms would make every `Light` large.
+    ImageInfinite(Box<ImageInfiniteLight>),
 }
 
 impl Light {
@@ -70,6 +79,8 @@ impl Light {
         matches!(self, Light::Point(_) | Light::Spot(_) | Light::Distant(_))
     }
 
+    /// Samples incident radiance at `ctx` (pbrt-v4 `SampleLi` with
+    /// `LightSamplingMode::WithoutMIS`: the pdf covers every direction the light emits in).
     #[inline]
     pub fn sample_li(
         &self,
@@ -77,12 +88,38 @@ impl Light {
         u: Vec2,
         shapes: &Shapes,
     ) -> Option<LightLiSample> {
+        self.sample_li_mode(ctx, u, shapes, false)
+    }
+
+    /// `sample_li` for callers that weight light samples against BSDF samples with MIS
+    /// (pbrt-v4 `LightSamplingMode::WithMIS`, "allowIncompletePDF"): image environment
+    /// maps then sample their compensated distribution, which leaves the dim part of the
+    /// map (below its average) to BSDF sampling. Pair it with [`Light::pdf_li_mis`].
+    #[inline]
+    pub fn sample_li_mis(
+        &self,
+        ctx: &LightSampleContext,
+        u: Vec2,
+        shapes: &Shapes,
+    ) -> Option<LightLiSample> {
+        self.sample_li_mode(ctx, u, shapes, true)
+    }
+
+    #[inline]
+    fn sample_li_mode(
+        &self,
+        ctx: &LightSampleContext,
+        u: Vec2,
+        shapes: &Shapes,
+        mis: bool,
+    ) -> Option<LightLiSample> {
         let s = match self {
             Light::Point(l) => l.sample_li(ctx),
             Light::Spot(l) => l.sample_li(ctx),
             Light::Distant(l) => l.sample_li(ctx),
             Light::DiffuseArea(l) => l.sample_li(ctx, u, shapes),
             Light::UniformInfinite(l) => l.sample_li(u),
+            Light::ImageInfinite(l) => l.sample_li(u, mis),
         }?;
         (s.pdf > 0.0 && !s.l.is_black() && s.l.is_finite()).then_some(s)
     }
@@ -98,9 +135,36 @@ impl Light {
         n_hit: Vec3,
         shapes: &Shapes,
     ) -> f32 {
+        self.pdf_li_mode(ctx, wi, p_hit, n_hit, shapes, false)
+    }
+
+    /// The pdf of [`Light::sample_li_mis`].
+    #[inline]
+    pub fn pdf_li_mis(
+        &self,
+        ctx: &LightSampleContext,
+        wi: Vec3,
+        p_hit: Vec3,
+        n_hit: Vec3,
+        shapes: &Shapes,
+    ) -> f32 {
+        self.pdf_li_mode(ctx, wi, p_hit, n_hit, shapes, true)
+    }
+
+    #[inline]
+    fn pdf_li_mode(
+        &self,
+        ctx: &LightSampleContext,
+        wi: Vec3,
+        p_hit: Vec3,
+        n_hit: Vec3,
+        shapes: &Shapes,
+        mis: bool,
+    ) -> f32 {
         match self {
-            Light::DiffuseArea(l) => l.pdf_li(ctx, p_hit, n_hit, shapes),
+            Light::DiffuseArea(l) => l.pdf_li(ctx, wi, p_hit, n_hit, shapes),
             Light::UniformInfinite(l) => l.pdf_li(wi),
+            Light::ImageInfinite(l) => l.pdf_li(wi, mis),
             _ => 0.0,
         }
     }
@@ -119,6 +183,7 @@ impl Light {
     pub fn le(&self, d: Vec3) -> Rgb {
         match self {
             Light::UniformInfinite(l) => l.le(d),
+            Light::ImageInfinite(l) => l.le(d),
             _ => Rgb::BLACK,
         }
     }
@@ -131,6 +196,7 @@ impl Light {
             Light::Distant(l) => l.phi(scene_radius),
             Light::DiffuseArea(l) => l.phi(shapes),
             Light::UniformInfinite(l) => l.phi(scene_radius),
+            Light::ImageInfinite(l) => l.phi(scene_radius),
         }
     }
 }

@@ -1,5 +1,10 @@
-//! Light selection for next-event estimation: uniform, or proportional to emitted power
-//! (pbrt-v4 `UniformLightSampler`, `PowerLightSampler`).
+//! Light selection for next-event estimation: uniform, proportional to emitted power, or
+//! by a BVH over the lights' emission bounds that adapts to the receiving point (pbrt-v4
+//! `UniformLightSampler`, `PowerLightSampler`, `BVHLightSampler`).
+
+use super::bvh::LightBvh;
+use super::{Light, LightSampleContext};
+use crate::scene::Shapes;
 
 #[derive(Clone, Debug)]
 pub enum LightSampler {
@@ -11,6 +16,8 @@ pub enum LightSampler {
         cdf: Vec<f32>,
         pmf: Vec<f32>,
     },
+    /// pbrt-v4's default: importance-driven traversal of a light BVH (see `bvh.rs`).
+    Bvh(LightBvh),
 }
 
 impl LightSampler {
@@ -40,10 +47,17 @@ impl LightSampler {
         LightSampler::Power { cdf, pmf }
     }
 
-    /// Picks a light for `u` ∈ [0, 1): (index, probability).
+    /// The BVH light sampler over `lights` (pbrt-v4 `"bvh"`, the default).
+    pub fn bvh(lights: &[Light], shapes: &Shapes) -> LightSampler {
+        LightSampler::Bvh(LightBvh::build(lights, shapes))
+    }
+
+    /// Picks a light for the receiver `ctx` and `u` ∈ [0, 1): (index, probability).
+    /// Uniform and power sampling ignore `ctx`.
     #[inline]
-    pub fn sample(&self, u: f32) -> Option<(u32, f32)> {
+    pub fn sample(&self, ctx: &LightSampleContext, u: f32) -> Option<(u32, f32)> {
         match self {
+            LightSampler::Bvh(b) => b.sample(ctx, u),
             LightSampler::Uniform { n } => {
                 if *n == 0 {
                     return None;
@@ -63,9 +77,11 @@ impl LightSampler {
         }
     }
 
+    /// Probability that `sample(ctx, ·)` returns `light`.
     #[inline]
-    pub fn pmf(&self, light: u32) -> f32 {
+    pub fn pmf(&self, ctx: &LightSampleContext, light: u32) -> f32 {
         match self {
+            LightSampler::Bvh(b) => b.pmf(ctx, light),
             LightSampler::Uniform { n } => {
                 if *n == 0 {
                     0.0
@@ -81,6 +97,15 @@ impl LightSampler {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
+
+    fn ctx0() -> LightSampleContext {
+        LightSampleContext {
+            p: Vec3::ZERO,
+            p_error: Vec3::ZERO,
+            n: Vec3::ZERO,
+        }
+    }
 
     #[test]
     fn power_sampler_frequencies_match_pmf() {
@@ -88,8 +113,8 @@ mod tests {
         let n = 80_000;
         let mut counts = [0u32; 4];
         for i in 0..n {
-            let (l, p) = s.sample((i as f32 + 0.5) / n as f32).unwrap();
-            assert_eq!(p, s.pmf(l));
+            let (l, p) = s.sample(&ctx0(), (i as f32 + 0.5) / n as f32).unwrap();
+            assert_eq!(p, s.pmf(&ctx0(), l));
             counts[l as usize] += 1;
         }
         assert_eq!(counts[1], 0);

@@ -1,6 +1,7 @@
-//! pbrt-v4 `conductor`: metals given by complex index η + ik, or by a reflectance.
+//! pbrt-v4 `conductor`: metals given by complex index η + ik, or by a reflectance, on a
+//! smooth or Trowbridge–Reitz rough surface.
 
-use super::bsdf::{Bxdf, ConductorBxdf};
+use super::bsdf::{Bxdf, ConductorBxdf, TrowbridgeReitz};
 use crate::math::Rgb;
 
 #[derive(Clone, Debug)]
@@ -9,12 +10,24 @@ pub struct ConductorMaterial {
 }
 
 impl ConductorMaterial {
+    /// A smooth conductor.
     pub fn new(eta: Rgb, k: Rgb, reflectance: Option<Rgb>) -> ConductorMaterial {
-        let bxdf = match reflectance {
-            Some(r) => ConductorBxdf::from_reflectance(r),
-            None => ConductorBxdf { eta, k },
+        Self::rough(eta, k, reflectance, TrowbridgeReitz::SMOOTH)
+    }
+
+    pub fn rough(
+        eta: Rgb,
+        k: Rgb,
+        reflectance: Option<Rgb>,
+        distrib: TrowbridgeReitz,
+    ) -> ConductorMaterial {
+        let (eta, k) = match reflectance {
+            Some(r) => ConductorBxdf::eta_k_from_reflectance(r),
+            None => (eta, k),
         };
-        ConductorMaterial { bxdf }
+        ConductorMaterial {
+            bxdf: ConductorBxdf::new(eta, k, distrib),
+        }
     }
 
     #[inline]

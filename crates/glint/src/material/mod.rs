@@ -1,20 +1,27 @@
 //! Materials: what a surface is made of. At a hit, a material yields the `Bsdf` there.
 
 pub mod bsdf;
+pub mod coated;
 pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
+pub mod diffuse_transmission;
 pub mod mix;
+pub mod thin_dielectric;
 
-pub use bsdf::{Bsdf, BsdfSample, Bxdf, LobeKind, TransportMode};
+pub use bsdf::{Bsdf, BsdfSample, Bxdf, BxdfFlags, LobeKind, TransportMode, TrowbridgeReitz};
+pub use coated::{CoatedConductorMaterial, CoatedDiffuseMaterial};
 pub use conductor::ConductorMaterial;
 pub use dielectric::DielectricMaterial;
 pub use diffuse::DiffuseMaterial;
+pub use diffuse_transmission::DiffuseTransmissionMaterial;
 pub use mix::MixMaterial;
+pub use thin_dielectric::ThinDielectricMaterial;
 
-use crate::desc::{MaterialDesc, MaterialKind};
+use crate::desc::{MaterialDesc, MaterialKind, Roughness};
 use crate::geometry::SurfaceInteraction;
 use crate::math::Rgb;
+use bsdf::{ConductorBxdf, DielectricBxdf, DiffuseBxdf, LayeredBxdf};
 
 /// The closed set of materials glint evaluates.
 #[derive(Clone, Debug)]
@@ -22,15 +29,36 @@ pub enum Material {
     Diffuse(DiffuseMaterial),
     Conductor(ConductorMaterial),
     Dielectric(DielectricMaterial),
+    ThinDielectric(ThinDielectricMaterial),
+    DiffuseTransmission(DiffuseTransmissionMaterial),
+    CoatedDiffuse(CoatedDiffuseMaterial),
+    CoatedConductor(CoatedConductorMaterial),
     Mix(MixMaterial),
     /// A medium boundary with no surface: rays pass straight through.
     Interface,
 }
 
+#[inline]
+fn distrib(r: &Roughness) -> TrowbridgeReitz {
+    TrowbridgeReitz::from_roughness(r.u, r.v, r.remap)
+}
+
+/// pbrt-v4 treats η = 0 as "no interface" (η = 1).
+#[inline]
+fn nonzero_eta(eta: f32) -> f32 {
+    if eta == 0.0 {
+        1.0
+    } else {
+        eta
+    }
+}
+
 impl Material {
-    /// Builds a material. Features glint does not evaluate yet are approximated and the
-    /// returned messages say how (the scene builder turns them into located warnings).
-    pub fn from_desc(d: &MaterialDesc, warnings: &mut Vec<String>) -> Material {
+    /// Builds a material with pbrt-v4's parameter semantics. Features glint does not
+    /// evaluate yet would be approximated and the returned messages say how (the scene
+    /// builder turns them into located warnings); every pbrt-v4 parameter that reaches
+    /// `MaterialKind` is currently honoured.
+    pub fn from_desc(d: &MaterialDesc, _warnings: &mut Vec<String>) -> Material {
         match &d.kind {
             MaterialKind::Diffuse { reflectance } => Material::Diffuse(DiffuseMaterial {
                 reflectance: *reflectance,
@@ -40,57 +68,90 @@ impl Material {
                 k,
                 reflectance,
                 roughness,
-            } => {
-                if roughness.u > 0.0 || roughness.v > 0.0 {
-                    warnings.push(
-                        "rough conductors are rendered as smooth until microfacet BSDFs land"
-                            .into(),
-                    );
-                }
-                Material::Conductor(ConductorMaterial::new(*eta, *k, *reflectance))
-            }
+            } => Material::Conductor(ConductorMaterial::rough(
+                *eta,
+                *k,
+                *reflectance,
+                distrib(roughness),
+            )),
             MaterialKind::Dielectric { eta, roughness } => {
-                if roughness.u > 0.0 || roughness.v > 0.0 {
-                    warnings.push(
-                        "rough dielectrics are rendered as smooth until microfacet BSDFs land"
-                            .into(),
-                    );
-                }
-                Material::Dielectric(DielectricMaterial { eta: *eta })
+                Material::Dielectric(DielectricMaterial {
+                    eta: nonzero_eta(*eta),
+                    distrib: distrib(roughness),
+                })
             }
             MaterialKind::ThinDielectric { eta } => {
-                warnings.push("thindielectric is rendered as a smooth dielectric".into());
-                Material::Dielectric(DielectricMaterial { eta: *eta })
+                Material::ThinDielectric(ThinDielectricMaterial {
+                    eta: nonzero_eta(*eta),
+                })
             }
             MaterialKind::Mix { materials, amount } => Material::Mix(MixMaterial {
                 materials: *materials,
                 amount: *amount,
             }),
             MaterialKind::Interface => Material::Interface,
-            MaterialKind::DiffuseTransmission { reflectance, .. } => {
-                warnings.push("diffusetransmission is rendered as diffuse reflection only".into());
-                Material::Diffuse(DiffuseMaterial {
-                    reflectance: *reflectance,
-                })
-            }
-            MaterialKind::CoatedDiffuse { reflectance, .. } => {
-                warnings.push("coateddiffuse is rendered as its diffuse base".into());
-                Material::Diffuse(DiffuseMaterial {
-                    reflectance: *reflectance,
-                })
-            }
+            MaterialKind::DiffuseTransmission {
+                reflectance,
+                transmittance,
+                scale,
+            } => Material::DiffuseTransmission(DiffuseTransmissionMaterial::new(
+                *reflectance,
+                *transmittance,
+                *scale,
+            )),
+            MaterialKind::CoatedDiffuse {
+                reflectance,
+                albedo,
+                g,
+                thickness,
+                eta,
+                roughness,
+                max_depth,
+                n_samples,
+            } => Material::CoatedDiffuse(CoatedDiffuseMaterial {
+                bxdf: LayeredBxdf::new(
+                    DielectricBxdf::new(nonzero_eta(*eta), distrib(roughness)),
+                    DiffuseBxdf {
+                        r: reflectance.map(|x| x.clamp(0.0, 1.0)),
+                    },
+                    *thickness,
+                    albedo.map(|x| x.clamp(0.0, 1.0)),
+                    g.clamp(-1.0, 1.0),
+                    *max_depth,
+                    *n_samples,
+                ),
+            }),
             MaterialKind::CoatedConductor {
+                interface_eta,
+                interface_roughness,
                 conductor_eta,
                 conductor_k,
                 reflectance,
-                ..
+                conductor_roughness,
+                albedo,
+                g,
+                thickness,
+                max_depth,
+                n_samples,
             } => {
-                warnings.push("coatedconductor is rendered as its smooth conductor base".into());
-                Material::Conductor(ConductorMaterial::new(
-                    *conductor_eta,
-                    *conductor_k,
-                    *reflectance,
-                ))
+                let ieta = nonzero_eta(*interface_eta);
+                let (ce, ck) = match reflectance {
+                    Some(r) => ConductorBxdf::eta_k_from_reflectance(*r),
+                    None => (*conductor_eta, *conductor_k),
+                };
+                // The conductor sits under the coating: its index is relative to η_coat.
+                let (ce, ck) = (ce / ieta, ck / ieta);
+                Material::CoatedConductor(CoatedConductorMaterial {
+                    bxdf: LayeredBxdf::new(
+                        DielectricBxdf::new(ieta, distrib(interface_roughness)),
+                        ConductorBxdf::new(ce, ck, distrib(conductor_roughness)),
+                        *thickness,
+                        albedo.map(|x| x.clamp(0.0, 1.0)),
+                        g.clamp(-1.0, 1.0),
+                        *max_depth,
+                        *n_samples,
+                    ),
+                })
             }
         }
     }
@@ -103,6 +164,10 @@ impl Material {
             Material::Diffuse(m) => m.bxdf(),
             Material::Conductor(m) => m.bxdf(),
             Material::Dielectric(m) => m.bxdf(),
+            Material::ThinDielectric(m) => m.bxdf(),
+            Material::DiffuseTransmission(m) => m.bxdf(),
+            Material::CoatedDiffuse(m) => m.bxdf(),
+            Material::CoatedConductor(m) => m.bxdf(),
             Material::Mix(_) | Material::Interface => return None,
         };
         Some(Bsdf::new(si.ns, si.dpdu, si.n, bxdf))
@@ -130,6 +195,10 @@ impl Material {
         match self {
             Material::Diffuse(m) => m.reflectance,
             Material::Conductor(m) => m.bxdf().albedo(),
+            Material::ThinDielectric(m) => m.bxdf().albedo(),
+            Material::DiffuseTransmission(m) => m.bxdf().albedo(),
+            Material::CoatedDiffuse(m) => m.bxdf().albedo(),
+            Material::CoatedConductor(m) => m.bxdf().albedo(),
             Material::Dielectric(_) | Material::Interface => Rgb::WHITE,
             Material::Mix(_) => Rgb::splat(0.5),
         }

@@ -1,5 +1,6 @@
 //! Vectors (glam re-exported), colours, frames, transforms and sampling warps.
 
+pub mod chi2;
 pub mod distrib;
 pub mod frame;
 pub mod rgb;

@@ -1,0 +1,405 @@
+//! glTF 2.0 scenes (`.gltf`, `.glb`, via the `gltf` crate): the node hierarchy with its
+//! transforms, triangle meshes, metallic-roughness materials mapped onto glint's BSDFs,
+//! cameras and KHR_lights_punctual. Without a camera or light, defaults are added and said.
+
+use crate::defaults;
+use crate::error::{SceneError, Warning};
+use crate::pbrt::LoadedScene;
+use glam::{Mat4, Vec2, Vec3};
+use glint::desc::{
+    AreaLightDesc, CameraDesc, CameraKind, LightDesc, LightKind, MaterialDesc, MaterialKind,
+    Roughness, SceneDesc, ShapeDesc, ShapeGeom, SourceLoc, TriangleMeshDesc,
+};
+use glint::math::{Rgb, Transform};
+use std::path::Path;
+
+struct Ctx<'a> {
+    buffers: &'a [gltf::buffer::Data],
+    images: &'a [gltf::image::Data],
+    desc: SceneDesc,
+    warnings: Vec<Warning>,
+    loc: SourceLoc,
+    /// glTF material index → glint material index (+ emission), filled lazily.
+    materials: Vec<Option<(u32, Option<Rgb>)>>,
+    default_material: Option<u32>,
+    camera: Option<CameraDesc>,
+}
+
+/// Mean linear colour of an image (the fallback for textures until glint has them).
+fn mean_colour(img: &gltf::image::Data) -> Option<Rgb> {
+    use gltf::image::Format;
+    let ch = match img.format {
+        Format::R8 => 1,
+        Format::R8G8 => 2,
+        Format::R8G8B8 => 3,
+        Format::R8G8B8A8 => 4,
+        _ => return None,
+    };
+    let n = (img.pixels.len() / ch).max(1);
+    let mut sum = [0.0f64; 3];
+    for px in img.pixels.chunks_exact(ch) {
+        for c in 0..3 {
+            let v = px[c.min(ch - 1)] as f32 / 255.0;
+            sum[c] += crate::image::srgb_decode(v) as f64;
+        }
+    }
+    Some(Rgb::new(
+        (sum[0] / n as f64) as f32,
+        (sum[1] / n as f64) as f32,
+        (sum[2] / n as f64) as f32,
+    ))
+}
+
+impl Ctx<'_> {
+    fn material(&mut self, m: gltf::Material) -> (u32, Option<Rgb>) {
+        let Some(index) = m.index() else {
+            let i = *self.default_material.get_or_insert_with(|| {
+                self.desc.materials.push(MaterialDesc {
+                    name: Some("glTF default".into()),
+                    // glTF's default material: white, metallic 1, roughness 1 — read as a
+                    // rough white dielectric-coated surface is closer to what viewers show.
+                    kind: MaterialKind::Diffuse {
+                        reflectance: Rgb::splat(0.8),
+                    },
+                    loc: self.loc.clone(),
+                });
+                self.desc.materials.len() as u32 - 1
+            });
+            return (i, None);
+        };
+        if let Some(Some(done)) = self.materials.get(index) {
+            return *done;
+        }
+        let name = m
+            .name()
+            .map(str::to_string)
+            .unwrap_or_else(|| format!("material {index}"));
+        let pbr = m.pbr_metallic_roughness();
+        let f = pbr.base_color_factor();
+        let mut base = Rgb::new(f[0], f[1], f[2]);
+        if let Some(info) = pbr.base_color_texture() {
+            let img_index = info.texture().source().index();
+            match self.images.get(img_index).and_then(mean_colour) {
+                Some(c) => {
+                    base *= c;
+                    self.warnings.push(Warning::new(
+                        self.loc.clone(),
+                        format!("material \"{name}\": baseColorTexture is approximated by its mean colour (image textures are not supported yet)"),
+                    ));
+                }
+                None => self.warnings.push(Warning::new(
+                    self.loc.clone(),
+                    format!("material \"{name}\": baseColorTexture in an unsupported pixel format is ignored"),
+                )),
+            }
+        }
+        for (what, present) in [
+            (
+                "metallicRoughnessTexture",
+                pbr.metallic_roughness_texture().is_some(),
+            ),
+            ("normalTexture", m.normal_texture().is_some()),
+            ("emissiveTexture", m.emissive_texture().is_some()),
+            ("occlusionTexture", m.occlusion_texture().is_some()),
+        ] {
+            if present {
+                self.warnings.push(Warning::new(
+                    self.loc.clone(),
+                    format!("material \"{name}\": {what} ignored (not supported yet)"),
+                ));
+            }
+        }
+        let base = base.map(|x| x.clamp(0.0, 1.0));
+        let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
+        // glTF roughness is perceptual: α = roughness².
+        let alpha = pbr.roughness_factor().clamp(0.0, 1.0).powi(2);
+        let rough = Roughness {
+            u: alpha,
+            v: alpha,
+            remap: false,
+        };
+        let ior = m.ior().unwrap_or(1.5);
+        let transmission = m
+            .transmission()
+            .map(|t| t.transmission_factor())
+            .unwrap_or(0.0);
+        let dielectric_base = if transmission > 0.0 {
+            MaterialKind::Dielectric {
+                eta: ior,
+                roughness: rough,
+            }
+        } else {
+            MaterialKind::CoatedDiffuse {
+                reflectance: base,
+                albedo: Rgb::BLACK,
+                g: 0.0,
+                thickness: 0.01,
+                eta: ior,
+                roughness: rough,
+                max_depth: 10,
+                n_samples: 1,
+            }
+        };
+        let metal = MaterialKind::Conductor {
+            eta: Rgb::WHITE,
+            k: Rgb::BLACK,
+            reflectance: Some(base),
+            roughness: rough,
+        };
+        let mut push = |kind: MaterialKind, suffix: &str| {
+            self.desc.materials.push(MaterialDesc {
+                name: Some(format!("{name}{suffix}")),
+                kind,
+                loc: self.loc.clone(),
+            });
+            self.desc.materials.len() as u32 - 1
+        };
+        let id = if metallic >= 1.0 {
+            push(metal, "")
+        } else if metallic <= 0.0 {
+            push(dielectric_base, "")
+        } else {
+            let a = push(dielectric_base, " (dielectric part)");
+            let b = push(metal, " (metal part)");
+            push(
+                MaterialKind::Mix {
+                    materials: [a, b],
+                    amount: metallic,
+                },
+                "",
+            )
+        };
+        let e = m.emissive_factor();
+        let strength = m.emissive_strength().unwrap_or(1.0);
+        let emission = Rgb::new(e[0], e[1], e[2]) * strength;
+        let result = (id, (emission.max_component() > 0.0).then_some(emission));
+        if self.materials.len() <= index {
+            self.materials.resize(index + 1, None);
+        }
+        self.materials[index] = Some(result);
+        result
+    }
+
+    fn node(&mut self, node: gltf::Node, parent: Mat4) {
+        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        let Some(world_t) = Transform::from_matrix(world) else {
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!("node {} has a singular transform; skipped", node.index()),
+            ));
+            return;
+        };
+        if let Some(mesh) = node.mesh() {
+            for prim in mesh.primitives() {
+                self.primitive(&mesh, prim, world_t);
+            }
+        }
+        if let Some(cam) = node.camera() {
+            if self.camera.is_none() {
+                self.camera = Some(self.camera_desc(cam, world_t));
+            }
+        }
+        if let Some(light) = node.light() {
+            self.light(light, world_t);
+        }
+        for child in node.children() {
+            self.node(child, world);
+        }
+    }
+
+    fn primitive(&mut self, mesh: &gltf::Mesh, prim: gltf::Primitive, world: Transform) {
+        let mname = mesh
+            .name()
+            .map(str::to_string)
+            .unwrap_or_else(|| format!("mesh {}", mesh.index()));
+        if prim.mode() != gltf::mesh::Mode::Triangles {
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!(
+                    "{mname}: primitive mode {:?} is not triangles; skipped",
+                    prim.mode()
+                ),
+            ));
+            return;
+        }
+        let buffers = self.buffers;
+        let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+        let Some(positions) = reader.read_positions() else {
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!("{mname}: primitive without positions; skipped"),
+            ));
+            return;
+        };
+        let positions: Vec<Vec3> = positions.map(Vec3::from_array).collect();
+        let nv = positions.len();
+        let normals: Vec<Vec3> = reader
+            .read_normals()
+            .map(|n| n.map(Vec3::from_array).collect())
+            .unwrap_or_default();
+        let uvs: Vec<Vec2> = reader
+            .read_tex_coords(0)
+            .map(|t| t.into_f32().map(|[u, v]| Vec2::new(u, 1.0 - v)).collect())
+            .unwrap_or_default();
+        let indices: Vec<u32> = match reader.read_indices() {
+            Some(i) => i.into_u32().collect(),
+            None => (0..nv as u32).collect(),
+        };
+        if !indices.len().is_multiple_of(3)
+            || indices.iter().any(|&i| i as usize >= nv)
+            || positions.iter().any(|p| !p.is_finite())
+        {
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!("{mname}: invalid indices or positions; primitive skipped"),
+            ));
+            return;
+        }
+        let normals = if normals.len() == nv { normals } else { vec![] };
+        let uvs = if uvs.len() == nv { uvs } else { vec![] };
+        let (material, emission) = self.material(prim.material());
+        let area_light = emission.map(|l| AreaLightDesc {
+            l,
+            scale: 1.0,
+            two_sided: false,
+            power: None,
+            loc: self.loc.clone(),
+        });
+        self.desc.shapes.push(ShapeDesc {
+            geom: ShapeGeom::TriangleMesh(TriangleMeshDesc {
+                positions,
+                normals,
+                uvs,
+                indices,
+            }),
+            world_from_object: world,
+            reverse_orientation: false,
+            material,
+            area_light,
+            loc: self.loc.clone(),
+        });
+    }
+
+    /// glTF cameras look down −z with +y up in a right-handed frame; pbrt-v4 camera space
+    /// looks down +z (left-handed), so the camera-from-world transform flips z.
+    fn camera_desc(&mut self, cam: gltf::Camera, world: Transform) -> CameraDesc {
+        let camera_from_world = Transform::scale(Vec3::new(1.0, 1.0, -1.0)) * world.inverse();
+        match cam.projection() {
+            gltf::camera::Projection::Perspective(p) => {
+                let aspect = p.aspect_ratio().unwrap_or(
+                    self.desc.film.x_resolution as f32 / self.desc.film.y_resolution as f32,
+                );
+                if aspect > 0.0 && aspect.is_finite() {
+                    self.desc.film.x_resolution = (self.desc.film.y_resolution as f32 * aspect)
+                        .round()
+                        .max(1.0) as u32;
+                }
+                // pbrt's fov spans the shorter image axis; glTF's yfov is always vertical.
+                let yfov = p.yfov().to_degrees();
+                let fov = if aspect >= 1.0 {
+                    yfov
+                } else {
+                    2.0 * ((0.5 * p.yfov()).tan() * aspect).atan().to_degrees()
+                };
+                CameraDesc {
+                    camera_from_world,
+                    kind: CameraKind::Perspective { fov },
+                    loc: self.loc.clone(),
+                    ..Default::default()
+                }
+            }
+            gltf::camera::Projection::Orthographic(o) => {
+                let (xm, ym) = (o.xmag(), o.ymag());
+                CameraDesc {
+                    camera_from_world,
+                    kind: CameraKind::Orthographic,
+                    screen_window: Some([-xm, xm, -ym, ym]),
+                    loc: self.loc.clone(),
+                    ..Default::default()
+                }
+            }
+        }
+    }
+
+    /// KHR_lights_punctual: point and spot intensities are in candela, directional in lux;
+    /// glint's RGB light units take those photometric values as they are.
+    fn light(&mut self, light: gltf::khr_lights_punctual::Light, world: Transform) {
+        use gltf::khr_lights_punctual::Kind;
+        let c = light.color();
+        let i = Rgb::new(c[0], c[1], c[2]) * light.intensity();
+        let kind = match light.kind() {
+            Kind::Point => LightKind::Point {
+                i,
+                scale: 1.0,
+                power: None,
+                from: Vec3::ZERO,
+            },
+            Kind::Directional => LightKind::Distant {
+                l: i,
+                scale: 1.0,
+                from: Vec3::ZERO,
+                to: -Vec3::Z,
+                illuminance: None,
+            },
+            Kind::Spot {
+                inner_cone_angle,
+                outer_cone_angle,
+            } => LightKind::Spot {
+                i,
+                scale: 1.0,
+                power: None,
+                from: Vec3::ZERO,
+                to: -Vec3::Z,
+                cone_angle: outer_cone_angle.to_degrees(),
+                cone_delta: (outer_cone_angle - inner_cone_angle).max(0.0).to_degrees(),
+            },
+        };
+        self.desc.lights.push(LightDesc {
+            world_from_light: world,
+            kind,
+            loc: self.loc.clone(),
+        });
+    }
+}
+
+pub fn load_gltf(path: &Path) -> Result<LoadedScene, SceneError> {
+    let imported = std::panic::catch_unwind(|| gltf::import(path)).map_err(|_| {
+        SceneError::file(
+            path,
+            "the glTF reader failed on this file (malformed input)",
+        )
+    })?;
+    let (doc, buffers, images) =
+        imported.map_err(|e| SceneError::file(path, format!("cannot read glTF: {e}")))?;
+    let loc = SourceLoc::new(path.display().to_string(), 1, 1);
+    let mut ctx = Ctx {
+        buffers: &buffers,
+        images: &images,
+        desc: SceneDesc::default(),
+        warnings: Vec::new(),
+        loc: loc.clone(),
+        materials: Vec::new(),
+        default_material: None,
+        camera: None,
+    };
+    let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {
+        return Err(SceneError::file(path, "the glTF file has no scene"));
+    };
+    for node in scene.nodes() {
+        ctx.node(node, Mat4::IDENTITY);
+    }
+    if ctx.desc.shapes.is_empty() {
+        return Err(SceneError::file(
+            path,
+            "the glTF scene contains no triangle meshes",
+        ));
+    }
+    let mut desc = ctx.desc;
+    let mut warnings = ctx.warnings;
+    let has_camera = ctx.camera.is_some();
+    if let Some(c) = ctx.camera {
+        desc.camera = c;
+    }
+    defaults::complete(&mut desc, has_camera, &mut warnings, &loc);
+    Ok(LoadedScene { desc, warnings })
+}

@@ -1,0 +1,215 @@
+//! Wavefront OBJ/MTL meshes (via `tobj`), as mesh-only scenes: groups become shapes, MTL
+//! materials map onto glint's.
+
+use crate::defaults;
+use crate::error::{SceneError, Warning};
+use crate::pbrt::LoadedScene;
+use glam::{Vec2, Vec3};
+use glint::desc::{
+    AreaLightDesc, MaterialDesc, MaterialKind, Roughness, SceneDesc, ShapeDesc, ShapeGeom,
+    SourceLoc, TriangleMeshDesc,
+};
+use glint::math::{Rgb, Transform};
+use std::path::Path;
+
+/// Maps an MTL material to glint's closest: emissive (Ke) surfaces get an area light,
+/// transparent ones (d < 1 or illum 4, 6, 7, 9) become dielectrics with index Ni, glossy ones
+/// (Ks > 0) a coated diffuse with Blinn–Phong exponent Ns turned into a GGX α, else diffuse Kd.
+fn map_material(
+    m: &tobj::Material,
+    loc: &SourceLoc,
+    w: &mut Vec<Warning>,
+) -> (MaterialKind, Option<Rgb>) {
+    let rgb = |a: Option<[f32; 3]>, d: f32| a.map(Rgb::from_array).unwrap_or(Rgb::splat(d));
+    let kd = rgb(m.diffuse, 0.5).map(|x| x.clamp(0.0, 1.0));
+    let ks = rgb(m.specular, 0.0);
+    let ke = m.unknown_param.get("Ke").and_then(|s| {
+        let v: Vec<f32> = s
+            .split_whitespace()
+            .filter_map(|x| x.parse().ok())
+            .collect();
+        (v.len() == 3).then(|| Rgb::new(v[0], v[1], v[2]))
+    });
+    for (name, tex) in [
+        ("map_Kd", &m.diffuse_texture),
+        ("map_Ks", &m.specular_texture),
+        ("map_bump", &m.normal_texture),
+    ] {
+        if let Some(t) = tex {
+            w.push(Warning::new(
+                loc.clone(),
+                format!(
+                    "material \"{}\": {name} \"{t}\" ignored (textures are not supported yet)",
+                    m.name
+                ),
+            ));
+        }
+    }
+    let illum = m.illumination_model.unwrap_or(2);
+    let dissolve = m.dissolve.unwrap_or(1.0);
+    let kind = if dissolve < 1.0 || matches!(illum, 4 | 6 | 7 | 9) {
+        MaterialKind::Dielectric {
+            eta: m.optical_density.unwrap_or(1.5).max(1.0),
+            roughness: Roughness {
+                u: 0.0,
+                v: 0.0,
+                remap: false,
+            },
+        }
+    } else if ks.max_component() > 0.0 && illum >= 2 {
+        let ns = m.shininess.unwrap_or(0.0).max(0.0);
+        // Walter et al. 2007: a Blinn–Phong exponent n matches a microfacet α ≈ sqrt(2/(n+2)).
+        let alpha = (2.0 / (ns + 2.0)).sqrt();
+        MaterialKind::CoatedDiffuse {
+            reflectance: kd,
+            albedo: Rgb::BLACK,
+            g: 0.0,
+            thickness: 0.01,
+            eta: 1.5,
+            roughness: Roughness {
+                u: alpha,
+                v: alpha,
+                remap: false,
+            },
+            max_depth: 10,
+            n_samples: 1,
+        }
+    } else {
+        MaterialKind::Diffuse { reflectance: kd }
+    };
+    (kind, ke.filter(|e| e.max_component() > 0.0))
+}
+
+pub fn load_obj(path: &Path) -> Result<LoadedScene, SceneError> {
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let (models, materials) = tobj::load_obj(path, &opts)
+        .map_err(|e| SceneError::file(path, format!("cannot read OBJ: {e}")))?;
+    let file: std::sync::Arc<str> = path.display().to_string().into();
+    let loc = SourceLoc::new(file.clone(), 1, 1);
+    let mut warnings = Vec::new();
+    let mut desc = SceneDesc::default();
+    desc.materials.push(MaterialDesc {
+        name: None,
+        kind: MaterialKind::default(),
+        loc: loc.clone(),
+    });
+    let mut emitters = vec![None];
+    match materials {
+        Ok(ms) => {
+            for m in &ms {
+                let (kind, ke) = map_material(m, &loc, &mut warnings);
+                desc.materials.push(MaterialDesc {
+                    name: Some(m.name.clone()),
+                    kind,
+                    loc: loc.clone(),
+                });
+                emitters.push(ke);
+            }
+        }
+        Err(e) => warnings.push(Warning::new(
+            loc.clone(),
+            format!("materials not loaded ({e}); using diffuse 0.5"),
+        )),
+    }
+    for model in &models {
+        let m = &model.mesh;
+        if m.positions.is_empty() || m.indices.is_empty() {
+            continue;
+        }
+        let nv = m.positions.len() / 3;
+        let positions: Vec<Vec3> = m
+            .positions
+            .chunks_exact(3)
+            .map(|p| Vec3::new(p[0], p[1], p[2]))
+            .collect();
+        if positions.iter().any(|p| !p.is_finite()) {
+            return Err(SceneError::file(
+                path,
+                format!("object \"{}\" has a non-finite vertex position", model.name),
+            ));
+        }
+        let normals = if m.normals.len() == 3 * nv {
+            m.normals
+                .chunks_exact(3)
+                .map(|n| Vec3::new(n[0], n[1], n[2]))
+                .collect()
+        } else {
+            vec![]
+        };
+        let uvs = if m.texcoords.len() == 2 * nv {
+            m.texcoords
+                .chunks_exact(2)
+                .map(|t| Vec2::new(t[0], t[1]))
+                .collect()
+        } else {
+            vec![]
+        };
+        if let Some(&bad) = m.indices.iter().find(|&&i| i as usize >= nv) {
+            return Err(SceneError::file(
+                path,
+                format!(
+                    "object \"{}\": vertex index {bad} out of range ({nv} vertices)",
+                    model.name
+                ),
+            ));
+        }
+        let material = m
+            .material_id
+            .map(|i| i as u32 + 1)
+            .filter(|&i| (i as usize) < desc.materials.len())
+            .unwrap_or(0);
+        let area_light = emitters[material as usize].map(|l| AreaLightDesc {
+            l,
+            scale: 1.0,
+            two_sided: false,
+            power: None,
+            loc: loc.clone(),
+        });
+        desc.shapes.push(ShapeDesc {
+            geom: ShapeGeom::TriangleMesh(TriangleMeshDesc {
+                positions,
+                normals,
+                uvs,
+                indices: m.indices.clone(),
+            }),
+            world_from_object: Transform::IDENTITY,
+            reverse_orientation: false,
+            material,
+            area_light,
+            loc: loc.clone(),
+        });
+    }
+    if desc.shapes.is_empty() {
+        return Err(SceneError::file(path, "the OBJ file contains no triangles"));
+    }
+    defaults::complete(&mut desc, false, &mut warnings, &loc);
+    Ok(LoadedScene { desc, warnings })
+}
+
+/// A PLY mesh on its own, with a default camera and light.
+pub fn load_ply_scene(path: &Path) -> Result<LoadedScene, SceneError> {
+    let mesh = crate::ply::read_ply(path)?;
+    let loc = SourceLoc::new(path.display().to_string(), 1, 1);
+    let mut desc = SceneDesc::default();
+    desc.materials.push(MaterialDesc {
+        name: None,
+        kind: MaterialKind::default(),
+        loc: loc.clone(),
+    });
+    desc.shapes.push(ShapeDesc {
+        geom: ShapeGeom::TriangleMesh(mesh),
+        world_from_object: Transform::IDENTITY,
+        reverse_orientation: false,
+        material: 0,
+        area_light: None,
+        loc: loc.clone(),
+    });
+    let mut warnings = Vec::new();
+    defaults::complete(&mut desc, false, &mut warnings, &loc);
+    Ok(LoadedScene { desc, warnings })
+}

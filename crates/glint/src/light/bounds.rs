@@ -1,0 +1,431 @@
+//! Spatial and directional bounds of a light's emission (pbrt-v4 `LightBounds`,
+//! `DirectionCone`, `BoundSubtendedDirections`), and the importance function the BVH light
+//! sampler uses to choose between subtrees.
+
+use super::{AreaShape, Light};
+use crate::geometry::Aabb;
+use crate::math::{safe_sqrt, PI};
+use crate::scene::Shapes;
+use glam::{Quat, Vec3};
+
+/// A cone of directions around the unit axis `w` (pbrt-v4 `DirectionCone`). An empty cone
+/// has `cos_theta = +∞`; the whole sphere has `cos_theta = −1`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DirectionCone {
+    pub w: Vec3,
+    pub cos_theta: f32,
+}
+
+impl DirectionCone {
+    pub const EMPTY: DirectionCone = DirectionCone {
+        w: Vec3::Z,
+        cos_theta: f32::INFINITY,
+    };
+
+    pub fn entire_sphere() -> DirectionCone {
+        DirectionCone {
+            w: Vec3::Z,
+            cos_theta: -1.0,
+        }
+    }
+
+    /// The single direction `w`.
+    pub fn from_dir(w: Vec3) -> DirectionCone {
+        DirectionCone {
+            w: w.normalize(),
+            cos_theta: 1.0,
+        }
+    }
+
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.cos_theta == f32::INFINITY
+    }
+
+    /// The smallest cone containing both (pbrt-v4 `Union(DirectionCone, DirectionCone)`).
+    pub fn union(&self, b: &DirectionCone) -> DirectionCone {
+        let a = self;
+        if a.is_empty() {
+            return *b;
+        }
+        if b.is_empty() {
+            return *a;
+        }
+        // Handle the cases where one cone is inside the other.
+        let theta_a = safe_acos(a.cos_theta);
+        let theta_b = safe_acos(b.cos_theta);
+        let theta_d = angle_between(a.w, b.w);
+        if (theta_d + theta_b).min(PI) <= theta_a {
+            return *a;
+        }
+        if (theta_d + theta_a).min(PI) <= theta_b {
+            return *b;
+        }
+        // The merged cone's spread angle and axis.
+        let theta_o = (theta_a + theta_d + theta_b) / 2.0;
+        if theta_o >= PI {
+            return DirectionCone::entire_sphere();
+        }
+        let theta_r = theta_o - theta_a;
+        let wr = a.w.cross(b.w);
+        if wr.length_squared() == 0.0 {
+            return DirectionCone::entire_sphere();
+        }
+        let w = Quat::from_axis_angle(wr.normalize(), theta_r) * a.w;
+        DirectionCone {
+            w: w.normalize(),
+            cos_theta: theta_o.cos(),
+        }
+    }
+}
+
+#[inline]
+fn safe_acos(x: f32) -> f32 {
+    x.clamp(-1.0, 1.0).acos()
+}
+
+#[inline]
+fn safe_asin(x: f32) -> f32 {
+    x.clamp(-1.0, 1.0).asin()
+}
+
+/// Angle between two unit vectors, accurate for nearly parallel ones (pbrt-v4 `AngleBetween`).
+#[inline]
+fn angle_between(v1: Vec3, v2: Vec3) -> f32 {
+    if v1.dot(v2) < 0.0 {
+        PI - 2.0 * safe_asin((v1 + v2).length() / 2.0)
+    } else {
+        2.0 * safe_asin((v2 - v1).length() / 2.0)
+    }
+}
+
+/// The cone of directions from `p` that the box `b` subtends (conservatively, through its
+/// bounding sphere), pbrt-v4 `BoundSubtendedDirections`.
+pub fn bound_subtended_directions(b: &Aabb, p: Vec3) -> DirectionCone {
+    let (pc, radius) = b.bounding_sphere();
+    let d2 = p.distance_squared(pc);
+    if d2 < radius * radius {
+        return DirectionCone::entire_sphere();
+    }
+    let w = (pc - p).normalize();
+    let sin2_theta_max = radius * radius / d2;
+    DirectionCone {
+        w,
+        cos_theta: safe_sqrt(1.0 - sin2_theta_max),
+    }
+}
+
+/// Bounds on the emission of a light or a group of lights (pbrt-v4 `LightBounds`): where it
+/// is (`bounds`), how much it emits (`phi`, an upper bound on the power), around which
+/// direction (`w`, spread `θo` of the surface normals) and how far emission spreads past
+/// that (`θe`, π/2 for diffuse surfaces).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightBounds {
+    pub bounds: Aabb,
+    pub w: Vec3,
+    pub phi: f32,
+    pub cos_theta_o: f32,
+    pub cos_theta_e: f32,
+    pub two_sided: bool,
+}
+
+impl Default for LightBounds {
+    /// The empty bounds (`phi = 0`), the identity of [`LightBounds::union`].
+    fn default() -> Self {
+        LightBounds {
+            bounds: Aabb::EMPTY,
+            w: Vec3::Z,
+            phi: 0.0,
+            cos_theta_o: 1.0,
+            cos_theta_e: 1.0,
+            two_sided: false,
+        }
+    }
+}
+
+impl LightBounds {
+    pub fn new(
+        bounds: Aabb,
+        w: Vec3,
+        phi: f32,
+        cos_theta_o: f32,
+        cos_theta_e: f32,
+        two_sided: bool,
+    ) -> LightBounds {
+        LightBounds {
+            bounds,
+            w: w.normalize_or(Vec3::Z),
+            phi,
+            cos_theta_o,
+            cos_theta_e,
+            two_sided,
+        }
+    }
+
+    #[inline]
+    pub fn centroid(&self) -> Vec3 {
+        self.bounds.centroid()
+    }
+
+    /// pbrt-v4 `Union(LightBounds, LightBounds)`: bounds with `phi = 0` are empty.
+    pub fn union(&self, b: &LightBounds) -> LightBounds {
+        let a = self;
+        if a.phi == 0.0 {
+            return *b;
+        }
+        if b.phi == 0.0 {
+            return *a;
+        }
+        let cone = DirectionCone {
+            w: a.w,
+            cos_theta: a.cos_theta_o,
+        }
+        .union(&DirectionCone {
+            w: b.w,
+            cos_theta: b.cos_theta_o,
+        });
+        LightBounds {
+            bounds: a.bounds.union(&b.bounds),
+            w: cone.w,
+            phi: a.phi + b.phi,
+            cos_theta_o: cone.cos_theta,
+            cos_theta_e: a.cos_theta_e.min(b.cos_theta_e),
+            two_sided: a.two_sided | b.two_sided,
+        }
+    }
+
+    /// A conservative estimate of the light these bounds contribute at `p` on a surface
+    /// with normal `n` (zero for none), pbrt-v4 `LightBounds::Importance`: φ · cos θ′ / d²,
+    /// times the bounded cosine at the receiver, with θ′ the smallest angle between the
+    /// emission cone and the direction to `p`.
+    pub fn importance(&self, p: Vec3, n: Vec3) -> f32 {
+        // Squared distance to the centre, clamped to half the box diagonal's length (as
+        // pbrt-v4 does) so points inside or near the bounds do not blow up.
+        let pc = self.bounds.centroid();
+        let mut d2 = p.distance_squared(pc);
+        d2 = d2.max(self.bounds.diagonal().length() / 2.0);
+        if d2 <= 0.0 {
+            // A point light at the receiver: no direction to it, no contribution.
+            return 0.0;
+        }
+
+        // cos(θa − θb) and sin(θa − θb), clamped at θa ≤ θb to angle 0.
+        let cos_sub_clamped = |sin_a: f32, cos_a: f32, sin_b: f32, cos_b: f32| -> f32 {
+            if cos_a > cos_b {
+                1.0
+            } else {
+                cos_a * cos_b + sin_a * sin_b
+            }
+        };
+        let sin_sub_clamped = |sin_a: f32, cos_a: f32, sin_b: f32, cos_b: f32| -> f32 {
+            if cos_a > cos_b {
+                0.0
+            } else {
+                sin_a * cos_b - cos_a * sin_b
+            }
+        };
+
+        // Angle θw between the emission axis and the direction towards p.
+        let wi = (p - pc).normalize_or_zero();
+        let mut cos_theta_w = self.w.dot(wi);
+        if self.two_sided {
+            cos_theta_w = cos_theta_w.abs();
+        }
+        let sin_theta_w = safe_sqrt(1.0 - cos_theta_w * cos_theta_w);
+
+        // θb: the angle the bounds subtend from p.
+        let cos_theta_b = bound_subtended_directions(&self.bounds, p).cos_theta;
+        let sin_theta_b = safe_sqrt(1.0 - cos_theta_b * cos_theta_b);
+
+        // θ′ = max(0, θw − θo − θb), tested against θe.
+        let sin_theta_o = safe_sqrt(1.0 - self.cos_theta_o * self.cos_theta_o);
+        let cos_theta_x = cos_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, self.cos_theta_o);
+        let sin_theta_x = sin_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, self.cos_theta_o);
+        let cos_theta_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
+        if cos_theta_p <= self.cos_theta_e {
+            return 0.0;
+        }
+
+        let mut importance = self.phi * cos_theta_p / d2;
+        // The bounded cosine at the receiver, max(0, θi − θb).
+        if n != Vec3::ZERO {
+            let cos_theta_i = wi.dot(n).abs();
+            let sin_theta_i = safe_sqrt(1.0 - cos_theta_i * cos_theta_i);
+            importance *= cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
+        }
+        if importance.is_nan() {
+            return 0.0;
+        }
+        importance.max(0.0)
+    }
+}
+
+/// The emission bounds of `light` (pbrt-v4 `Light::Bounds()`), or `None` for lights at
+/// infinity (distant, infinite), which the BVH light sampler handles separately.
+pub fn light_bounds(light: &Light, shapes: &Shapes) -> Option<LightBounds> {
+    match light {
+        Light::Point(l) => Some(LightBounds::new(
+            Aabb::from_point(l.p),
+            Vec3::Z,
+            4.0 * PI * l.i.max_component(),
+            -1.0, // cos π: all directions
+            0.0,  // cos π/2
+            false,
+        )),
+        Light::Spot(l) => {
+            // pbrt-v4 bounds the power as if the spot were isotropic: the cone is accounted
+            // for by θo/θe in the importance, so two spots differing only in their cones
+            // are equally likely where both shine.
+            let phi = 4.0 * PI * l.i.max_component();
+            let mut cos_theta_e =
+                (safe_acos(l.cos_falloff_end) - safe_acos(l.cos_falloff_start)).cos();
+            // pbrt-v4's slop for round-off in cos θ′ when the falloff region is tiny.
+            if cos_theta_e == 1.0 && l.cos_falloff_end != l.cos_falloff_start {
+                cos_theta_e = 0.999;
+            }
+            Some(LightBounds::new(
+                Aabb::from_point(l.p),
+                l.axis,
+                phi,
+                l.cos_falloff_start,
+                cos_theta_e,
+                false,
+            ))
+        }
+        Light::DiffuseArea(l) => {
+            let (bounds, nb) = shape_bounds(l.shape, shapes);
+            let phi =
+                l.l.max_component() * (if l.two_sided { 2.0 } else { 1.0 }) * l.area(shapes) * PI;
+            Some(LightBounds::new(
+                bounds,
+                nb.w,
+                phi,
+                nb.cos_theta,
+                0.0, // cos π/2: diffuse emission over the hemisphere
+                l.two_sided,
+            ))
+        }
+        // Lights at infinity: distant, and the infinite (environment) lights.
+        _ => None,
+    }
+}
+
+/// World bounds and normal bounds (pbrt-v4 `Shape::NormalBounds`) of an emitting shape, with
+/// normals oriented as the shapes' interactions orient them (the side `DiffuseAreaLight::l`
+/// emits from).
+fn shape_bounds(shape: AreaShape, shapes: &Shapes) -> (Aabb, DirectionCone) {
+    match shape {
+        AreaShape::Triangle { mesh, tri } => {
+            let m = &shapes.meshes[mesh as usize];
+            let p = m.vertices(tri);
+            // The geometric normal as `Mesh` orients it: cross(p0 − p2, p1 − p2), flipped
+            // for reverse orientation, or turned towards the vertex normals' side.
+            let mut n = (p[0] - p[2]).cross(p[1] - p[2]).normalize_or_zero();
+            if m.normals.is_empty() {
+                if m.flip_normals {
+                    n = -n;
+                }
+            } else {
+                let i = 3 * tri as usize;
+                let ns = m.normals[m.indices[i] as usize]
+                    + m.normals[m.indices[i + 1] as usize]
+                    + m.normals[m.indices[i + 2] as usize];
+                if m.flip_normals {
+                    n = -n;
+                }
+                if n.dot(ns) < 0.0 {
+                    n = -n;
+                }
+            }
+            let nb = if n == Vec3::ZERO {
+                DirectionCone::entire_sphere()
+            } else {
+                DirectionCone::from_dir(n)
+            };
+            (m.triangle_bounds(tri), nb)
+        }
+        AreaShape::Disk(i) => {
+            let d = &shapes.disks[i as usize];
+            let mut n = d.world_from_object.normal(Vec3::Z).normalize_or_zero();
+            if d.flip_normal {
+                n = -n;
+            }
+            let nb = if n == Vec3::ZERO {
+                DirectionCone::entire_sphere()
+            } else {
+                DirectionCone::from_dir(n)
+            };
+            (d.bounds(), nb)
+        }
+        AreaShape::Sphere(i) => (
+            shapes.spheres[i as usize].bounds(),
+            DirectionCone::entire_sphere(),
+        ),
+        AreaShape::Cylinder(i) => (
+            shapes.cylinders[i as usize].bounds(),
+            DirectionCone::entire_sphere(),
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cone_union_contains_both() {
+        let a = DirectionCone::from_dir(Vec3::X);
+        let b = DirectionCone::from_dir(Vec3::Y);
+        let u = a.union(&b);
+        assert!((u.cos_theta - (PI / 4.0).cos()).abs() < 1e-5);
+        assert!(u.w.dot(Vec3::X) >= u.cos_theta - 1e-5);
+        assert!(u.w.dot(Vec3::Y) >= u.cos_theta - 1e-5);
+        assert!((u.w - Vec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-5);
+        // Opposite directions: the whole sphere.
+        let o = a.union(&DirectionCone::from_dir(-Vec3::X));
+        assert_eq!(o.cos_theta, -1.0);
+        // Contained cones.
+        let wide = DirectionCone {
+            w: Vec3::Z,
+            cos_theta: 0.0,
+        };
+        assert_eq!(
+            wide.union(&DirectionCone::from_dir(Vec3::new(0.1, 0.0, 1.0))),
+            wide
+        );
+        assert_eq!(DirectionCone::EMPTY.union(&a), a);
+    }
+
+    #[test]
+    fn importance_of_a_one_sided_emitter_is_zero_behind_it() {
+        let lb = LightBounds::new(
+            Aabb::new(Vec3::new(-0.1, -0.1, 0.0), Vec3::new(0.1, 0.1, 0.0)),
+            Vec3::Z,
+            1.0,
+            1.0,
+            0.0,
+            false,
+        );
+        assert!(lb.importance(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO) > 0.0);
+        assert_eq!(lb.importance(Vec3::new(0.0, 0.0, -2.0), Vec3::ZERO), 0.0);
+        let two = LightBounds {
+            two_sided: true,
+            ..lb
+        };
+        assert!(two.importance(Vec3::new(0.0, 0.0, -2.0), Vec3::ZERO) > 0.0);
+        // A receiver facing away sideways still gets its bounded cosine.
+        let side = lb.importance(Vec3::new(0.0, 0.0, 2.0), Vec3::X);
+        assert!(side >= 0.0 && side < lb.importance(Vec3::new(0.0, 0.0, 2.0), Vec3::Z));
+    }
+
+    #[test]
+    fn union_sums_power_and_bounds() {
+        let a = LightBounds::new(Aabb::from_point(Vec3::ZERO), Vec3::X, 1.0, 1.0, 0.0, false);
+        let b = LightBounds::new(Aabb::from_point(Vec3::ONE), Vec3::Y, 2.0, 1.0, 0.0, true);
+        let u = a.union(&b);
+        assert_eq!(u.phi, 3.0);
+        assert_eq!(u.bounds, Aabb::new(Vec3::ZERO, Vec3::ONE));
+        assert!(u.two_sided);
+        assert_eq!(LightBounds::default().union(&a), a);
+    }
+}

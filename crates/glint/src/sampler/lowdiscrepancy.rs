@@ -1,0 +1,441 @@
+//! Low-discrepancy building blocks shared by the Halton and Sobol-family samplers, after
+//! pbrt-v4's `util/lowdiscrepancy.h`, `util/hash.h` and `util/primes.cpp`: pbrt's bit mixer
+//! and MurmurHash64A, the randomizers for base-2 sequences (`NoRandomizer`,
+//! `BinaryPermuteScrambler`, `FastOwenScrambler`, `OwenScrambler`), Sobol' sample
+//! evaluation, radical inverses (plain, digit-permuted and Owen-scrambled) and the prime
+//! table.
+//!
+//! The integer arithmetic follows pbrt-v4 bit for bit (including C++'s int → uint64
+//! sign extension where pbrt mixes an `int` into a 64-bit hash), so the samplers built on
+//! these produce the same values pbrt-v4 does wherever pbrt's own hashing is used.
+
+use super::sobolmatrices::{sobol_matrices, SOBOL_MATRIX_COLUMNS};
+use super::stratified::permutation_element;
+use crate::math::ONE_MINUS_EPSILON;
+
+/// pbrt-v4's `RandomizeStrategy`, resolved (no "default" left).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RandomizeStrategy {
+    None,
+    PermuteDigits,
+    FastOwen,
+    Owen,
+}
+
+impl RandomizeStrategy {
+    /// The pbrt-v4 parameter value naming this strategy.
+    pub fn name(self) -> &'static str {
+        match self {
+            RandomizeStrategy::None => "none",
+            RandomizeStrategy::PermuteDigits => "permutedigits",
+            RandomizeStrategy::FastOwen => "fastowen",
+            RandomizeStrategy::Owen => "owen",
+        }
+    }
+}
+
+/// pbrt-v4's `MixBits` (Stafford's "Mix01" 64-bit finaliser).
+#[inline]
+pub fn mix_bits(mut v: u64) -> u64 {
+    v ^= v >> 31;
+    v = v.wrapping_mul(0x7fb5d329728ea185);
+    v ^= v >> 27;
+    v = v.wrapping_mul(0x81dadef4bc2dd44d);
+    v ^= v >> 33;
+    v
+}
+
+/// MurmurHash64A (Appleby), as pbrt-v4's `MurmurHash64A`.
+pub fn murmur_hash64a(key: &[u8], seed: u64) -> u64 {
+    const M: u64 = 0xc6a4a7935bd1e995;
+    const R: u32 = 47;
+    let mut h = seed ^ (key.len() as u64).wrapping_mul(M);
+    let mut chunks = key.chunks_exact(8);
+    for c in &mut chunks {
+        let mut k = u64::from_le_bytes(c.try_into().unwrap());
+        k = k.wrapping_mul(M);
+        k ^= k >> R;
+        k = k.wrapping_mul(M);
+        h ^= k;
+        h = h.wrapping_mul(M);
+    }
+    let rest = chunks.remainder();
+    if !rest.is_empty() {
+        for (i, &b) in rest.iter().enumerate() {
+            h ^= (b as u64) << (8 * i);
+        }
+        h = h.wrapping_mul(M);
+    }
+    h ^= h >> R;
+    h = h.wrapping_mul(M);
+    h ^= h >> R;
+    h
+}
+
+/// pbrt-v4's `Hash(a, b)` of two 32-bit values (their bytes, little-endian, hashed with
+/// MurmurHash64A and seed 0).
+#[inline]
+pub fn hash_u32_pair(a: u32, b: u32) -> u64 {
+    let mut buf = [0u8; 8];
+    buf[..4].copy_from_slice(&a.to_le_bytes());
+    buf[4..].copy_from_slice(&b.to_le_bytes());
+    murmur_hash64a(&buf, 0)
+}
+
+/// A seed as pbrt-v4's `int seed`: seeds read from scene files are 32-bit ints stored
+/// sign-extended; larger 64-bit seeds (from `--seed`) are folded so no bit is ignored.
+#[inline]
+pub fn seed_i32(seed: u64) -> i32 {
+    let s = seed as i64;
+    if s >= i32::MIN as i64 && s <= i32::MAX as i64 {
+        s as i32
+    } else {
+        (seed ^ (seed >> 32)) as i32
+    }
+}
+
+/// C++ `int` → `uint64_t` conversion (sign extension).
+#[inline]
+pub fn sext(v: i32) -> u64 {
+    v as i64 as u64
+}
+
+/// The randomizations of a 32-bit base-2 digit vector (pbrt-v4's scrambler functors).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scrambler {
+    /// `NoRandomizer`.
+    None,
+    /// `BinaryPermuteScrambler`: a random digital shift (XOR), which permutes the two
+    /// values of every binary digit the same way at every level.
+    BinaryPermute(u32),
+    /// `FastOwenScrambler`: Laine–Karras-style hash on the bit-reversed value (pbrt-v4's
+    /// constants); a fast approximation of nested uniform scrambling.
+    FastOwen(u32),
+    /// `OwenScrambler`: full nested uniform (Owen) scrambling, one hash per digit.
+    Owen(u32),
+}
+
+impl Scrambler {
+    #[inline]
+    pub fn new(strategy: RandomizeStrategy, seed: u32) -> Scrambler {
+        match strategy {
+            RandomizeStrategy::None => Scrambler::None,
+            RandomizeStrategy::PermuteDigits => Scrambler::BinaryPermute(seed),
+            RandomizeStrategy::FastOwen => Scrambler::FastOwen(seed),
+            RandomizeStrategy::Owen => Scrambler::Owen(seed),
+        }
+    }
+
+    #[inline]
+    pub fn apply(self, v: u32) -> u32 {
+        match self {
+            Scrambler::None => v,
+            Scrambler::BinaryPermute(p) => v ^ p,
+            Scrambler::FastOwen(seed) => fast_owen_scramble(v, seed),
+            Scrambler::Owen(seed) => owen_scramble(v, seed),
+        }
+    }
+}
+
+/// pbrt-v4's `FastOwenScrambler`.
+#[inline]
+pub fn fast_owen_scramble(v: u32, seed: u32) -> u32 {
+    let mut v = v.reverse_bits();
+    v = v.wrapping_add(seed);
+    v ^= v.wrapping_mul(0x6c50b47c);
+    v ^= v.wrapping_mul(0xb82f1e52);
+    v ^= v.wrapping_mul(0xc7afe638);
+    v ^= v.wrapping_mul(0x8d22f6e6);
+    v.reverse_bits()
+}
+
+/// pbrt-v4's `OwenScrambler`: digit b (from the most significant) is flipped by a hash of
+/// the b digits above it, so the permutation of each digit depends on its whole prefix.
+#[inline]
+pub fn owen_scramble(mut v: u32, seed: u32) -> u32 {
+    if seed & 1 != 0 {
+        v ^= 1 << 31;
+    }
+    for b in 1..32 {
+        let mask = u32::MAX << (32 - b);
+        if (mix_bits(((v & mask) ^ seed) as u64) as u32) & (1u32 << b) != 0 {
+            v ^= 1 << (31 - b);
+        }
+    }
+    v
+}
+
+/// The raw 32-bit Sobol' digits of sample `a` in `dimension` (no randomization).
+/// `dimension` must be below `N_SOBOL_DIMENSIONS`; indices up to 2^64 are defined.
+#[inline]
+pub fn sobol_bits(mut a: u64, dimension: usize) -> u32 {
+    let c: &[u32; SOBOL_MATRIX_COLUMNS] = &sobol_matrices()[dimension];
+    let mut v = 0u32;
+    while a != 0 {
+        let i = a.trailing_zeros() as usize;
+        v ^= c[i];
+        a &= a - 1;
+    }
+    v
+}
+
+/// pbrt-v4's `SobolSample`: the randomized Sobol' sample as a float in [0, 1).
+#[inline]
+pub fn sobol_sample(a: u64, dimension: usize, s: Scrambler) -> f32 {
+    bits_to_unit(s.apply(sobol_bits(a, dimension)))
+}
+
+/// `v · 2^-32` as an f32 in [0, 1), rounded toward zero. pbrt-v4 rounds to nearest and
+/// clamps; rounding up can carry a value across a 2^-k boundary (e.g. 0x00ab_cfff_ffff_f
+/// → 0x00ab_d), which breaks the exact stratification of nets. Truncating to the 24
+/// significant bits an f32 holds keeps every value in its elementary interval and differs
+/// from pbrt-v4's by at most one ulp.
+#[inline]
+pub fn bits_to_unit(v: u32) -> f32 {
+    let lz = v.leading_zeros();
+    let v = if lz < 8 {
+        v & !((1u32 << (8 - lz)) - 1)
+    } else {
+        v
+    };
+    v as f32 * (1.0 / 4294967296.0)
+}
+
+/// pbrt-v4's `EncodeMorton2`: interleaves x (even bits) and y (odd bits).
+#[inline]
+pub fn encode_morton2(x: u32, y: u32) -> u64 {
+    (left_shift2(y as u64) << 1) | left_shift2(x as u64)
+}
+
+#[inline]
+fn left_shift2(mut x: u64) -> u64 {
+    x &= 0xffff_ffff;
+    x = (x ^ (x << 16)) & 0x0000_ffff_0000_ffff;
+    x = (x ^ (x << 8)) & 0x00ff_00ff_00ff_00ff;
+    x = (x ^ (x << 4)) & 0x0f0f_0f0f_0f0f_0f0f;
+    x = (x ^ (x << 2)) & 0x3333_3333_3333_3333;
+    x = (x ^ (x << 1)) & 0x5555_5555_5555_5555;
+    x
+}
+
+// ---------------------------------------------------------------------------------------
+// Radical inverses (Halton)
+
+/// pbrt-v4's `PrimeTableSize`.
+pub const PRIME_TABLE_SIZE: usize = 1000;
+
+/// The first 1000 primes (pbrt-v4's `Primes`).
+pub static PRIMES: [u32; PRIME_TABLE_SIZE] = first_primes();
+
+const fn first_primes() -> [u32; PRIME_TABLE_SIZE] {
+    let mut p = [0u32; PRIME_TABLE_SIZE];
+    let mut n = 0;
+    let mut c = 2u32;
+    while n < PRIME_TABLE_SIZE {
+        let mut prime = true;
+        let mut i = 0;
+        while i < n {
+            let q = p[i];
+            if q * q > c {
+                break;
+            }
+            if c.is_multiple_of(q) {
+                prime = false;
+                break;
+            }
+            i += 1;
+        }
+        if prime {
+            p[n] = c;
+            n += 1;
+        }
+        c += 1;
+    }
+    p
+}
+
+/// pbrt-v4's `RadicalInverse`: the base-`PRIMES[base_index]` digits of `a` mirrored about
+/// the radix point.
+#[inline]
+pub fn radical_inverse(base_index: usize, mut a: u64) -> f32 {
+    let base = PRIMES[base_index] as u64;
+    let inv_base = 1.0f32 / base as f32;
+    let mut inv_base_n = 1.0f32;
+    let mut reversed = 0u64;
+    while a != 0 {
+        let next = a / base;
+        let digit = a - next * base;
+        reversed = reversed.wrapping_mul(base).wrapping_add(digit);
+        inv_base_n *= inv_base;
+        a = next;
+    }
+    (reversed as f32 * inv_base_n).min(ONE_MINUS_EPSILON)
+}
+
+/// pbrt-v4's `InverseRadicalInverse`: the integer whose `n_digits` low base-`base` digits
+/// are those of `inverse` in reverse order.
+#[inline]
+pub fn inverse_radical_inverse(mut inverse: u64, base: u64, n_digits: u32) -> u64 {
+    let mut index = 0u64;
+    for _ in 0..n_digits {
+        let digit = inverse % base;
+        inverse /= base;
+        index = index * base + digit;
+    }
+    index
+}
+
+/// The number of base-`base` digits an f32 radical inverse resolves (pbrt-v4's
+/// `DigitPermutation::nDigits`).
+#[inline]
+pub fn float_digits(base: u32) -> u32 {
+    let inv_base = 1.0f32 / base as f32;
+    let mut inv_base_m = 1.0f32;
+    let mut n = 0;
+    while 1.0 - inv_base_m < 1.0 {
+        n += 1;
+        inv_base_m *= inv_base;
+    }
+    n
+}
+
+/// pbrt-v4's `DigitPermutation`, evaluated on demand instead of tabulated: one random
+/// permutation of the digit values per digit position. `Permute(i, v)` is
+/// `PermutationElement(v, base, MixBits(((base << 8) + i) ^ seed))` exactly as pbrt builds
+/// its table, so no memory is needed and clones stay cheap.
+#[derive(Clone, Copy, Debug)]
+pub struct DigitPermutation {
+    pub base: u32,
+    pub n_digits: u32,
+    pub seed: u32,
+}
+
+impl DigitPermutation {
+    /// The permutation pbrt-v4's `ComputeRadicalInversePermutations(seed)` builds for
+    /// `PRIMES[base_index]`.
+    #[inline]
+    pub fn for_base(base_index: usize, seed: u32) -> DigitPermutation {
+        let base = PRIMES[base_index];
+        DigitPermutation {
+            base,
+            n_digits: float_digits(base),
+            seed: hash_u32_pair(base, seed) as u32,
+        }
+    }
+
+    #[inline]
+    pub fn permute(&self, digit_index: u32, digit_value: u32) -> u32 {
+        let digit_seed =
+            mix_bits((((self.base << 8).wrapping_add(digit_index)) ^ self.seed) as u64) as u32;
+        permutation_element(digit_value, self.base, digit_seed)
+    }
+}
+
+/// pbrt-v4's `ScrambledRadicalInverse` (random digit permutations, all `n_digits` digits,
+/// including the leading zeros of `a`).
+#[inline]
+pub fn scrambled_radical_inverse(mut a: u64, perm: &DigitPermutation) -> f32 {
+    let base = perm.base as u64;
+    let inv_base = 1.0f32 / base as f32;
+    let mut inv_base_m = 1.0f32;
+    let mut reversed = 0u64;
+    let mut digit_index = 0;
+    while 1.0 - inv_base_m < 1.0 {
+        let next = a / base;
+        let digit_value = (a - next * base) as u32;
+        reversed = reversed * base + perm.permute(digit_index, digit_value) as u64;
+        inv_base_m *= inv_base;
+        digit_index += 1;
+        a = next;
+    }
+    (inv_base_m * reversed as f32).min(ONE_MINUS_EPSILON)
+}
+
+/// pbrt-v4's `OwenScrambledRadicalInverse`: each digit is permuted by a permutation chosen
+/// by a hash of the digits above it (nested uniform scrambling in base b).
+#[inline]
+pub fn owen_scrambled_radical_inverse(base_index: usize, mut a: u64, hash: u32) -> f32 {
+    let base = PRIMES[base_index];
+    let inv_base = 1.0f32 / base as f32;
+    let mut inv_base_m = 1.0f32;
+    let mut reversed = 0u64;
+    while 1.0 - inv_base_m < 1.0 {
+        let next = a / base as u64;
+        let digit_value = (a - next * base as u64) as u32;
+        let digit_hash = mix_bits(hash as u64 ^ reversed) as u32;
+        let d = permutation_element(digit_value, base, digit_hash);
+        reversed = reversed * base as u64 + d as u64;
+        inv_base_m *= inv_base;
+        a = next;
+    }
+    (inv_base_m * reversed as f32).min(ONE_MINUS_EPSILON)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn primes_and_hashes_match_pbrt() {
+        assert_eq!(&PRIMES[..6], &[2, 3, 5, 7, 11, 13]);
+        assert_eq!(PRIMES[999], 7919);
+        // pbrt-v4 MixBits(0) = 0; the mixer is a bijection with good avalanche.
+        assert_eq!(mix_bits(0), 0);
+        assert_ne!(mix_bits(1), mix_bits(2));
+        assert_eq!(float_digits(2), 25); // pbrt-v4's nDigits: 1 − 2^-24 < 1 in f32
+        assert_eq!(encode_morton2(0b11, 0b01), 0b0111);
+        assert_eq!(encode_morton2(0, 1), 2);
+    }
+
+    #[test]
+    fn bit_conversion_truncates_and_stays_below_one() {
+        assert_eq!(bits_to_unit(u32::MAX), ONE_MINUS_EPSILON);
+        assert_eq!(bits_to_unit(0x8000_0000), 0.5);
+        assert!(bits_to_unit(0x0abc_ffff) < 0x0abd_0000 as f32 / 4294967296.0);
+        assert_eq!(bits_to_unit(3), 3.0 / 4294967296.0);
+    }
+
+    #[test]
+    fn radical_inverse_of_small_integers() {
+        assert_eq!(radical_inverse(0, 1), 0.5);
+        assert_eq!(radical_inverse(0, 3), 0.75);
+        assert_eq!(radical_inverse(0, 6), 0.375);
+        assert!((radical_inverse(1, 5) - (2.0 / 3.0 + 1.0 / 9.0)).abs() < 1e-6);
+        assert_eq!(inverse_radical_inverse(0b011, 2, 3), 0b110);
+        assert_eq!(inverse_radical_inverse(5, 3, 2), 7); // 12_3 → 21_3
+    }
+
+    #[test]
+    fn scramblers_are_bijections_on_leading_bits() {
+        // Every scrambler maps the 256 8-bit prefixes one-to-one (it is a permutation of
+        // each elementary interval, which is what keeps nets nets).
+        for s in [
+            Scrambler::None,
+            Scrambler::BinaryPermute(0xdead_beef),
+            Scrambler::FastOwen(0x1234_5678),
+            Scrambler::Owen(0x9abc_def1),
+        ] {
+            let mut seen = [false; 256];
+            for i in 0..256u32 {
+                let top = (s.apply(i << 24) >> 24) as usize;
+                assert!(!seen[top], "{s:?}");
+                seen[top] = true;
+            }
+        }
+    }
+
+    #[test]
+    fn digit_permutations_permute() {
+        for bi in [0usize, 2, 10, 100] {
+            let p = DigitPermutation::for_base(bi, 7);
+            for d in 0..p.n_digits {
+                let mut seen = vec![false; p.base as usize];
+                for v in 0..p.base {
+                    let q = p.permute(d, v) as usize;
+                    assert!(!seen[q]);
+                    seen[q] = true;
+                }
+            }
+        }
+    }
+}
