@@ -269,3 +269,128 @@ Shape "trianglemesh" "point3 P" [-1e4 -1e4 -1  1e4 -1e4 -1  1e4 1e4 -1  -1e4 1e4
         );
     }
 }
+
+const SAMPLERS: [&str; 6] = [
+    "independent",
+    "stratified",
+    "halton",
+    "sobol",
+    "paddedsobol",
+    "zsobol",
+];
+
+fn sampler_line(name: &str, spp: u32) -> String {
+    if name == "stratified" {
+        let side = (spp as f64).sqrt() as u32;
+        format!(r#"Sampler "stratified" "integer xsamples" [{side}] "integer ysamples" [{side}]"#)
+    } else {
+        format!(r#"Sampler "{name}" "integer pixelsamples" [{spp}]"#)
+    }
+}
+
+/// pbrt-v4's integrator test for every sampler: the emissive furnace (Le = 0.5, a = 0.5)
+/// and the point light (I = π) at the centre of an albedo-0.5 sphere both give L = 1 with
+/// all bounces. The truncation at maxdepth is included in the expected value; the Z-test
+/// uses the film's per-sample variance, which for the stratified and low-discrepancy
+/// samplers overestimates the error of the mean (so the test is conservative there).
+#[test]
+fn closed_sphere_scenes_converge_for_every_sampler() {
+    let depth = 10;
+    let spp = 64;
+    for sampler in SAMPLERS {
+        for (what, body) in [
+            (
+                "furnace",
+                r#"AttributeBegin
+  ReverseOrientation
+  AreaLightSource "diffuse" "rgb L" [0.5 0.5 0.5]
+  Material "diffuse" "rgb reflectance" [0.5 0.5 0.5]
+  Shape "sphere" "float radius" [1]
+AttributeEnd"#,
+            ),
+            (
+                "point light",
+                r#"LightSource "point" "rgb I" [3.14159265 3.14159265 3.14159265]
+Material "diffuse" "rgb reflectance" [0.5 0.5 0.5]
+Shape "sphere" "float radius" [1]"#,
+            ),
+        ] {
+            let src = format!(
+                "LookAt 0 0 0  0 0 1  0 1 0\nCamera \"perspective\" \"float fov\" [90]\n\
+                 Film \"rgb\" \"integer xresolution\" [10] \"integer yresolution\" [10]\n{}\n\
+                 PixelFilter \"box\"\nIntegrator \"path\" \"integer maxdepth\" [{depth}]\nWorldBegin\n{body}\n",
+                sampler_line(sampler, spp)
+            );
+            let img = render_str(&src, &Opts::default());
+            let a = 0.5f64;
+            let want = if what == "furnace" {
+                0.5 * (1.0 - a.powi(depth + 1)) / (1.0 - a)
+            } else {
+                0.5 * (1.0 - a.powi(depth)) / (1.0 - a)
+            };
+            let (mean, se) = mean_and_stderr(&img, spp, 1);
+            let z = (mean - want) / se.max(1e-9);
+            assert!(
+                z.abs() < 4.0,
+                "{sampler} {what}: mean {mean:.5} want {want:.5} (z = {z:.2})"
+            );
+        }
+    }
+}
+
+/// The white furnace: under a uniform environment of radiance 1, an object whose BSDF
+/// neither absorbs nor emits disappears — every pixel is 1. Rough microfacet models without
+/// multiple scattering lose some energy, so they may only come out darker, never brighter.
+#[test]
+fn white_furnace_energy_conserving_objects_vanish() {
+    for (material, conserving) in [
+        (r#"Material "diffuse" "rgb reflectance" [1 1 1]"#, true),
+        (r#"Material "dielectric" "float eta" [1.5]"#, true),
+        (r#"Material "thindielectric" "float eta" [1.5]"#, true),
+        (
+            r#"Material "conductor" "rgb reflectance" [0.9999 0.9999 0.9999]"#,
+            false,
+        ),
+        (
+            r#"Material "dielectric" "float eta" [1.5] "float roughness" [0.3] "bool remaproughness" false"#,
+            false,
+        ),
+        (
+            r#"Material "conductor" "rgb eta" [1 1 1] "rgb k" [1000 1000 1000] "float roughness" [0.5] "bool remaproughness" false"#,
+            false,
+        ),
+    ] {
+        let spp = 64;
+        let src = format!(
+            r#"LookAt 0 0 -4  0 0 0  0 1 0
+Camera "perspective" "float fov" [20]
+Film "rgb" "integer xresolution" [12] "integer yresolution" [12]
+Sampler "independent" "integer pixelsamples" [{spp}]
+PixelFilter "box"
+Integrator "path" "integer maxdepth" [100]
+WorldBegin
+LightSource "infinite" "rgb L" [1 1 1]
+{material}
+Shape "sphere" "float radius" [1]
+"#
+        );
+        let img = render_str(&src, &Opts::default());
+        let (mean, se) = mean_and_stderr(&img, spp, 1);
+        // Smooth specular paths carry exactly 1 and have zero variance: allow float rounding.
+        let tol = 4.0 * se + 1e-4;
+        if conserving {
+            assert!(
+                (mean - 1.0).abs() < tol,
+                "{material}: mean {mean:.6} ± {se:.2e}"
+            );
+        } else {
+            // Only "never brighter" is a law here; the lower bound just catches a black or
+            // broken BSDF (single-scattering GGX loses well under half its energy).
+            assert!(
+                mean < 1.0 + tol && mean > 0.5,
+                "{material}: mean {mean:.6} ± {se:.2e}"
+            );
+            eprintln!("{material}: white-furnace mean {mean:.4}");
+        }
+    }
+}
