@@ -27,52 +27,7 @@ pub fn gaussian_integral(x0: f32, x1: f32, mu: f32, sigma: f32) -> f32 {
     (0.5 * (erf((mu as f64 - x0 as f64) / s) - erf((mu as f64 - x1 as f64) / s))) as f32
 }
 
-/// erf in f64 (≈1e-15 absolute): Maclaurin series below 2, continued fraction for erfc above.
-fn erf(x: f64) -> f64 {
-    if x.is_nan() {
-        return x;
-    }
-    let ax = x.abs();
-    let v = if ax < 2.0 {
-        let x2 = ax * ax;
-        let (mut term, mut sum) = (ax, ax);
-        for k in 1..200 {
-            let k = k as f64;
-            term *= -x2 / k;
-            let add = term / (2.0 * k + 1.0);
-            sum += add;
-            if add.abs() <= 1e-17 * sum.abs() {
-                break;
-            }
-        }
-        sum * std::f64::consts::FRAC_2_SQRT_PI
-    } else if ax > 27.0 {
-        1.0
-    } else {
-        // erfc x = e^(−x²)/√π · 1/(x + (1/2)/(x + 1/(x + (3/2)/(x + …)))), modified Lentz.
-        let tiny = 1e-300;
-        let (mut f, mut c, mut d) = (ax, ax, 0.0f64);
-        for k in 1..500 {
-            let a = k as f64 * 0.5;
-            d = ax + a * d;
-            if d.abs() < tiny {
-                d = tiny;
-            }
-            c = ax + a / c;
-            if c.abs() < tiny {
-                c = tiny;
-            }
-            d = 1.0 / d;
-            let delta = c * d;
-            f *= delta;
-            if (delta - 1.0).abs() < 1e-16 {
-                break;
-            }
-        }
-        1.0 - (-ax * ax).exp() / (f * std::f64::consts::PI.sqrt())
-    };
-    v.copysign(x)
-}
+use crate::math::erf::erf;
 
 impl GaussianFilter {
     /// pbrt-v4 defaults: radius 1.5, σ = 0.5.

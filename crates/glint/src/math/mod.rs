@@ -2,6 +2,7 @@
 
 pub mod chi2;
 pub mod distrib;
+pub mod erf;
 pub mod frame;
 pub mod rgb;
 pub mod sampling;

@@ -4,87 +4,13 @@
 use crate::math::PI;
 use glam::Vec3;
 
-/// ln Γ(x) for x > 0 (Lanczos, g = 7, n = 9; |rel. error| < 1e-13).
-pub fn ln_gamma(x: f64) -> f64 {
-    const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if x < 0.5 {
-        // Reflection formula.
-        let pi = std::f64::consts::PI;
-        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let mut a = C[0];
-    let t = x + 7.5;
-    for (i, c) in C.iter().enumerate().skip(1) {
-        a += c / (x + i as f64);
-    }
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
-}
-
-/// The regularized lower incomplete gamma function P(a, x) (series for x < a + 1,
-/// Lentz's continued fraction otherwise; Numerical Recipes §6.2).
-pub fn reg_lower_gamma(a: f64, x: f64) -> f64 {
-    assert!(a > 0.0 && x >= 0.0);
-    if x == 0.0 {
-        return 0.0;
-    }
-    let ln_pre = a * x.ln() - x - ln_gamma(a);
-    if x < a + 1.0 {
-        let (mut ap, mut del) = (a, 1.0 / a);
-        let mut sum = del;
-        for _ in 0..10_000 {
-            ap += 1.0;
-            del *= x / ap;
-            sum += del;
-            if del.abs() < sum.abs() * 1e-15 {
-                break;
-            }
-        }
-        (sum.ln() + ln_pre).exp().min(1.0)
-    } else {
-        let tiny = 1e-300;
-        let mut b = x + 1.0 - a;
-        let mut c = 1.0 / tiny;
-        let mut d = 1.0 / b;
-        let mut h = d;
-        for i in 1..10_000 {
-            let an = -(i as f64) * (i as f64 - a);
-            b += 2.0;
-            d = an * d + b;
-            if d.abs() < tiny {
-                d = tiny;
-            }
-            c = b + an / c;
-            if c.abs() < tiny {
-                c = tiny;
-            }
-            d = 1.0 / d;
-            let del = d * c;
-            h *= del;
-            if (del - 1.0).abs() < 1e-15 {
-                break;
-            }
-        }
-        1.0 - (ln_pre.exp() * h)
-    }
-}
-
-/// CDF of the χ² distribution with `dof` degrees of freedom.
+/// CDF of the χ² distribution with `dof` degrees of freedom (the shared implementation in
+/// `math::chi2`).
 pub fn chi2_cdf(x: f64, dof: usize) -> f64 {
     if x <= 0.0 || dof == 0 {
         return 0.0;
     }
-    reg_lower_gamma(dof as f64 / 2.0, x / 2.0)
+    crate::math::chi2::chi2_cdf(x, dof as f64)
 }
 
 /// Šidák-corrected per-test significance for an overall level `alpha` over `n` tests.
@@ -236,8 +162,10 @@ mod tests {
         }
         // Median of χ²(3) = 2.365974.
         assert!((chi2_cdf(2.365_974, 3) - 0.5).abs() < 1e-6);
-        assert!((ln_gamma(5.0) - 24f64.ln()).abs() < 1e-12);
-        assert!((ln_gamma(0.5) - std::f64::consts::PI.sqrt().ln()).abs() < 1e-12);
+        assert!((crate::math::chi2::ln_gamma(5.0) - 24f64.ln()).abs() < 1e-12);
+        assert!(
+            (crate::math::chi2::ln_gamma(0.5) - std::f64::consts::PI.sqrt().ln()).abs() < 1e-12
+        );
     }
 
     #[test]
