@@ -2,7 +2,7 @@
 
 use super::ShapeHit;
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
-use crate::math::{gamma, Transform, PI};
+use crate::math::{gamma, Transform};
 use glam::{Vec2, Vec3};
 
 #[derive(Clone, Debug)]
@@ -62,20 +62,7 @@ impl Cylinder {
         let vx = o.x - f * d.x;
         let vy = o.y - f * d.y;
         let len = (vx * vx + vy * vy).sqrt();
-        let discrim = 4.0 * a * (self.radius + len) * (self.radius - len);
-        if discrim < 0.0 {
-            return None;
-        }
-        let root = discrim.sqrt();
-        let q = if b < 0.0 {
-            -0.5 * (b - root)
-        } else {
-            -0.5 * (b + root)
-        };
-        let (mut t0, mut t1) = (q / a, c / q);
-        if t0 > t1 {
-            std::mem::swap(&mut t0, &mut t1);
-        }
+        let (t0, t1) = super::quadric_roots(a, b, c, self.radius, len)?;
         let t_err = gamma(8) * (o.length() + self.radius) / d.length() + gamma(3) * t1.abs();
         for t in [t0, t1] {
             if t <= t_err || t > t_max {
@@ -85,10 +72,7 @@ impl Cylinder {
             let hr = (p.x * p.x + p.y * p.y).sqrt();
             p.x *= self.radius / hr;
             p.y *= self.radius / hr;
-            let mut phi = p.y.atan2(p.x);
-            if phi < 0.0 {
-                phi += 2.0 * PI;
-            }
+            let phi = super::phi_of(p.x, p.y);
             if p.z < self.z_min || p.z > self.z_max || phi > self.phi_max {
                 continue;
             }
@@ -99,10 +83,7 @@ impl Cylinder {
 
     pub fn interaction(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceInteraction {
         let p_obj = hit.a;
-        let mut phi = p_obj.y.atan2(p_obj.x);
-        if phi < 0.0 {
-            phi += 2.0 * PI;
-        }
+        let phi = super::phi_of(p_obj.x, p_obj.y);
         let u = phi / self.phi_max;
         let v = (p_obj.z - self.z_min) / (self.z_max - self.z_min);
         let err = gamma(3) * Vec3::new(p_obj.x.abs(), p_obj.y.abs(), 0.0);

@@ -68,10 +68,7 @@ impl Disk {
         if dist2 > self.radius * self.radius || dist2 < self.inner_radius * self.inner_radius {
             return None;
         }
-        let mut phi = p.y.atan2(p.x);
-        if phi < 0.0 {
-            phi += 2.0 * PI;
-        }
+        let phi = super::phi_of(p.x, p.y);
         if phi > self.phi_max {
             return None;
         }
@@ -84,10 +81,7 @@ impl Disk {
     pub fn interaction(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceInteraction {
         let p_obj = hit.a;
         let dist = (p_obj.x * p_obj.x + p_obj.y * p_obj.y).sqrt();
-        let mut phi = p_obj.y.atan2(p_obj.x);
-        if phi < 0.0 {
-            phi += 2.0 * PI;
-        }
+        let phi = super::phi_of(p_obj.x, p_obj.y);
         let u = phi / self.phi_max;
         let v = (self.radius - dist) / (self.radius - self.inner_radius);
         // The hit is exactly on z = height in object space: no error in z (pbrt-v4).

@@ -32,6 +32,37 @@ pub struct ShapeHit {
     pub a: Vec3,
 }
 
+/// The two roots t0 ≤ t1 of a·t² + b·t + c = 0 for a ray against a quadric of radius `r`,
+/// with the discriminant in pbrt-v4's closest-point form 4a(r + ℓ)(r − ℓ) (eq. 6.3), where ℓ
+/// is the distance from the centre (or axis) to the ray's closest point: accurate for rays
+/// that start far away. `None` if the ray misses.
+#[inline]
+pub(crate) fn quadric_roots(a: f32, b: f32, c: f32, r: f32, closest: f32) -> Option<(f32, f32)> {
+    let discrim = 4.0 * a * (r + closest) * (r - closest);
+    if discrim < 0.0 {
+        return None;
+    }
+    let root = discrim.sqrt();
+    let q = if b < 0.0 {
+        -0.5 * (b - root)
+    } else {
+        -0.5 * (b + root)
+    };
+    let (t0, t1) = (q / a, c / q);
+    Some(if t0 > t1 { (t1, t0) } else { (t0, t1) })
+}
+
+/// Azimuth of (x, y) in [0, 2π).
+#[inline]
+pub(crate) fn phi_of(x: f32, y: f32) -> f32 {
+    let phi = y.atan2(x);
+    if phi < 0.0 {
+        phi + 2.0 * std::f32::consts::PI
+    } else {
+        phi
+    }
+}
+
 /// Converts an area-measure pdf at `p_light` (normal `n_light`) seen from `p_ref` into a
 /// solid-angle pdf: pdf_ω = pdf_A · r² / |cos θ_light|.
 #[inline]

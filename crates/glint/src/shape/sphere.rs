@@ -73,21 +73,7 @@ impl Sphere {
         let c = o.length_squared() - r * r;
         // Discriminant via the closest-point form (pbrt-v4 eq. 6.3), accurate for far rays.
         let v = o - (b / (2.0 * a)) * d;
-        let len = v.length();
-        let discrim = 4.0 * a * (r + len) * (r - len);
-        if discrim < 0.0 {
-            return None;
-        }
-        let root = discrim.sqrt();
-        let q = if b < 0.0 {
-            -0.5 * (b - root)
-        } else {
-            -0.5 * (b + root)
-        };
-        let (mut t0, mut t1) = (q / a, c / q);
-        if t0 > t1 {
-            std::mem::swap(&mut t0, &mut t1);
-        }
+        let (t0, t1) = super::quadric_roots(a, b, c, r, v.length())?;
         // Error bound on t, from the rounding of |o|, r and the quadratic's terms.
         let t_err = gamma(8) * (o.length() + r) / a.sqrt() + gamma(3) * t1.abs();
         if t1.is_nan() || t1 <= t_err || t0 > t_max {
@@ -102,10 +88,7 @@ impl Sphere {
             if p.x == 0.0 && p.y == 0.0 {
                 p.x = 1e-5 * r;
             }
-            let mut phi = p.y.atan2(p.x);
-            if phi < 0.0 {
-                phi += 2.0 * PI;
-            }
+            let phi = super::phi_of(p.x, p.y);
             if (self.z_min > -r && p.z < self.z_min)
                 || (self.z_max < r && p.z > self.z_max)
                 || phi > self.phi_max
@@ -120,10 +103,7 @@ impl Sphere {
     pub fn interaction(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceInteraction {
         let p_obj = hit.a;
         let r = self.radius;
-        let mut phi = p_obj.y.atan2(p_obj.x);
-        if phi < 0.0 {
-            phi += 2.0 * PI;
-        }
+        let phi = super::phi_of(p_obj.x, p_obj.y);
         let cos_theta = (p_obj.z / r).clamp(-1.0, 1.0);
         let theta = cos_theta.acos();
         let u = phi / self.phi_max;
