@@ -394,3 +394,33 @@ Shape "sphere" "float radius" [1]
         }
     }
 }
+
+/// Shading normals must not let light through a surface: a plane whose vertex normals lean
+/// 45° towards +x, lit only by a point light below it and off to the +x side, stays black on
+/// top. (Interpolated normals put that light in the "upper" shading hemisphere; only the
+/// geometric normal knows it is underneath.)
+#[test]
+fn tilted_shading_normals_do_not_leak_light_through_a_surface() {
+    for integrator in ["whitted", "path", "simplepath"] {
+        let src = format!(
+            r#"LookAt 0 4 0  0 0 0  0 0 1
+Camera "perspective" "float fov" [40]
+Film "rgb" "integer xresolution" [16] "integer yresolution" [16]
+Sampler "independent" "integer pixelsamples" [4]
+Integrator "{integrator}" "integer maxdepth" [3]
+WorldBegin
+LightSource "point" "rgb I" [50 50 50] "point3 from" [3 -0.5 0]
+Material "diffuse" "rgb reflectance" [0.8 0.8 0.8]
+Shape "trianglemesh" "point3 P" [-10 0 -10  10 0 -10  10 0 10  -10 0 10]
+  "normal N" [0.7071 0.7071 0  0.7071 0.7071 0  0.7071 0.7071 0  0.7071 0.7071 0]
+  "integer indices" [0 1 2 0 2 3]
+"#
+        );
+        let img = render_str(&src, &Opts::default());
+        let max = img.rgb.iter().cloned().fold(0.0f32, f32::max);
+        assert_eq!(
+            max, 0.0,
+            "{integrator}: light leaked through the plane (max {max})"
+        );
+    }
+}

@@ -319,10 +319,19 @@ impl Bsdf {
         Bsdf { frame, ng, bxdf }
     }
 
+    /// Whether the shading frame and the geometric normal agree that (wo, wi) is a
+    /// reflection (same side) or a transmission (opposite sides). Where interpolated shading
+    /// normals disagree with the true surface, the pair is rejected, so light below a surface
+    /// cannot leak through it onto its top (pbrt-v3's rule; Veach 1997 §5.3).
+    #[inline]
+    fn sides_agree(&self, wo: Vec3, wi: Vec3, lo_z: f32, li_z: f32) -> bool {
+        (wo.dot(self.ng) * wi.dot(self.ng) > 0.0) == (lo_z * li_z > 0.0)
+    }
+
     #[inline]
     pub fn f(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
         let (lo, li) = (self.frame.to_local(wo), self.frame.to_local(wi));
-        if lo.z == 0.0 {
+        if lo.z == 0.0 || !self.sides_agree(wo, wi, lo.z, li.z) {
             return Rgb::BLACK;
         }
         self.bxdf.f(lo, li, mode)
@@ -338,7 +347,11 @@ impl Bsdf {
         if s.pdf == 0.0 || s.f.is_black() || s.wi.z == 0.0 || !s.f.is_finite() {
             return None;
         }
+        let li_z = s.wi.z;
         s.wi = self.frame.from_local(s.wi);
+        if !self.sides_agree(wo, s.wi, lo.z, li_z) {
+            return None;
+        }
         Some(s)
     }
 
@@ -349,11 +362,11 @@ impl Bsdf {
 
     #[inline]
     pub fn pdf_mode(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32 {
-        let lo = self.frame.to_local(wo);
-        if lo.z == 0.0 {
+        let (lo, li) = (self.frame.to_local(wo), self.frame.to_local(wi));
+        if lo.z == 0.0 || !self.sides_agree(wo, wi, lo.z, li.z) {
             return 0.0;
         }
-        self.bxdf.pdf_mode(lo, self.frame.to_local(wi), mode)
+        self.bxdf.pdf_mode(lo, li, mode)
     }
 
     #[inline]
