@@ -120,19 +120,7 @@ impl DielectricBxdf {
             }
             let r = fresnel::fr_dielectric(wo.z, self.eta);
             let t = 1.0 - r;
-            let pr = if sf.contains(BxdfFlags::REFLECTION) {
-                r
-            } else {
-                0.0
-            };
-            let pt = if sf.contains(BxdfFlags::TRANSMISSION) {
-                t
-            } else {
-                0.0
-            };
-            if pr == 0.0 && pt == 0.0 {
-                return None;
-            }
+            let (pr, pt) = super::lobe_probabilities(r, t, sf)?;
             if uc < pr / (pr + pt) {
                 let wi = Vec3::new(-wo.x, -wo.y, wo.z);
                 return Some(BsdfSample::new(
@@ -160,19 +148,7 @@ impl DielectricBxdf {
         let wm = self.distrib.sample_wm(wo, u);
         let r = fresnel::fr_dielectric(wo.dot(wm), self.eta);
         let t = 1.0 - r;
-        let pr = if sf.contains(BxdfFlags::REFLECTION) {
-            r
-        } else {
-            0.0
-        };
-        let pt = if sf.contains(BxdfFlags::TRANSMISSION) {
-            t
-        } else {
-            0.0
-        };
-        if pr == 0.0 && pt == 0.0 {
-            return None;
-        }
+        let (pr, pt) = super::lobe_probabilities(r, t, sf)?;
         if uc < pr / (pr + pt) {
             let wi = reflect(wo, wm);
             if !same_hemisphere(wo, wi) {

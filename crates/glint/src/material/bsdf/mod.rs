@@ -455,6 +455,23 @@ impl Bsdf {
     }
 }
 
+/// The probabilities of choosing reflection (weight `r`) and transmission (weight `t`) when
+/// `sf` allows only some lobes; `None` when neither is allowed or both weigh 0.
+#[inline]
+pub(crate) fn lobe_probabilities(r: f32, t: f32, sf: BxdfFlags) -> Option<(f32, f32)> {
+    let pr = if sf.contains(BxdfFlags::REFLECTION) {
+        r
+    } else {
+        0.0
+    };
+    let pt = if sf.contains(BxdfFlags::TRANSMISSION) {
+        t
+    } else {
+        0.0
+    };
+    (pr > 0.0 || pt > 0.0).then_some((pr, pt))
+}
+
 #[inline]
 pub fn same_hemisphere(a: Vec3, b: Vec3) -> bool {
     a.z * b.z > 0.0

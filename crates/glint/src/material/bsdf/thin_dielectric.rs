@@ -32,19 +32,7 @@ impl ThinDielectricBxdf {
     #[inline]
     pub fn sample_f(&self, wo: Vec3, uc: f32, sf: BxdfFlags) -> Option<BsdfSample> {
         let (r, t) = self.r_t(wo.z.abs());
-        let pr = if sf.contains(BxdfFlags::REFLECTION) {
-            r
-        } else {
-            0.0
-        };
-        let pt = if sf.contains(BxdfFlags::TRANSMISSION) {
-            t
-        } else {
-            0.0
-        };
-        if pr == 0.0 && pt == 0.0 {
-            return None;
-        }
+        let (pr, pt) = super::lobe_probabilities(r, t, sf)?;
         if uc < pr / (pr + pt) {
             let wi = Vec3::new(-wo.x, -wo.y, wo.z);
             Some(BsdfSample::new(
