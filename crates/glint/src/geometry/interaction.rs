@@ -28,6 +28,32 @@ pub struct SurfaceInteraction {
 impl SurfaceInteraction {
     pub const NO_LIGHT: u32 = u32::MAX;
 
+    /// A hit at `t` along `ray`: position and its error bound, geometric and shading
+    /// normals, uv and dp/du. Material and area light are filled in by the scene.
+    #[inline]
+    pub fn new(
+        ray: &super::Ray,
+        t: f32,
+        (p, p_error): (Vec3, Vec3),
+        (n, ns): (Vec3, Vec3),
+        uv: Vec2,
+        dpdu: Vec3,
+    ) -> Self {
+        SurfaceInteraction {
+            p,
+            p_error,
+            n,
+            ns,
+            uv,
+            dpdu,
+            wo: -ray.d.normalize(),
+            t,
+            material: 0,
+            area_light: Self::NO_LIGHT,
+            time: ray.time,
+        }
+    }
+
     /// Ray origin for leaving the surface towards `w`.
     #[inline]
     pub fn spawn_origin(&self, w: Vec3) -> Vec3 {

@@ -100,19 +100,7 @@ impl Cylinder {
             self.phi_max * p_obj.x,
             0.0,
         ));
-        SurfaceInteraction {
-            p,
-            p_error,
-            n,
-            ns: n,
-            uv: Vec2::new(u, v),
-            dpdu,
-            wo: -ray.d.normalize(),
-            t: hit.t,
-            material: 0,
-            area_light: SurfaceInteraction::NO_LIGHT,
-            time: ray.time,
-        }
+        SurfaceInteraction::new(ray, hit.t, (p, p_error), (n, n), Vec2::new(u, v), dpdu)
     }
 
     pub fn sample_area(&self, u: Vec2) -> super::ShapeSample {

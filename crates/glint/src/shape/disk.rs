@@ -95,23 +95,12 @@ impl Disk {
             self.phi_max * p_obj.x,
             0.0,
         ));
-        SurfaceInteraction {
-            p,
-            p_error,
-            n,
-            ns: n,
-            uv: Vec2::new(u, v),
-            dpdu: if dpdu.length_squared() > 0.0 {
-                dpdu
-            } else {
-                self.world_from_object.vector(Vec3::X)
-            },
-            wo: -ray.d.normalize(),
-            t: hit.t,
-            material: 0,
-            area_light: SurfaceInteraction::NO_LIGHT,
-            time: ray.time,
-        }
+        let dpdu = if dpdu.length_squared() > 0.0 {
+            dpdu
+        } else {
+            self.world_from_object.vector(Vec3::X)
+        };
+        SurfaceInteraction::new(ray, hit.t, (p, p_error), (n, n), Vec2::new(u, v), dpdu)
     }
 
     /// Uniform by area over the full (or annular, partial) disk.

@@ -169,19 +169,7 @@ impl Mesh {
         if dpdu.cross(n).length_squared() == 0.0 || !dpdu.is_finite() {
             dpdu = Frame::from_z(n).x;
         }
-        SurfaceInteraction {
-            p: p_hit,
-            p_error,
-            n,
-            ns,
-            uv: uv_hit,
-            dpdu,
-            wo: -ray.d.normalize(),
-            t: hit.t,
-            material: 0,
-            area_light: SurfaceInteraction::NO_LIGHT,
-            time: ray.time,
-        }
+        SurfaceInteraction::new(ray, hit.t, (p_hit, p_error), (n, ns), uv_hit, dpdu)
     }
 
     /// Uniform sampling by area of one triangle (pdf per area).

@@ -120,19 +120,7 @@ impl Sphere {
         if dpdu.length_squared() == 0.0 {
             dpdu = Frame::from_z(n).x;
         }
-        SurfaceInteraction {
-            p,
-            p_error,
-            n,
-            ns: n,
-            uv: Vec2::new(u, v),
-            dpdu,
-            wo: -ray.d.normalize(),
-            t: hit.t,
-            material: 0,
-            area_light: SurfaceInteraction::NO_LIGHT,
-            time: ray.time,
-        }
+        SurfaceInteraction::new(ray, hit.t, (p, p_error), (n, n), Vec2::new(u, v), dpdu)
     }
 
     fn world_center_radius(&self) -> (Vec3, f32) {
