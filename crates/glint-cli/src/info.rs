@@ -51,6 +51,27 @@ pub fn run(a: InfoArgs) -> Result<ExitCode> {
         scene.shapes.disks.len(),
         scene.shapes.cylinders.len()
     );
+    if !scene.instances.is_empty() {
+        let obj_tris: usize = scene.objects.iter().map(|o| o.triangle_count()).sum();
+        let inst_tris: usize = scene
+            .instances
+            .iter()
+            .map(|i| scene.objects[i.object as usize].triangle_count())
+            .sum();
+        let obj_bytes: usize = scene.objects.iter().map(|o| o.memory_bytes()).sum();
+        let inst_bytes = scene.instances.len() * std::mem::size_of::<glint::instance::Instance>()
+            + scene.instance_accel.info().memory_bytes;
+        println!(
+            "instances:   {} of {} objects ({} triangles defined, {} drawn); objects {:.1} MiB, instances + top-level BVH {:.1} MiB ({} bytes per instance)",
+            scene.instances.len(),
+            scene.objects.len(),
+            obj_tris,
+            inst_tris,
+            obj_bytes as f64 / (1 << 20) as f64,
+            inst_bytes as f64 / (1 << 20) as f64,
+            inst_bytes / scene.instances.len()
+        );
+    }
     println!("materials:   {}", d.materials.len());
     println!(
         "lights:      {} ({} from area lights)",

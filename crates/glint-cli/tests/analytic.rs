@@ -16,6 +16,18 @@ fn rel_err(a: f32, b: f32) -> f32 {
 /// be black.
 #[test]
 fn diffuse_plane_under_distant_light_is_a_e_cos_over_pi_everywhere() {
+    plane_under_distant_light(false);
+}
+
+/// The same plane drawn as an object instance (rotated in its definition, then translated,
+/// rotated and non-uniformly scaled by the instance, all of which keep the plane y = 0):
+/// hits carried back from object space keep their normals and error bounds, so no acne.
+#[test]
+fn instanced_plane_under_distant_light_is_a_e_cos_over_pi_everywhere() {
+    plane_under_distant_light(true);
+}
+
+fn plane_under_distant_light(instanced: bool) {
     for (integrator, depth) in [("whitted", 5), ("path", 1), ("path", 5)] {
         for offset in [0.0f32, 3.0e4] {
             let theta = 60f32.to_radians();
@@ -30,11 +42,21 @@ Integrator "{integrator}" "integer maxdepth" [{depth}]
 WorldBegin
 LightSource "distant" "rgb L" [{e} {e} {e}] "point3 from" [0 0 0] "point3 to" [{tx} {ty} 0]
 Material "diffuse" "rgb reflectance" [{a} {a} {a}]
-Shape "trianglemesh" "point3 P" [{m} 0 {m}  {p} 0 {m}  {p} 0 {p}  {m} 0 {p}] "integer indices" [0 1 2 0 2 3]
+{plane}
 "#,
                 o = offset,
-                m = offset - 100.0,
-                p = offset + 100.0,
+                plane = if instanced {
+                    format!(
+                        "ObjectBegin \"plane\"\nRotate 37 0 1 0\nShape \"trianglemesh\" \"point3 P\" [-100 0 -100  100 0 -100  100 0 100  -100 0 100] \"integer indices\" [0 1 2 0 2 3]\nObjectEnd\n\
+                         Translate {offset} 0 {offset}\nRotate -20 0 1 0\nScale 1.5 3 2\nObjectInstance \"plane\""
+                    )
+                } else {
+                    format!(
+                        "Shape \"trianglemesh\" \"point3 P\" [{m} 0 {m}  {p} 0 {m}  {p} 0 {p}  {m} 0 {p}] \"integer indices\" [0 1 2 0 2 3]",
+                        m = offset - 100.0,
+                        p = offset + 100.0
+                    )
+                },
                 // Light travels from `from` to `to`: down and sideways at θ from the normal.
                 tx = theta.sin(),
                 ty = -theta.cos(),
@@ -46,7 +68,7 @@ Shape "trianglemesh" "point3 P" [{m} 0 {m}  {p} 0 {m}  {p} 0 {p}  {m} 0 {p}] "in
                     for c in img.pixel(x, y) {
                         assert!(
                             rel_err(c, want) < 1e-4,
-                            "{integrator} depth {depth} offset {offset}: pixel ({x},{y}) = {c}, want {want}"
+                            "{integrator} depth {depth} offset {offset} instanced {instanced}: pixel ({x},{y}) = {c}, want {want}"
                         );
                     }
                 }

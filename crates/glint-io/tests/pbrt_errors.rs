@@ -350,3 +350,12 @@ fn absurd_values_are_errors_not_panics() {
         "32-bit range",
     );
 }
+
+#[test]
+fn instance_of_an_undefined_object_names_the_instance() {
+    assert_err_at(
+        "WorldBegin\nObjectBegin \"a\"\nObjectEnd\n  ObjectInstance \"b\"\n",
+        "4:3",
+        "no object named \"b\"",
+    );
+}

@@ -535,19 +535,46 @@ fn include_is_textual_and_relative_to_the_base_dir() {
 }
 
 #[test]
-fn object_instances_are_flattened() {
+fn object_instances_share_one_definition() {
+    // pbrt-v4: the shapes keep the CTM of their definition; the instance adds the CTM at
+    // ObjectInstance (renderFromInstance). Nothing is copied into the world's shape list.
     let s = parse(
         "WorldBegin\nObjectBegin \"o\"\nTranslate 1 0 0\nShape \"sphere\"\nObjectEnd\n\
          Translate 0 5 0\nObjectInstance \"o\"\nTranslate 0 5 0\nObjectInstance \"o\"\n",
     );
-    assert_eq!(s.desc.shapes.len(), 2);
-    assert!(close(
-        s.desc.shapes[0].world_from_object.point(Vec3::ZERO),
-        Vec3::new(1.0, 5.0, 0.0)
-    ));
-    assert!(close(
-        s.desc.shapes[1].world_from_object.point(Vec3::ZERO),
-        Vec3::new(1.0, 10.0, 0.0)
+    assert!(s.desc.shapes.is_empty());
+    assert_eq!(s.desc.objects.len(), 1);
+    assert_eq!(s.desc.objects[0].name, "o");
+    assert_eq!(s.desc.objects[0].shapes.len(), 1);
+    let obj = &s.desc.objects[0].shapes[0].world_from_object;
+    assert_eq!(s.desc.instances.len(), 2);
+    for (inst, y) in s.desc.instances.iter().zip([5.0, 10.0]) {
+        assert_eq!(inst.object, 0);
+        let p = inst.world_from_instance.point(obj.point(Vec3::ZERO));
+        assert!(close(p, Vec3::new(1.0, y, 0.0)), "{p}");
+    }
+}
+
+#[test]
+fn object_instance_may_precede_its_definition() {
+    // pbrt-v4 resolves instance uses after parsing, so forward references are legal.
+    let s = parse(
+        "WorldBegin\nObjectInstance \"later\"\nObjectBegin \"later\"\nShape \"sphere\"\nObjectEnd\n",
+    );
+    assert_eq!(s.desc.instances.len(), 1);
+    assert_eq!(s.desc.objects.len(), 1);
+}
+
+#[test]
+fn object_shapes_resolve_named_materials_defined_later() {
+    let s = parse(
+        "WorldBegin\nObjectBegin \"o\"\nNamedMaterial \"m\"\nShape \"sphere\"\nObjectEnd\n\
+         MakeNamedMaterial \"m\" \"string type\" \"conductor\"\nObjectInstance \"o\"\n",
+    );
+    let m = s.desc.objects[0].shapes[0].material as usize;
+    assert!(matches!(
+        s.desc.materials[m].kind,
+        MaterialKind::Conductor { .. }
     ));
 }
 

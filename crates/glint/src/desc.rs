@@ -44,6 +44,10 @@ pub struct SceneDesc {
     pub materials: Vec<MaterialDesc>,
     pub shapes: Vec<ShapeDesc>,
     pub lights: Vec<LightDesc>,
+    /// Named objects (`ObjectBegin`/`ObjectEnd`): shapes built once, in their own space, and
+    /// drawn by any number of [`InstanceDesc`]s.
+    pub objects: Vec<ObjectDesc>,
+    pub instances: Vec<InstanceDesc>,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -365,6 +369,27 @@ impl Default for MaterialKind {
             reflectance: Rgb::splat(0.5),
         }
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Object instancing
+
+/// A named object: its shapes keep their own `world_from_object` (the CTM at each `Shape`
+/// inside the definition), as pbrt-v4 does; an instance then applies its own transform on top.
+#[derive(Clone, Debug, Default)]
+pub struct ObjectDesc {
+    pub name: String,
+    pub shapes: Vec<ShapeDesc>,
+    pub loc: SourceLoc,
+}
+
+/// `ObjectInstance`: object `object` (index into `SceneDesc::objects`) drawn with
+/// world-from-instance = the CTM at the directive (pbrt-v4 `renderFromInstance`).
+#[derive(Clone, Debug)]
+pub struct InstanceDesc {
+    pub object: u32,
+    pub world_from_instance: Transform,
+    pub loc: SourceLoc,
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -7,6 +7,7 @@ use crate::camera::Camera;
 use crate::desc::{FilmDesc, IntegratorDesc, LightKind, SceneDesc, ShapeGeom, SourceLoc};
 use crate::filter::Filter;
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
+use crate::instance::{transformed_bounds, Instance, ObjectGeometry};
 use crate::light::{
     AreaShape, DiffuseAreaLight, DistantLight, Light, LightSampler, PointLight, SpotLight,
     UniformInfiniteLight,
@@ -83,6 +84,10 @@ pub struct Scene {
     pub shapes: Shapes,
     pub prims: Vec<Prim>,
     pub accel: Accel,
+    /// Instanced objects (built once each) and their instances, under a top-level BVH.
+    pub objects: Vec<ObjectGeometry>,
+    pub instances: Vec<Instance>,
+    pub instance_accel: Accel,
     pub materials: Vec<Material>,
     pub lights: Vec<Light>,
     /// Indices of lights that escaping rays see.
@@ -134,156 +139,21 @@ impl Scene {
         }
 
         // Shapes, transformed to world space in parallel.
-        let built: Vec<Result<BuiltShape, BuildError>> = desc
-            .shapes
-            .par_iter()
-            .map(|s| {
-                let t = &s.world_from_object;
-                Ok(match &s.geom {
-                    ShapeGeom::TriangleMesh(m) => {
-                        BuiltShape::Mesh(Mesh::from_desc(m, t, s.reverse_orientation).map_err(
-                            |e| BuildError::Invalid {
-                                loc: s.loc.clone(),
-                                message: e,
-                            },
-                        )?)
-                    }
-                    ShapeGeom::Sphere {
-                        radius,
-                        z_min,
-                        z_max,
-                        phi_max,
-                    } => BuiltShape::Sphere(Sphere::new(
-                        *t,
-                        *radius,
-                        *z_min,
-                        *z_max,
-                        *phi_max,
-                        s.reverse_orientation,
-                    )),
-                    ShapeGeom::Disk {
-                        height,
-                        radius,
-                        inner_radius,
-                        phi_max,
-                    } => BuiltShape::Disk(Disk::new(
-                        *t,
-                        *height,
-                        *radius,
-                        *inner_radius,
-                        *phi_max,
-                        s.reverse_orientation,
-                    )),
-                    ShapeGeom::Cylinder {
-                        radius,
-                        z_min,
-                        z_max,
-                        phi_max,
-                    } => BuiltShape::Cylinder(Cylinder::new(
-                        *t,
-                        *radius,
-                        *z_min,
-                        *z_max,
-                        *phi_max,
-                        s.reverse_orientation,
-                    )),
-                })
-            })
-            .collect();
-
-        let mut shapes = Shapes::default();
-        let mut prims = Vec::new();
         let mut lights = Vec::new();
-        for (s, b) in desc.shapes.iter().zip(built) {
-            let b = b?;
-            let material = if (s.material as usize) < materials.len() {
-                s.material
-            } else {
-                return Err(BuildError::Invalid {
-                    loc: s.loc.clone(),
-                    message: format!("material #{} does not exist", s.material),
-                });
-            };
-            let add = |shape: AreaShape,
-                       area_of_shape: f32,
-                       prims: &mut Vec<Prim>,
-                       lights: &mut Vec<Light>| {
-                let light = match &s.area_light {
-                    Some(al) => {
-                        lights.push(Light::DiffuseArea(DiffuseAreaLight::new(
-                            shape,
-                            al.l,
-                            al.scale,
-                            al.two_sided,
-                            al.power,
-                            area_of_shape,
-                        )));
-                        (lights.len() - 1) as u32
-                    }
-                    None => u32::MAX,
-                };
-                prims.push(Prim {
-                    shape,
-                    material,
-                    light,
-                });
-            };
-            match b {
-                BuiltShape::Mesh(m) => {
-                    let mesh = shapes.meshes.len() as u32;
-                    let n = m.num_triangles() as u32;
-                    // pbrt-v4 makes one area light per triangle and applies "power" to each
-                    // triangle's own area; glint does the same so pbrt scenes match.
-                    let areas: Vec<f32> = (0..n).map(|t| m.triangle_area(t)).collect();
-                    shapes.meshes.push(m);
-                    for tri in 0..n {
-                        add(
-                            AreaShape::Triangle { mesh, tri },
-                            areas[tri as usize],
-                            &mut prims,
-                            &mut lights,
-                        );
-                    }
-                }
-                BuiltShape::Sphere(sp) => {
-                    let a = sp.area();
-                    shapes.spheres.push(sp);
-                    add(
-                        AreaShape::Sphere(shapes.spheres.len() as u32 - 1),
-                        a,
-                        &mut prims,
-                        &mut lights,
-                    );
-                }
-                BuiltShape::Disk(d) => {
-                    let a = d.area();
-                    shapes.disks.push(d);
-                    add(
-                        AreaShape::Disk(shapes.disks.len() as u32 - 1),
-                        a,
-                        &mut prims,
-                        &mut lights,
-                    );
-                }
-                BuiltShape::Cylinder(c) => {
-                    let a = c.area();
-                    shapes.cylinders.push(c);
-                    add(
-                        AreaShape::Cylinder(shapes.cylinders.len() as u32 - 1),
-                        a,
-                        &mut prims,
-                        &mut lights,
-                    );
-                }
-            }
-        }
+        let (shapes, prims) = build_shapes(&desc.shapes, materials.len(), Some(&mut lights))?;
+
+        // Objects used by instances: each built once in its own space with its own BVH.
+        let (objects, instances) =
+            build_instances(desc, materials.len(), opts.accel, &mut warnings)?;
+        let instance_bounds: Vec<Aabb> = instances.iter().map(|i| i.bounds).collect();
+        let instance_accel = Accel::build(opts.accel, &instance_bounds);
 
         let prim_bounds: Vec<Aabb> = prims
             .par_iter()
             .map(|p| prim_bounds(&shapes, p.shape))
             .collect();
         let accel = Accel::build(opts.accel, &prim_bounds);
-        let bounds = accel.bounds();
+        let bounds = accel.bounds().union(&instance_accel.bounds());
         let (_, scene_radius) = if bounds.is_empty() {
             (Vec3::ZERO, 1.0)
         } else {
@@ -427,6 +297,9 @@ impl Scene {
                 shapes,
                 prims,
                 accel,
+                objects,
+                instances,
+                instance_accel,
                 materials,
                 lights,
                 infinite_lights,
@@ -448,64 +321,101 @@ impl Scene {
         &self,
         ray: &Ray,
         t_max: f32,
-        stats: Option<&mut TraversalStats>,
+        mut stats: Option<&mut TraversalStats>,
     ) -> Option<SurfaceInteraction> {
         let mut best: Option<(u32, Hit)> = None;
-        self.accel.closest_hit(ray, t_max, stats, |prim, t_max| {
-            if let Some(h) = self.intersect_prim(prim, ray, *t_max) {
-                *t_max = h.t();
-                best = Some((prim, h));
-                true
-            } else {
-                false
+        self.accel
+            .closest_hit(ray, t_max, stats.as_deref_mut(), |prim, t_max| {
+                if let Some(h) = intersect_prim(&self.shapes, &self.prims, prim, ray, *t_max) {
+                    *t_max = h.t();
+                    best = Some((prim, h));
+                    true
+                } else {
+                    false
+                }
+            });
+        if !self.instances.is_empty() {
+            let t_best = best.map_or(t_max, |(_, h)| h.t());
+            if let Some(si) = self.intersect_instances(ray, t_best, stats) {
+                return Some(si);
             }
-        });
+        }
         let (prim, hit) = best?;
-        let p = &self.prims[prim as usize];
-        let mut si = match (p.shape, hit) {
-            (AreaShape::Triangle { mesh, tri }, Hit::Triangle(h)) => {
-                self.shapes.meshes[mesh as usize].interaction(tri, ray, &h)
-            }
-            (AreaShape::Sphere(i), Hit::Quadric(h)) => {
-                self.shapes.spheres[i as usize].interaction(ray, &h)
-            }
-            (AreaShape::Disk(i), Hit::Quadric(h)) => {
-                self.shapes.disks[i as usize].interaction(ray, &h)
-            }
-            (AreaShape::Cylinder(i), Hit::Quadric(h)) => {
-                self.shapes.cylinders[i as usize].interaction(ray, &h)
-            }
-            _ => return None,
-        };
-        si.material = p.material;
-        si.area_light = p.light;
-        Some(si)
+        prim_interaction(&self.shapes, &self.prims, prim, hit, ray)
+    }
+
+    /// Closest instanced hit with t < `t_max` (two-level traversal: the top-level BVH over
+    /// instances, then each candidate object's own BVH on the ray in object space).
+    fn intersect_instances(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        mut stats: Option<&mut TraversalStats>,
+    ) -> Option<SurfaceInteraction> {
+        let mut inner = TraversalStats::default();
+        let count_inner = stats.is_some();
+        // (instance, prim, hit on the object-space ray, object-space ray, dt)
+        let mut best: Option<(u32, u32, Hit, Ray, f32)> = None;
+        self.instance_accel
+            .closest_hit(ray, t_max, stats.as_deref_mut(), |i, t_max| {
+                let inst = &self.instances[i as usize];
+                let obj = &self.objects[inst.object as usize];
+                let (r, dt) = inst.object_ray(ray);
+                let mut found = false;
+                let st = if count_inner { Some(&mut inner) } else { None };
+                obj.accel
+                    .closest_hit(&r, (*t_max - dt).max(0.0), st, |prim, tm| {
+                        if let Some(h) = intersect_prim(&obj.shapes, &obj.prims, prim, &r, *tm) {
+                            *tm = h.t();
+                            best = Some((i, prim, h, r, dt));
+                            found = true;
+                            true
+                        } else {
+                            false
+                        }
+                    });
+                if let (true, Some((_, _, h, _, dt))) = (found, &best) {
+                    *t_max = h.t() + dt;
+                }
+                found
+            });
+        if let Some(s) = stats {
+            *s += inner;
+        }
+        let (i, prim, hit, r, dt) = best?;
+        let inst = &self.instances[i as usize];
+        let obj = &self.objects[inst.object as usize];
+        let si = prim_interaction(&obj.shapes, &obj.prims, prim, hit, &r)?;
+        Some(inst.interaction_to_world(&si, ray, dt))
     }
 
     /// Whether anything blocks `ray` for t in (0, `t_max`).
     #[inline]
-    pub fn intersect_p(&self, ray: &Ray, t_max: f32, stats: Option<&mut TraversalStats>) -> bool {
-        self.accel.any_hit(ray, t_max, stats, |prim, t_max| {
-            self.intersect_prim(prim, ray, t_max).is_some()
-        })
-    }
-
-    #[inline]
-    fn intersect_prim(&self, prim: u32, ray: &Ray, t_max: f32) -> Option<Hit> {
-        match self.prims[prim as usize].shape {
-            AreaShape::Triangle { mesh, tri } => self.shapes.meshes[mesh as usize]
-                .intersect(tri, ray, t_max)
-                .map(Hit::Triangle),
-            AreaShape::Sphere(i) => self.shapes.spheres[i as usize]
-                .intersect(ray, t_max)
-                .map(Hit::Quadric),
-            AreaShape::Disk(i) => self.shapes.disks[i as usize]
-                .intersect(ray, t_max)
-                .map(Hit::Quadric),
-            AreaShape::Cylinder(i) => self.shapes.cylinders[i as usize]
-                .intersect(ray, t_max)
-                .map(Hit::Quadric),
+    pub fn intersect_p(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        mut stats: Option<&mut TraversalStats>,
+    ) -> bool {
+        if self
+            .accel
+            .any_hit(ray, t_max, stats.as_deref_mut(), |prim, t_max| {
+                intersect_prim(&self.shapes, &self.prims, prim, ray, t_max).is_some()
+            })
+        {
+            return true;
         }
+        !self.instances.is_empty()
+            && self.instance_accel.any_hit(ray, t_max, stats, |i, t_max| {
+                let inst = &self.instances[i as usize];
+                let obj = &self.objects[inst.object as usize];
+                let (r, dt) = inst.object_ray(ray);
+                let t_obj = t_max - dt;
+                t_obj > 0.0
+                    && obj.accel.any_hit(&r, t_obj, None, |prim, tm| {
+                        intersect_prim(&obj.shapes, &obj.prims, prim, &r, tm).is_some()
+                    })
+            })
     }
 
     /// Number of triangles in all meshes.
@@ -522,6 +432,283 @@ impl Scene {
         }
         l
     }
+}
+
+/// The closest hit of `ray` with primitive `prim`, if nearer than `t_max`.
+#[inline]
+fn intersect_prim(
+    shapes: &Shapes,
+    prims: &[Prim],
+    prim: u32,
+    ray: &Ray,
+    t_max: f32,
+) -> Option<Hit> {
+    match prims[prim as usize].shape {
+        AreaShape::Triangle { mesh, tri } => shapes.meshes[mesh as usize]
+            .intersect(tri, ray, t_max)
+            .map(Hit::Triangle),
+        AreaShape::Sphere(i) => shapes.spheres[i as usize]
+            .intersect(ray, t_max)
+            .map(Hit::Quadric),
+        AreaShape::Disk(i) => shapes.disks[i as usize]
+            .intersect(ray, t_max)
+            .map(Hit::Quadric),
+        AreaShape::Cylinder(i) => shapes.cylinders[i as usize]
+            .intersect(ray, t_max)
+            .map(Hit::Quadric),
+    }
+}
+
+/// The full interaction record for a hit found by [`intersect_prim`].
+#[inline]
+fn prim_interaction(
+    shapes: &Shapes,
+    prims: &[Prim],
+    prim: u32,
+    hit: Hit,
+    ray: &Ray,
+) -> Option<SurfaceInteraction> {
+    let p = &prims[prim as usize];
+    let mut si = match (p.shape, hit) {
+        (AreaShape::Triangle { mesh, tri }, Hit::Triangle(h)) => {
+            shapes.meshes[mesh as usize].interaction(tri, ray, &h)
+        }
+        (AreaShape::Sphere(i), Hit::Quadric(h)) => shapes.spheres[i as usize].interaction(ray, &h),
+        (AreaShape::Disk(i), Hit::Quadric(h)) => shapes.disks[i as usize].interaction(ray, &h),
+        (AreaShape::Cylinder(i), Hit::Quadric(h)) => {
+            shapes.cylinders[i as usize].interaction(ray, &h)
+        }
+        _ => return None,
+    };
+    si.material = p.material;
+    si.area_light = p.light;
+    Some(si)
+}
+
+/// Builds every object that an instance uses (each once, in parallel, with its own BVH) and
+/// the instances' world bounds. Objects no instance uses are not built; instances of empty
+/// objects are dropped.
+fn build_instances(
+    desc: &SceneDesc,
+    material_count: usize,
+    accel: AccelKind,
+    warnings: &mut Vec<BuildWarning>,
+) -> Result<(Vec<ObjectGeometry>, Vec<Instance>), BuildError> {
+    if desc.instances.is_empty() {
+        return Ok((Vec::new(), Vec::new()));
+    }
+    let mut used = vec![u32::MAX; desc.objects.len()];
+    let mut order = Vec::new();
+    for inst in &desc.instances {
+        let Some(slot) = used.get_mut(inst.object as usize) else {
+            return Err(BuildError::Invalid {
+                loc: inst.loc.clone(),
+                message: format!("instance of object #{}, which does not exist", inst.object),
+            });
+        };
+        if *slot == u32::MAX {
+            *slot = order.len() as u32;
+            order.push(inst.object as usize);
+        }
+    }
+    let objects: Vec<ObjectGeometry> = order
+        .par_iter()
+        .map(|&o| {
+            let od = &desc.objects[o];
+            let (shapes, prims) = build_shapes(&od.shapes, material_count, None)?;
+            let bounds: Vec<Aabb> = prims
+                .iter()
+                .map(|p| prim_bounds(&shapes, p.shape))
+                .collect();
+            Ok(ObjectGeometry {
+                name: od.name.clone(),
+                accel: Accel::build(accel, &bounds),
+                shapes,
+                prims,
+            })
+        })
+        .collect::<Result<_, BuildError>>()?;
+    let mut instances = Vec::with_capacity(desc.instances.len());
+    for inst in &desc.instances {
+        let object = used[inst.object as usize];
+        let obj = &objects[object as usize];
+        let b = obj.accel.bounds();
+        if b.is_empty() {
+            continue;
+        }
+        let t = inst.world_from_instance;
+        let m = t.m;
+        if !m.is_finite() || !t.m_inv.is_finite() || glam::Mat3::from_mat4(m).determinant() == 0.0 {
+            warnings.push(BuildWarning {
+                loc: inst.loc.clone(),
+                message: format!(
+                    "instance of \"{}\" has a singular transform; skipped",
+                    obj.name
+                ),
+            });
+            continue;
+        }
+        instances.push(Instance {
+            object,
+            world_from_instance: t,
+            bounds: transformed_bounds(&b, &t),
+        });
+    }
+    Ok((objects, instances))
+}
+
+/// Builds the shapes of `descs` (world-space meshes, quadrics with their transforms) and one
+/// primitive per triangle or quadric. Area lights are created when `lights` is given (the
+/// world); object definitions pass `None` (pbrt-v4 does not support area lights in instances,
+/// the parser already warned).
+fn build_shapes(
+    descs: &[crate::desc::ShapeDesc],
+    material_count: usize,
+    mut lights: Option<&mut Vec<Light>>,
+) -> Result<(Shapes, Vec<Prim>), BuildError> {
+    let built: Vec<Result<BuiltShape, BuildError>> = descs
+        .par_iter()
+        .map(|s| {
+            let t = &s.world_from_object;
+            Ok(match &s.geom {
+                ShapeGeom::TriangleMesh(m) => {
+                    BuiltShape::Mesh(Mesh::from_desc(m, t, s.reverse_orientation).map_err(|e| {
+                        BuildError::Invalid {
+                            loc: s.loc.clone(),
+                            message: e,
+                        }
+                    })?)
+                }
+                ShapeGeom::Sphere {
+                    radius,
+                    z_min,
+                    z_max,
+                    phi_max,
+                } => BuiltShape::Sphere(Sphere::new(
+                    *t,
+                    *radius,
+                    *z_min,
+                    *z_max,
+                    *phi_max,
+                    s.reverse_orientation,
+                )),
+                ShapeGeom::Disk {
+                    height,
+                    radius,
+                    inner_radius,
+                    phi_max,
+                } => BuiltShape::Disk(Disk::new(
+                    *t,
+                    *height,
+                    *radius,
+                    *inner_radius,
+                    *phi_max,
+                    s.reverse_orientation,
+                )),
+                ShapeGeom::Cylinder {
+                    radius,
+                    z_min,
+                    z_max,
+                    phi_max,
+                } => BuiltShape::Cylinder(Cylinder::new(
+                    *t,
+                    *radius,
+                    *z_min,
+                    *z_max,
+                    *phi_max,
+                    s.reverse_orientation,
+                )),
+            })
+        })
+        .collect();
+
+    let mut shapes = Shapes::default();
+    let mut prims = Vec::new();
+    for (s, b) in descs.iter().zip(built) {
+        let b = b?;
+        let material = if (s.material as usize) < material_count {
+            s.material
+        } else {
+            return Err(BuildError::Invalid {
+                loc: s.loc.clone(),
+                message: format!("material #{} does not exist", s.material),
+            });
+        };
+        let add = |shape: AreaShape,
+                   area_of_shape: f32,
+                   prims: &mut Vec<Prim>,
+                   lights: &mut Option<&mut Vec<Light>>| {
+            let light = match (&s.area_light, lights.as_deref_mut()) {
+                (Some(al), Some(lights)) => {
+                    lights.push(Light::DiffuseArea(DiffuseAreaLight::new(
+                        shape,
+                        al.l,
+                        al.scale,
+                        al.two_sided,
+                        al.power,
+                        area_of_shape,
+                    )));
+                    (lights.len() - 1) as u32
+                }
+                _ => u32::MAX,
+            };
+            prims.push(Prim {
+                shape,
+                material,
+                light,
+            });
+        };
+        match b {
+            BuiltShape::Mesh(m) => {
+                let mesh = shapes.meshes.len() as u32;
+                let n = m.num_triangles() as u32;
+                // pbrt-v4 makes one area light per triangle and applies "power" to each
+                // triangle's own area; glint does the same so pbrt scenes match.
+                let areas: Vec<f32> = (0..n).map(|t| m.triangle_area(t)).collect();
+                shapes.meshes.push(m);
+                for tri in 0..n {
+                    add(
+                        AreaShape::Triangle { mesh, tri },
+                        areas[tri as usize],
+                        &mut prims,
+                        &mut lights,
+                    );
+                }
+            }
+            BuiltShape::Sphere(sp) => {
+                let a = sp.area();
+                shapes.spheres.push(sp);
+                add(
+                    AreaShape::Sphere(shapes.spheres.len() as u32 - 1),
+                    a,
+                    &mut prims,
+                    &mut lights,
+                );
+            }
+            BuiltShape::Disk(d) => {
+                let a = d.area();
+                shapes.disks.push(d);
+                add(
+                    AreaShape::Disk(shapes.disks.len() as u32 - 1),
+                    a,
+                    &mut prims,
+                    &mut lights,
+                );
+            }
+            BuiltShape::Cylinder(c) => {
+                let a = c.area();
+                shapes.cylinders.push(c);
+                add(
+                    AreaShape::Cylinder(shapes.cylinders.len() as u32 - 1),
+                    a,
+                    &mut prims,
+                    &mut lights,
+                );
+            }
+        }
+    }
+
+    Ok((shapes, prims))
 }
 
 enum BuiltShape {

@@ -57,6 +57,14 @@ impl Default for GraphicsState {
     }
 }
 
+/// Where a shape lives: the world's shape list or an object definition (object index,
+/// shape index within it).
+#[derive(Clone, Copy, Debug)]
+enum ShapeRef {
+    World(usize),
+    Object(usize, usize),
+}
+
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum PushKind {
     Attribute,
@@ -83,11 +91,15 @@ pub struct Parser {
     /// NamedMaterial directives, checked once the whole scene is read.
     named_material_uses: Vec<(String, SourceLoc)>,
     /// Shapes whose named material was not defined yet when they appeared.
-    pending_shape_materials: Vec<(usize, String, SourceLoc)>,
+    pending_shape_materials: Vec<(ShapeRef, String, SourceLoc)>,
     /// Mix materials: (material index, names, location of "materials").
     pending_mix: Vec<(usize, [String; 2], SourceLoc)>,
-    objects: HashMap<String, Vec<ShapeDesc>>,
-    current_object: Option<(String, Vec<ShapeDesc>)>,
+    /// Object name → index into `desc.objects`.
+    objects: HashMap<String, u32>,
+    current_object: Option<(String, Vec<ShapeDesc>, SourceLoc)>,
+    /// `ObjectInstance` uses, resolved at the end: pbrt-v4 allows an instance to name an
+    /// object defined later in the file.
+    pending_instances: Vec<(String, Transform, SourceLoc)>,
     option_seed: Option<i64>,
     sampler_seed: Option<i32>,
     warned_transform_begin: bool,
@@ -129,6 +141,7 @@ impl Parser {
             pending_mix: Vec::new(),
             objects: HashMap::new(),
             current_object: None,
+            pending_instances: Vec::new(),
             option_seed: None,
             sampler_seed: None,
             warned_transform_begin: false,
@@ -792,14 +805,21 @@ impl Parser {
                         format!("ObjectBegin: object \"{n}\" is already defined"),
                     ));
                 }
-                self.pushed.push((self.gs.clone(), PushKind::Object, loc));
-                self.current_object = Some((n, Vec::new()));
+                self.pushed
+                    .push((self.gs.clone(), PushKind::Object, loc.clone()));
+                self.current_object = Some((n, Vec::new(), loc));
             }
             "ObjectEnd" => {
                 self.verify_world(name, &loc)?;
                 self.pop_state(PushKind::Object, name, loc)?;
-                if let Some((n, shapes)) = self.current_object.take() {
-                    self.objects.insert(n, shapes);
+                if let Some((n, shapes, oloc)) = self.current_object.take() {
+                    self.objects
+                        .insert(n.clone(), self.desc.objects.len() as u32);
+                    self.desc.objects.push(ObjectDesc {
+                        name: n,
+                        shapes,
+                        loc: oloc,
+                    });
                 }
             }
             "ObjectInstance" => {
@@ -811,24 +831,8 @@ impl Parser {
                         "ObjectInstance is not allowed inside an object definition",
                     ));
                 }
-                let Some(shapes) = self.objects.get(&n) else {
-                    return Err(SceneError::parse(
-                        loc,
-                        format!("ObjectInstance: no object named \"{n}\""),
-                    ));
-                };
-                // Instances are flattened: each instance gets its own copy of the shapes.
-                let ctm = self.gs.ctm;
-                let copies: Vec<ShapeDesc> = shapes
-                    .iter()
-                    .map(|s| {
-                        let mut s = s.clone();
-                        s.world_from_object = ctm * s.world_from_object;
-                        s.loc = loc.clone();
-                        s
-                    })
-                    .collect();
-                self.desc.shapes.extend(copies);
+                // Real instancing: the object is built once; each instance is a transform.
+                self.pending_instances.push((n, self.gs.ctm, loc));
             }
             "Include" | "Import" => {
                 let (file, _) = self.expect_string("a file name", name)?;
@@ -1420,7 +1424,7 @@ impl Parser {
         })
     }
 
-    fn current_material(&mut self, shape_index: Option<usize>) -> u32 {
+    fn current_material(&mut self, shape_index: Option<ShapeRef>) -> u32 {
         match self.gs.material.clone() {
             MatRef::Index(i) => i,
             MatRef::Named(n, nloc) => match self.named_materials.get(&n) {
@@ -1687,12 +1691,11 @@ impl Parser {
         p.report_unused(&what, &mut self.warnings)?;
 
         let in_object = self.current_object.is_some();
-        let index = if in_object {
-            None
-        } else {
-            Some(self.desc.shapes.len())
+        let index = match &self.current_object {
+            Some((_, shapes, _)) => ShapeRef::Object(self.desc.objects.len(), shapes.len()),
+            None => ShapeRef::World(self.desc.shapes.len()),
         };
-        let material = self.current_material(index);
+        let material = self.current_material(Some(index));
         let mut area_light = self.gs.area_light.clone();
         if in_object && area_light.is_some() {
             self.warn(
@@ -1710,7 +1713,7 @@ impl Parser {
             loc,
         };
         match &mut self.current_object {
-            Some((_, shapes)) => shapes.push(shape),
+            Some((_, shapes, _)) => shapes.push(shape),
             None => self.desc.shapes.push(shape),
         }
         Ok(())
@@ -1728,6 +1731,19 @@ impl Parser {
             let loc = loc.clone();
             self.warn(loc, format!("{what} is never closed"));
         }
+        for (n, world_from_instance, loc) in std::mem::take(&mut self.pending_instances) {
+            let Some(&object) = self.objects.get(&n) else {
+                return Err(SceneError::parse(
+                    loc,
+                    format!("ObjectInstance: no object named \"{n}\" (define it with ObjectBegin/ObjectEnd)"),
+                ));
+            };
+            self.desc.instances.push(InstanceDesc {
+                object,
+                world_from_instance,
+                loc,
+            });
+        }
         for (n, loc) in &self.named_material_uses {
             if !self.named_materials.contains_key(n) {
                 return Err(SceneError::parse(
@@ -1738,7 +1754,10 @@ impl Parser {
         }
         for (s, n, loc) in std::mem::take(&mut self.pending_shape_materials) {
             match self.named_materials.get(&n) {
-                Some(&i) => self.desc.shapes[s].material = i,
+                Some(&i) => match s {
+                    ShapeRef::World(s) => self.desc.shapes[s].material = i,
+                    ShapeRef::Object(o, s) => self.desc.objects[o].shapes[s].material = i,
+                },
                 None => {
                     return Err(SceneError::parse(
                         loc,

@@ -76,6 +76,14 @@ impl Mesh {
     }
 
     #[inline]
+    /// Heap bytes of the vertex and index arrays.
+    pub fn memory_bytes(&self) -> usize {
+        self.positions.capacity() * 12
+            + self.normals.capacity() * 12
+            + self.uvs.capacity() * 8
+            + self.indices.capacity() * 4
+    }
+
     pub fn num_triangles(&self) -> usize {
         self.indices.len() / 3
     }

@@ -1,0 +1,109 @@
+//! Object instancing (pbrt-v4 `ObjectBegin`/`ObjectEnd`/`ObjectInstance`): an object's shapes
+//! are built once, with their own BVH, in the object's space; an [`Instance`] is only a
+//! transform and a bounding box, and the scene keeps a top-level BVH over the instances. Rays
+//! are carried into object space for the inner traversal and hits carried back out, so ten
+//! thousand instances of a mesh cost one mesh plus ten thousand transforms.
+
+use crate::accel::Accel;
+use crate::geometry::{Aabb, Ray, SurfaceInteraction};
+use crate::math::Transform;
+use crate::scene::{Prim, Shapes};
+use glam::Vec3;
+
+/// One object's geometry, in the object's own space (the CTM at each `Shape` inside the
+/// definition, as pbrt-v4 keeps it).
+#[derive(Clone, Debug)]
+pub struct ObjectGeometry {
+    pub name: String,
+    pub shapes: Shapes,
+    pub prims: Vec<Prim>,
+    pub accel: Accel,
+}
+
+impl ObjectGeometry {
+    pub fn triangle_count(&self) -> usize {
+        self.shapes.meshes.iter().map(|m| m.num_triangles()).sum()
+    }
+
+    /// Heap bytes held by the object's geometry and BVH.
+    pub fn memory_bytes(&self) -> usize {
+        let meshes: usize = self.shapes.meshes.iter().map(|m| m.memory_bytes()).sum();
+        meshes
+            + self.prims.capacity() * std::mem::size_of::<Prim>()
+            + self.accel.info().memory_bytes
+    }
+}
+
+/// One `ObjectInstance`: which object, where.
+#[derive(Clone, Copy, Debug)]
+pub struct Instance {
+    pub object: u32,
+    pub world_from_instance: Transform,
+    /// World-space bounds of the transformed object.
+    pub bounds: Aabb,
+}
+
+impl Instance {
+    /// The world ray in instance space, and the parameter offset `dt` by which its origin was
+    /// moved forward to the edge of its rounding-error box (pbrt-v4
+    /// `Transform::ApplyInverse(Ray, Float *tMax)`): a hit at `t` on the returned ray is at
+    /// `t + dt` on the world ray. The direction is not normalised, so `t` keeps its meaning.
+    #[inline]
+    pub fn object_ray(&self, ray: &Ray) -> (Ray, f32) {
+        let inv = self.world_from_instance.inverse();
+        let (mut o, err) = inv.point_with_error(ray.o, Vec3::ZERO);
+        let d = inv.vector(ray.d);
+        let len2 = d.length_squared();
+        let mut dt = 0.0;
+        if len2 > 0.0 {
+            dt = d.abs().dot(err) / len2;
+            o += d * dt;
+        }
+        (
+            Ray {
+                o,
+                d,
+                time: ray.time,
+            },
+            dt,
+        )
+    }
+
+    /// Carries an instance-space interaction back to world space: position with its error
+    /// bound, normals by the inverse transpose (which keeps them on the same side of the
+    /// surface even for mirroring transforms), the shading normal faced to the geometric one
+    /// as pbrt-v4's `Transform::operator()(SurfaceInteraction)` does.
+    #[inline]
+    pub fn interaction_to_world(
+        &self,
+        si: &SurfaceInteraction,
+        world_ray: &Ray,
+        dt: f32,
+    ) -> SurfaceInteraction {
+        let w = &self.world_from_instance;
+        let (p, p_error) = w.point_with_error(si.p, si.p_error);
+        let n = w.normal(si.n).normalize();
+        let mut ns = w.normal(si.ns).normalize();
+        if ns.dot(n) < 0.0 {
+            ns = -ns;
+        }
+        SurfaceInteraction {
+            p,
+            p_error,
+            n,
+            ns,
+            dpdu: w.vector(si.dpdu),
+            wo: -world_ray.d.normalize(),
+            t: si.t + dt,
+            ..*si
+        }
+    }
+}
+
+/// World-space bounds of an object's bounds under `t` (the eight corners).
+pub fn transformed_bounds(b: &Aabb, t: &Transform) -> Aabb {
+    if b.is_empty() {
+        return *b;
+    }
+    b.transform(t)
+}
