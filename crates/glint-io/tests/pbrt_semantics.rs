@@ -641,3 +641,43 @@ fn locations_are_recorded() {
     );
     assert_eq!(&*s.desc.lights[0].loc.file, "t.pbrt");
 }
+
+#[test]
+fn spectrum_files_are_read_relative_to_the_scene_directory() {
+    let dir = std::env::temp_dir().join(format!("glint-pbrt-spd-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("spd")).unwrap();
+    // A constant reflectance of 0.25 over the visible range, with comments (pbrt-v4 format).
+    std::fs::write(
+        dir.join("spd/quarter.spd"),
+        "# wavelength value\n360 0.25\n500 0.25 # mid\n830 0.25\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("spd/odd.spd"), "400 1 500\n").unwrap();
+    std::fs::write(dir.join("spd/bad.spd"), "400 1\n500 x\n").unwrap();
+    let src = |f: &str| {
+        format!("WorldBegin\nMaterial \"diffuse\" \"spectrum reflectance\" \"spd/{f}\"\nShape \"sphere\"\n")
+    };
+    let s = parse_pbrt_str(&src("quarter.spd"), "t.pbrt", &dir).unwrap();
+    let m = &s.desc.materials[s.desc.shapes[0].material as usize];
+    match &m.kind {
+        MaterialKind::Diffuse { reflectance } => {
+            for c in [reflectance.r, reflectance.g, reflectance.b] {
+                assert!((c - 0.25).abs() < 1e-3, "{reflectance:?}");
+            }
+        }
+        k => panic!("{k:?}"),
+    }
+    for (f, want) in [
+        ("odd.spd", "found 3 numbers"),
+        ("bad.spd", "line 2: expected a number"),
+        ("missing.spd", "missing.spd"),
+    ] {
+        let e = parse_pbrt_str(&src(f), "t.pbrt", &dir)
+            .err()
+            .expect(f)
+            .to_string();
+        assert!(e.starts_with("t.pbrt:2:"), "{e}");
+        assert!(e.contains(want), "{f}: {e}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

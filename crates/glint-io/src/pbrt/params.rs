@@ -9,6 +9,7 @@ use glam::{Vec2, Vec3};
 use glint::desc::SourceLoc;
 use glint::math::Rgb;
 use std::cell::{Cell, RefCell};
+use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PType {
@@ -130,6 +131,9 @@ pub struct ParamList {
     pub params: Vec<Param>,
     /// (name, type) pairs the consumer asked for, to tell type mismatches from unknown names.
     requested: RefCell<Vec<(&'static str, PType)>>,
+    /// The scene's search directory (pbrt-v4 resolves every relative file name against the
+    /// main file's directory), for spectrum files.
+    pub base_dir: PathBuf,
 }
 
 type R<T> = Result<T, SceneError>;
@@ -139,6 +143,7 @@ impl ParamList {
         ParamList {
             params,
             requested: RefCell::new(Vec::new()),
+            base_dir: PathBuf::new(),
         }
     }
 
@@ -411,6 +416,14 @@ impl ParamList {
                         }
                         Ok(Some(rgb))
                     }
+                    None if looks_like_file(&v[0]) => {
+                        let pairs = read_spectrum_file(&self.base_dir, &v[0], loc)?;
+                        Ok(Some(if kind == SpecKind::Illuminant {
+                            spectra::sampled_illuminant_rgb(&pairs)
+                        } else {
+                            spectra::sampled_rgb(&pairs)
+                        }))
+                    }
                     None => {
                         w.push(Warning::new(
                             loc.clone(),
@@ -543,4 +556,54 @@ fn to_vec3(v: &[f64]) -> Vec<Vec3> {
     v.chunks_exact(3)
         .map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32))
         .collect()
+}
+
+/// A `spectrum` string that is not a named spectrum is a file name when it has a directory
+/// part or an extension (pbrt-v4 tries the name, then the file; glint keeps unknown bare
+/// names as warnings so scenes naming spectra it lacks still render).
+fn looks_like_file(name: &str) -> bool {
+    name.contains('/') || name.contains('\\') || Path::new(name).extension().is_some()
+}
+
+/// Reads a pbrt-v4 spectrum file (`PiecewiseLinearSpectrum::Read`): whitespace-separated
+/// (wavelength nm, value) pairs, `#` comments to the end of a line, wavelengths increasing.
+/// Relative names resolve against the scene's search directory.
+fn read_spectrum_file(base_dir: &Path, name: &str, loc: &SourceLoc) -> R<Vec<f64>> {
+    let path = base_dir.join(name);
+    let err = |m: String| SceneError::parse(loc.clone(), m);
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| err(format!("spectrum file \"{}\": {e}", path.display())))?;
+    let mut v = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("");
+        for tok in line.split_whitespace() {
+            match tok.parse::<f64>() {
+                Ok(x) if x.is_finite() => v.push(x),
+                _ => {
+                    return Err(err(format!(
+                        "spectrum file \"{}\" line {}: expected a number, found \"{tok}\"",
+                        path.display(),
+                        i + 1
+                    )))
+                }
+            }
+        }
+    }
+    if v.len() < 2 || v.len() % 2 != 0 {
+        return Err(err(format!(
+            "spectrum file \"{}\": expected (wavelength, value) pairs, found {} numbers",
+            path.display(),
+            v.len()
+        )));
+    }
+    if v.chunks(2)
+        .zip(v.chunks(2).skip(1))
+        .any(|(a, b)| b[0] <= a[0])
+    {
+        return Err(err(format!(
+            "spectrum file \"{}\": wavelengths must increase",
+            path.display()
+        )));
+    }
+    Ok(v)
 }

@@ -295,7 +295,9 @@ impl Parser {
             self.next_token()?;
             params.push(self.param(&t, escaped, ctx)?);
         }
-        Ok(ParamList::new(params))
+        let mut list = ParamList::new(params);
+        list.base_dir = self.base_dir.clone();
+        Ok(list)
     }
 
     fn param(&mut self, decl_tok: &Token, escaped: bool, ctx: &str) -> R<Param> {
