@@ -672,10 +672,10 @@ fn spectrum_files_are_read_relative_to_the_scene_directory() {
         ("bad.spd", "line 2: expected a number"),
         ("missing.spd", "missing.spd"),
     ] {
-        let e = parse_pbrt_str(&src(f), "t.pbrt", &dir)
-            .err()
-            .expect(f)
-            .to_string();
+        let e = match parse_pbrt_str(&src(f), "t.pbrt", &dir) {
+            Ok(_) => panic!("{f} should be an error"),
+            Err(e) => e.to_string(),
+        };
         assert!(e.starts_with("t.pbrt:2:"), "{e}");
         assert!(e.contains(want), "{f}: {e}");
     }
