@@ -446,3 +446,72 @@ Shape "trianglemesh" "point3 P" [-10 0 -10  10 0 -10  10 0 10  -10 0 10]
         );
     }
 }
+
+/// Interpolated normals must not black out silhouettes ("black fringes"): an icosahedron with
+/// vertex normals on its circumsphere, white diffuse, in a uniform white environment. Where
+/// the camera sees a face at grazing angles the vertex normals lean away from the viewer, so
+/// without shading-normal adaptation `wo` falls below the shading hemisphere and those pixels
+/// go black (measured: 1.4% of pixels below 0.5, the darkest 0.007). With it, every path
+/// escapes to L = 1 after one bounce unless its direction is lost below the geometric plane,
+/// a minority of the cosine lobe, so each pixel's mean stays near 1; 0.5 is over six
+/// standard errors below the darkest correct pixel (per-sample values are 0 or ≈1).
+#[test]
+fn interpolated_normals_leave_no_black_fringes_in_a_white_furnace() {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let v: Vec<[f32; 3]> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .iter()
+    .map(|p| {
+        let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        [p[0] / l, p[1] / l, p[2] / l]
+    })
+    .collect();
+    let faces = "0 11 5 0 5 1 0 1 7 0 7 10 0 10 11 1 5 9 5 11 4 11 10 2 10 7 6 7 1 8 \
+                 3 9 4 3 4 2 3 2 6 3 6 8 3 8 9 4 9 5 2 4 11 6 2 10 8 6 7 9 8 1";
+    let pts: String = v
+        .iter()
+        .map(|p| format!("{} {} {} ", p[0], p[1], p[2]))
+        .collect();
+    let spp = 64;
+    let src = format!(
+        r#"LookAt 0 0 4  0 0 0  0 1 0
+Camera "perspective" "float fov" [40]
+Film "rgb" "integer xresolution" [64] "integer yresolution" [64]
+Sampler "independent" "integer pixelsamples" [{spp}]
+Integrator "path" "integer maxdepth" [20]
+WorldBegin
+LightSource "infinite" "rgb L" [1 1 1]
+Material "diffuse" "rgb reflectance" [1 1 1]
+Shape "trianglemesh" "point3 P" [{pts}] "normal N" [{pts}] "integer indices" [{faces}]
+"#
+    );
+    let img = render_str(&src, &Opts::default());
+    let mut darkest = (f32::INFINITY, 0, 0);
+    for y in 0..img.height {
+        for x in 0..img.width {
+            let g = img.pixel(x, y)[1];
+            if g < darkest.0 {
+                darkest = (g, x, y);
+            }
+        }
+    }
+    assert!(
+        darkest.0 >= 0.5,
+        "black fringe: pixel ({}, {}) = {}",
+        darkest.1,
+        darkest.2,
+        darkest.0
+    );
+}

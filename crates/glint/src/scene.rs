@@ -341,7 +341,9 @@ impl Scene {
             }
         }
         let (prim, hit) = best?;
-        prim_interaction(&self.shapes, &self.prims, prim, hit, ray)
+        let mut si = prim_interaction(&self.shapes, &self.prims, prim, hit, ray)?;
+        si.adapt_shading_normal();
+        Some(si)
     }
 
     /// Closest instanced hit with t < `t_max` (two-level traversal: the top-level BVH over
@@ -386,7 +388,9 @@ impl Scene {
         let inst = &self.instances[i as usize];
         let obj = &self.objects[inst.object as usize];
         let si = prim_interaction(&obj.shapes, &obj.prims, prim, hit, &r)?;
-        Some(inst.interaction_to_world(&si, ray, dt))
+        let mut si = inst.interaction_to_world(&si, ray, dt);
+        si.adapt_shading_normal();
+        Some(si)
     }
 
     /// Whether anything blocks `ray` for t in (0, `t_max`).

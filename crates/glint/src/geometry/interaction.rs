@@ -54,6 +54,34 @@ impl SurfaceInteraction {
         }
     }
 
+    /// Bends the shading normal where the mirror reflection of `wo` about it would point
+    /// below the geometric surface (Keller et al. 2017, "The Iray Light Transport Simulation
+    /// and Rendering System", appendix A.3): the new normal is the half vector of `wo` and
+    /// that reflection lifted just above the tangent plane. `wo` is then always in the
+    /// shading hemisphere, so interpolated normals no longer black out silhouettes ("black
+    /// fringes"), and where the reflection was already above the surface nothing changes.
+    #[inline]
+    pub fn adapt_shading_normal(&mut self) {
+        // Work on the side of the surface that `wo` is on.
+        let s = if self.wo.dot(self.n) < 0.0 { -1.0 } else { 1.0 };
+        let (ng, ns) = (self.n * s, self.ns * s);
+        let r = 2.0 * self.wo.dot(ns) * ns - self.wo;
+        const LIFT: f32 = 0.01;
+        if r.dot(ng) >= LIFT {
+            return;
+        }
+        let tangent = r - r.dot(ng) * ng;
+        let bent = if tangent.length_squared() < 1e-12 {
+            ng
+        } else {
+            let r = (tangent.normalize() + LIFT * ng).normalize();
+            (self.wo + r).normalize_or_zero()
+        };
+        if bent != Vec3::ZERO && bent.is_finite() {
+            self.ns = bent * s;
+        }
+    }
+
     /// Ray origin for leaving the surface towards `w`.
     #[inline]
     pub fn spawn_origin(&self, w: Vec3) -> Vec3 {
