@@ -119,18 +119,38 @@ fn veach_bidir_reads_its_ply_meshes() {
 }
 
 #[test]
-fn killeroo_includes_and_warns_about_loopsubdiv() {
+fn killeroo_loopsubdiv_becomes_subdivided_meshes() {
     let s = load(&data(
         "pbrt-v4/pbrt-v4-scenes-killeroos/killeroo-simple.pbrt",
     ));
-    // The sphere light, two ground quads; the included killeroos are loop subdivision
-    // surfaces (not supported yet: a warning each).
-    assert_eq!(s.desc.shapes.len(), 3);
-    let subdiv: Vec<_> = s
-        .warnings
-        .iter()
-        .filter(|w| w.message.contains("loopsubdiv"))
-        .collect();
-    assert_eq!(subdiv.len(), 2, "{:#?}", s.warnings);
-    assert!(subdiv[0].loc.file.ends_with("geometry/killeroo.pbrt"));
+    // The sphere light, two ground quads and the two included killeroos, each a
+    // "loopsubdiv" control mesh with "levels" 1: four triangles per control triangle.
+    assert_eq!(s.desc.shapes.len(), 5);
+    assert!(
+        !s.warnings.iter().any(|w| w.message.contains("loopsubdiv")),
+        "{:#?}",
+        s.warnings
+    );
+    let text = std::fs::read_to_string(data(
+        "pbrt-v4/pbrt-v4-scenes-killeroos/geometry/killeroo.pbrt",
+    ))
+    .unwrap();
+    let (_, after) = text.split_once("\"integer indices\"").unwrap();
+    let control_indices = after
+        .split(']')
+        .next()
+        .unwrap()
+        .split_whitespace()
+        .filter(|t| t.parse::<i64>().is_ok())
+        .count();
+    for shape in &s.desc.shapes[3..] {
+        let ShapeGeom::TriangleMesh(m) = &shape.geom else {
+            panic!("killeroo is not a triangle mesh: {:?}", shape.loc);
+        };
+        assert!(shape.loc.file.ends_with("geometry/killeroo.pbrt"));
+        assert_eq!(m.indices.len(), 4 * control_indices);
+        assert_eq!(m.normals.len(), m.positions.len());
+        assert!(m.positions.iter().all(|p| p.is_finite()));
+        assert!(m.normals.iter().all(|n| n.is_finite() && n.length() > 0.0));
+    }
 }

@@ -1639,6 +1639,13 @@ impl Parser {
                 phi_max: p.float("phimax", 360.0)?,
             },
             "trianglemesh" => ShapeGeom::TriangleMesh(triangle_mesh(&p, &loc)?),
+            "loopsubdiv" => {
+                let (mesh, warning) = loop_subdiv_mesh(&p, &loc)?;
+                if let Some((l, m)) = warning {
+                    self.warn(l, m);
+                }
+                ShapeGeom::TriangleMesh(mesh)
+            }
             "plymesh" => {
                 let Some(file) = p.string("filename")? else {
                     return Err(SceneError::parse(
@@ -1856,4 +1863,75 @@ fn triangle_mesh(p: &ParamList, loc: &SourceLoc) -> R<TriangleMeshDesc> {
         uvs,
         indices,
     })
+}
+
+/// `Shape "loopsubdiv"`: "integer levels" 3, "integer indices", "point3 P" (pbrt-v4 reads
+/// only these; "scheme" is accepted and ignored as there). The control mesh is subdivided
+/// here, at load time, as pbrt-v4 does at scene creation. A control mesh the subdivision
+/// cannot handle (not a consistently oriented manifold) is kept unsubdivided with a warning.
+fn loop_subdiv_mesh(
+    p: &ParamList,
+    loc: &SourceLoc,
+) -> R<(TriangleMeshDesc, Option<(SourceLoc, String)>)> {
+    let err = |l: &SourceLoc, m: String| SceneError::parse(l.clone(), m);
+    let levels = p.int("levels", 3)?;
+    if levels < 0 {
+        return Err(err(
+            p.take("levels").as_ref().unwrap_or(loc),
+            format!("Shape \"loopsubdiv\": \"levels\" must be at least 0, got {levels}"),
+        ));
+    }
+    let _ = p.string("scheme")?;
+    let Some((positions, ploc)) = p.point3s("P") else {
+        return Err(err(
+            loc,
+            "Shape \"loopsubdiv\": no \"point3 P\" (vertex positions) given".into(),
+        ));
+    };
+    let ploc = ploc.clone();
+    if let Some(i) = positions.iter().position(|v| !v.is_finite()) {
+        return Err(err(
+            &ploc,
+            format!("Shape \"loopsubdiv\": vertex {i} of \"P\" is not finite"),
+        ));
+    }
+    let Some((idx, iloc)) = p.ints("indices") else {
+        return Err(err(
+            loc,
+            "Shape \"loopsubdiv\": no \"integer indices\" (vertex indices) given".into(),
+        ));
+    };
+    let iloc = iloc.clone();
+    if idx.is_empty() || idx.len() % 3 != 0 {
+        return Err(err(
+            &iloc,
+            format!(
+                "Shape \"loopsubdiv\": the number of \"indices\" ({}) is not a positive multiple of 3",
+                idx.len()
+            ),
+        ));
+    }
+    let n = positions.len();
+    if let Some(&bad) = idx.iter().find(|&&i| i < 0 || i as usize >= n) {
+        return Err(err(
+            &iloc,
+            format!("Shape \"loopsubdiv\": vertex index {bad} is out of range ({n} vertices in \"P\")"),
+        ));
+    }
+    let indices: Vec<u32> = idx.iter().map(|&i| i as u32).collect();
+    match glint::shape::loopsubdiv::loop_subdivide(levels as u32, &indices, &positions) {
+        Ok(mesh) => Ok((mesh, None)),
+        Err(m) => Ok((
+            TriangleMeshDesc {
+                positions,
+                normals: Vec::new(),
+                uvs: Vec::new(),
+                indices,
+            },
+            Some((
+                loc.clone(),
+                format!("Shape \"loopsubdiv\": cannot subdivide ({m}); using the control mesh"),
+            )),
+        )),
+    }
 }

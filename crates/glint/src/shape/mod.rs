@@ -1,7 +1,9 @@
-//! Shapes: spheres, disks, cylinders and triangle meshes, with intersection and sampling.
+//! Shapes: spheres, disks, cylinders and triangle meshes, with intersection and sampling;
+//! Loop subdivision surfaces become triangle meshes at load time.
 
 pub mod cylinder;
 pub mod disk;
+pub mod loopsubdiv;
 pub mod mesh;
 pub mod sphere;
 pub mod triangle;
