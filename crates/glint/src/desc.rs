@@ -90,6 +90,20 @@ pub enum CameraKind {
         fov: f32,
     },
     Orthographic,
+    /// "mapping" "equalarea" (default) or "equirectangular": the whole sphere of directions
+    /// on the film (pbrt-v4 `SphericalCamera`).
+    Spherical {
+        mapping: SphericalMapping,
+    },
+}
+
+/// How a spherical camera lays the sphere of directions onto the film.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SphericalMapping {
+    /// Clarberg's equal-area octahedral square (pbrt-v4 `EqualAreaSquareToSphere`).
+    EqualArea,
+    /// θ = π·v, φ = 2π·u.
+    EquiRectangular,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -108,6 +122,11 @@ pub struct FilmDesc {
     pub pixel_bounds: Option<[i32; 4]>,
     /// "maxcomponentvalue" +inf: samples are clamped so their largest channel is at most this.
     pub max_component_value: f32,
+    /// pbrt-v4's sensor imaging ratio, exposure time · "iso" / 100 (exposure time = the
+    /// camera's shutterclose − shutteropen); every sample is scaled by it before clamping.
+    pub imaging_ratio: f32,
+    /// "iso" 100 (the pbrt-v4 reader turns it into `imaging_ratio`).
+    pub iso: f32,
     pub loc: SourceLoc,
 }
 
@@ -120,6 +139,8 @@ impl Default for FilmDesc {
             crop_window: [0.0, 1.0, 0.0, 1.0],
             pixel_bounds: None,
             max_component_value: f32::INFINITY,
+            imaging_ratio: 1.0,
+            iso: 100.0,
             loc: SourceLoc::default(),
         }
     }

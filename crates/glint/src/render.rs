@@ -166,6 +166,8 @@ fn render_tile(
                     bad += 1;
                     continue;
                 }
+                // pbrt-v4 RGBFilm: sensor RGB (imaging ratio applied) is clamped, then added.
+                let l = l * scene.film.imaging_ratio;
                 tile.pixel_mut(x, y)
                     .add(clamp_max_component(l, max_cv), fs.weight);
             }

@@ -928,7 +928,7 @@ impl Parser {
             .insert("camera".into(), self.gs.ctm.inverse());
         let what = format!("Camera \"{ty}\"");
         match ty.as_str() {
-            "perspective" | "orthographic" => {
+            "perspective" | "orthographic" | "spherical" | "realistic" => {
                 cam.shutter_open = p.float("shutteropen", 0.0)?;
                 cam.shutter_close = p.float("shutterclose", 1.0)?;
                 if cam.shutter_close < cam.shutter_open {
@@ -957,6 +957,31 @@ impl Parser {
                         fov = 2.0 * h;
                     }
                     cam.kind = CameraKind::Perspective { fov };
+                } else if ty == "spherical" {
+                    // pbrt-v4 reads lensradius, focaldistance and screenwindow here and
+                    // ignores them.
+                    let mapping = match p.string("mapping")?.as_deref() {
+                        None | Some("equalarea") => SphericalMapping::EqualArea,
+                        Some("equirectangular") => SphericalMapping::EquiRectangular,
+                        Some(other) => {
+                            return Err(SceneError::parse(
+                                p.take("mapping").unwrap_or(loc),
+                                format!(
+                                    "Camera \"spherical\": unknown \"mapping\" \"{other}\" (expected \"equalarea\" or \"equirectangular\")"
+                                ),
+                            ))
+                        }
+                    };
+                    cam.kind = CameraKind::Spherical { mapping };
+                } else if ty == "realistic" {
+                    for n in ["lensfile", "aperturediameter", "focusdistance", "aperture"] {
+                        p.take(n);
+                    }
+                    w.push(Warning::new(
+                        loc.clone(),
+                        "Camera \"realistic\" (lens system) is not supported yet; rendering with a perspective camera with fov 90",
+                    ));
+                    cam.kind = CameraKind::Perspective { fov: 90.0 };
                 } else {
                     cam.kind = CameraKind::Orthographic;
                 }
@@ -981,11 +1006,20 @@ impl Parser {
         let (ty, _) = self.expect_string("a film type", "Film")?;
         let p = self.param_list("Film")?;
         let w = &mut self.warnings;
-        if !matches!(ty.as_str(), "rgb" | "gbuffer" | "spectral") {
-            w.push(Warning::new(
+        match ty.as_str() {
+            "rgb" => {}
+            "gbuffer" => w.push(Warning::new(
+                loc.clone(),
+                "Film \"gbuffer\": rendered as an \"rgb\" film; its extra channels (albedo, normals, depth, variance) are not written",
+            )),
+            "spectral" => w.push(Warning::new(
+                loc.clone(),
+                "Film \"spectral\": rendered as an \"rgb\" film; its spectral channels are not written",
+            )),
+            _ => w.push(Warning::new(
                 loc.clone(),
                 format!("Film \"{ty}\" is not supported; using an \"rgb\" film"),
-            ));
+            )),
         }
         let mut f = FilmDesc {
             loc: loc.clone(),
@@ -1043,13 +1077,34 @@ impl Parser {
         ] {
             p.take(n);
         }
-        for n in ["iso", "exposuretime", "whitebalance", "sensor"] {
-            if let Some(l) = p.take(n) {
+        // pbrt-v4 PixelSensor: imaging ratio = exposure time · ISO / 100, applied in
+        // `finish` once the camera's shutter interval is known.
+        f.iso = p.float("iso", 100.0)?;
+        if !(f.iso.is_finite() && f.iso > 0.0) {
+            return Err(SceneError::parse(
+                p.take("iso").unwrap_or(loc.clone()),
+                format!("Film: \"iso\" must be positive, got {}", f.iso),
+            ));
+        }
+        if let Some(sensor) = p.string("sensor")? {
+            if sensor != "cie1931" {
                 w.push(Warning::new(
-                    l,
-                    format!("Film: \"{n}\" is not supported yet; ignored"),
+                    p.take("sensor").unwrap_or(loc.clone()),
+                    format!("Film: \"sensor\" \"{sensor}\" (measured camera response) is not supported; using \"cie1931\""),
                 ));
             }
+        }
+        if p.float("whitebalance", 0.0)? != 0.0 {
+            w.push(Warning::new(
+                p.take("whitebalance").unwrap_or(loc.clone()),
+                "Film: \"whitebalance\" is not supported yet; no white balancing is done",
+            ));
+        }
+        if let Some(l) = p.take("exposuretime") {
+            w.push(Warning::new(
+                l,
+                "Film: \"exposuretime\" is not a pbrt-v4 film parameter (the exposure time is the camera's shutterclose − shutteropen); ignored",
+            ));
         }
         p.report_unused(&format!("Film \"{ty}\""), w)?;
         self.desc.film = f;
@@ -1771,6 +1826,14 @@ impl Parser {
                 *materials = ids;
             }
         }
+        let exposure = self.desc.camera.shutter_close - self.desc.camera.shutter_open;
+        if exposure <= 0.0 {
+            return Err(SceneError::parse(
+                self.desc.camera.loc.clone(),
+                "Camera: \"shutteropen\" equals \"shutterclose\": the shutter does not open and the image would be black",
+            ));
+        }
+        self.desc.film.imaging_ratio = exposure * self.desc.film.iso / 100.0;
         let seed = match self.sampler_seed {
             Some(s) => s as i64,
             None => self.option_seed.unwrap_or(0),

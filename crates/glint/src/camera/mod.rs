@@ -1,10 +1,13 @@
-//! Cameras: perspective (with thin lens) and orthographic, with pbrt-v4 conventions.
+//! Cameras: perspective (with thin lens), orthographic and spherical, with pbrt-v4
+//! conventions.
 
 pub mod orthographic;
 pub mod perspective;
+pub mod spherical;
 
 pub use orthographic::OrthographicCamera;
 pub use perspective::PerspectiveCamera;
+pub use spherical::SphericalCamera;
 
 use crate::desc::{CameraDesc, CameraKind};
 use crate::geometry::Ray;
@@ -23,6 +26,7 @@ pub struct CameraSample {
 pub enum Camera {
     Perspective(PerspectiveCamera),
     Orthographic(OrthographicCamera),
+    Spherical(SphericalCamera),
 }
 
 /// The shared raster ↔ camera mapping (pbrt-v4 `ProjectiveCamera`).
@@ -76,6 +80,9 @@ impl Camera {
                 Camera::Perspective(PerspectiveCamera::new(d, fov, full_res))
             }
             CameraKind::Orthographic => Camera::Orthographic(OrthographicCamera::new(d, full_res)),
+            CameraKind::Spherical { mapping } => {
+                Camera::Spherical(SphericalCamera::new(d, mapping, full_res))
+            }
         }
     }
 
@@ -85,13 +92,16 @@ impl Camera {
         match self {
             Camera::Perspective(c) => c.generate_ray(s),
             Camera::Orthographic(c) => c.generate_ray(s),
+            Camera::Spherical(c) => c.generate_ray(s),
         }
     }
 
-    pub fn projective(&self) -> &Projective {
+    /// The raster ↔ camera mapping of projective cameras (`None` for spherical).
+    pub fn projective(&self) -> Option<&Projective> {
         match self {
-            Camera::Perspective(c) => &c.proj,
-            Camera::Orthographic(c) => &c.proj,
+            Camera::Perspective(c) => Some(&c.proj),
+            Camera::Orthographic(c) => Some(&c.proj),
+            Camera::Spherical(_) => None,
         }
     }
 }
