@@ -21,6 +21,11 @@ pub fn scene_bounds(desc: &SceneDesc) -> Aabb {
                     b = b.union_point(t.point(p));
                 }
             }
+            ShapeGeom::BilinearMesh(m) => {
+                for &p in &m.positions {
+                    b = b.union_point(t.point(p));
+                }
+            }
             ShapeGeom::Sphere { radius, .. }
             | ShapeGeom::Cylinder { radius, .. }
             | ShapeGeom::Disk { radius, .. } => {

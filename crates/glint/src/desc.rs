@@ -426,8 +426,21 @@ pub enum ShapeGeom {
         z_max: f32,
         phi_max: f32,
     },
-    /// `trianglemesh`, `plymesh` (quads already split) and other meshes, in object space.
+    /// `trianglemesh`, `plymesh` (its triangles), `loopsubdiv` (subdivided at load time) and
+    /// other meshes, in object space.
     TriangleMesh(TriangleMeshDesc),
+    /// `bilinearmesh` and the quads of `plymesh`, in object space.
+    BilinearMesh(BilinearMeshDesc),
+}
+
+/// Bilinear patches: four `indices` per patch, corners p00, p10, p01, p11 (pbrt-v4 order).
+/// `normals` and `uvs` are either empty or one per vertex.
+#[derive(Clone, Debug, Default)]
+pub struct BilinearMeshDesc {
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub uvs: Vec<Vec2>,
+    pub indices: Vec<u32>,
 }
 
 /// An indexed triangle mesh. `normals` and `uvs` are either empty or one per vertex.

@@ -13,7 +13,7 @@ use crate::light::{
 };
 use crate::material::Material;
 use crate::sampler::Sampler;
-use crate::shape::{Cylinder, Disk, Mesh, ShapeHit, Sphere};
+use crate::shape::{BilinearMesh, Cylinder, Disk, Mesh, ShapeHit, Sphere};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -24,6 +24,7 @@ pub struct Shapes {
     pub spheres: Vec<Sphere>,
     pub disks: Vec<Disk>,
     pub cylinders: Vec<Cylinder>,
+    pub bilinear_meshes: Vec<BilinearMesh>,
 }
 
 /// One intersectable primitive. Triangles are addressed by (mesh, triangle).
@@ -148,6 +149,14 @@ impl Scene {
                             },
                         )?)
                     }
+                    ShapeGeom::BilinearMesh(m) => BuiltShape::Bilinear(
+                        BilinearMesh::from_desc(m, t, s.reverse_orientation).map_err(|e| {
+                            BuildError::Invalid {
+                                loc: s.loc.clone(),
+                                message: e,
+                            }
+                        })?,
+                    ),
                     ShapeGeom::Sphere {
                         radius,
                         z_min,
@@ -240,6 +249,21 @@ impl Scene {
                         add(
                             AreaShape::Triangle { mesh, tri },
                             areas[tri as usize],
+                            &mut prims,
+                            &mut lights,
+                        );
+                    }
+                }
+                BuiltShape::Bilinear(m) => {
+                    // One area light per patch, as pbrt-v4.
+                    let mesh = shapes.bilinear_meshes.len() as u32;
+                    let n = m.num_patches() as u32;
+                    let areas: Vec<f32> = (0..n).map(|p| m.area(p)).collect();
+                    shapes.bilinear_meshes.push(m);
+                    for patch in 0..n {
+                        add(
+                            AreaShape::Bilinear { mesh, patch },
+                            areas[patch as usize],
                             &mut prims,
                             &mut lights,
                         );
@@ -466,6 +490,9 @@ impl Scene {
             (AreaShape::Triangle { mesh, tri }, Hit::Triangle(h)) => {
                 self.shapes.meshes[mesh as usize].interaction(tri, ray, &h)
             }
+            (AreaShape::Bilinear { mesh, patch }, Hit::Bilinear(h)) => {
+                self.shapes.bilinear_meshes[mesh as usize].interaction(patch, ray, &h)
+            }
             (AreaShape::Sphere(i), Hit::Quadric(h)) => {
                 self.shapes.spheres[i as usize].interaction(ray, &h)
             }
@@ -496,6 +523,9 @@ impl Scene {
             AreaShape::Triangle { mesh, tri } => self.shapes.meshes[mesh as usize]
                 .intersect(tri, ray, t_max)
                 .map(Hit::Triangle),
+            AreaShape::Bilinear { mesh, patch } => self.shapes.bilinear_meshes[mesh as usize]
+                .intersect(patch, ray, t_max)
+                .map(Hit::Bilinear),
             AreaShape::Sphere(i) => self.shapes.spheres[i as usize]
                 .intersect(ray, t_max)
                 .map(Hit::Quadric),
@@ -526,6 +556,7 @@ impl Scene {
 
 enum BuiltShape {
     Mesh(Mesh),
+    Bilinear(BilinearMesh),
     Sphere(Sphere),
     Disk(Disk),
     Cylinder(Cylinder),
@@ -535,6 +566,7 @@ enum BuiltShape {
 enum Hit {
     Triangle(crate::shape::triangle::TriangleHit),
     Quadric(ShapeHit),
+    Bilinear(crate::shape::bilinear::BilinearHit),
 }
 
 impl Hit {
@@ -543,6 +575,7 @@ impl Hit {
         match self {
             Hit::Triangle(h) => h.t,
             Hit::Quadric(h) => h.t,
+            Hit::Bilinear(h) => h.t,
         }
     }
 }
@@ -550,6 +583,7 @@ impl Hit {
 fn prim_bounds(shapes: &Shapes, s: AreaShape) -> Aabb {
     match s {
         AreaShape::Triangle { mesh, tri } => shapes.meshes[mesh as usize].triangle_bounds(tri),
+        AreaShape::Bilinear { mesh, patch } => shapes.bilinear_meshes[mesh as usize].bounds(patch),
         AreaShape::Sphere(i) => shapes.spheres[i as usize].bounds(),
         AreaShape::Disk(i) => shapes.disks[i as usize].bounds(),
         AreaShape::Cylinder(i) => shapes.cylinders[i as usize].bounds(),

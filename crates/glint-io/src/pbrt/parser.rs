@@ -1694,6 +1694,7 @@ impl Parser {
                 phi_max: p.float("phimax", 360.0)?,
             },
             "trianglemesh" => ShapeGeom::TriangleMesh(triangle_mesh(&p, &loc)?),
+            "bilinearmesh" => ShapeGeom::BilinearMesh(bilinear_mesh(&p, &loc)?),
             "loopsubdiv" => {
                 let (mesh, warning) = loop_subdiv_mesh(&p, &loc)?;
                 if let Some((l, m)) = warning {
@@ -1997,4 +1998,77 @@ fn loop_subdiv_mesh(
             )),
         )),
     }
+}
+
+/// `Shape "bilinearmesh"`: "point3 P", "integer indices" (four per patch: p00 p10 p01 p11;
+/// may be omitted for a single patch of four vertices), "normal N", "point2 uv".
+fn bilinear_mesh(p: &ParamList, loc: &SourceLoc) -> R<BilinearMeshDesc> {
+    let err = |l: &SourceLoc, m: String| SceneError::parse(l.clone(), m);
+    let Some((positions, ploc)) = p.point3s("P") else {
+        return Err(err(
+            loc,
+            "Shape \"bilinearmesh\": no \"point3 P\" (vertex positions) given".into(),
+        ));
+    };
+    let ploc = ploc.clone();
+    if let Some(i) = positions.iter().position(|v| !v.is_finite()) {
+        return Err(err(
+            &ploc,
+            format!("Shape \"bilinearmesh\": vertex {i} of \"P\" is not finite"),
+        ));
+    }
+    let n = positions.len();
+    let indices: Vec<u32> = match p.ints("indices") {
+        Some((idx, iloc)) => {
+            if idx.is_empty() || idx.len() % 4 != 0 {
+                return Err(err(
+                    iloc,
+                    format!(
+                        "Shape \"bilinearmesh\": the number of \"indices\" ({}) is not a positive multiple of 4",
+                        idx.len()
+                    ),
+                ));
+            }
+            if let Some(&bad) = idx.iter().find(|&&i| i < 0 || i as usize >= n) {
+                return Err(err(
+                    iloc,
+                    format!("Shape \"bilinearmesh\": vertex index {bad} is out of range ({n} vertices in \"P\")"),
+                ));
+            }
+            idx.iter().map(|&i| i as u32).collect()
+        }
+        None if n == 4 => vec![0, 1, 2, 3],
+        None => {
+            return Err(err(
+                loc,
+                format!("Shape \"bilinearmesh\": \"integer indices\" must be given (\"P\" has {n} vertices, not 4)"),
+            ))
+        }
+    };
+    let normals = match p.normals("N") {
+        Some((v, nloc)) if v.len() != n => {
+            return Err(err(
+                nloc,
+                format!("Shape \"bilinearmesh\": {} normals \"N\" given for {n} vertices \"P\"", v.len()),
+            ))
+        }
+        Some((v, _)) => v,
+        None => Vec::new(),
+    };
+    let uvs = match p.point2s("uv") {
+        Some((v, uloc)) if v.len() != n => {
+            return Err(err(
+                uloc,
+                format!("Shape \"bilinearmesh\": {} \"uv\" given for {n} vertices \"P\"", v.len()),
+            ))
+        }
+        Some((v, _)) => v,
+        None => Vec::new(),
+    };
+    Ok(BilinearMeshDesc {
+        positions,
+        normals,
+        uvs,
+        indices,
+    })
 }

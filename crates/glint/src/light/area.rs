@@ -26,6 +26,7 @@ pub enum AreaShape {
     Sphere(u32),
     Disk(u32),
     Cylinder(u32),
+    Bilinear { mesh: u32, patch: u32 },
 }
 
 #[derive(Clone, Debug)]
@@ -74,6 +75,9 @@ impl DiffuseAreaLight {
             AreaShape::Sphere(i) => shapes.spheres[i as usize].area(),
             AreaShape::Disk(i) => shapes.disks[i as usize].area(),
             AreaShape::Cylinder(i) => shapes.cylinders[i as usize].area(),
+            AreaShape::Bilinear { mesh, patch } => {
+                shapes.bilinear_meshes[mesh as usize].area(patch)
+            }
         }
     }
 
@@ -94,6 +98,11 @@ impl DiffuseAreaLight {
             }
             AreaShape::Disk(i) => shapes.disks[i as usize].sample_area(u),
             AreaShape::Cylinder(i) => shapes.cylinders[i as usize].sample_area(u),
+            // By area (pbrt-v4 samples rectangles by solid angle when it can; area sampling
+            // has the same expectation, with more variance up close).
+            AreaShape::Bilinear { mesh, patch } => {
+                shapes.bilinear_meshes[mesh as usize].sample_area(patch, u)
+            }
         };
         s.pdf = area_to_solid_angle_pdf(s.pdf, ctx.p, s.p, s.n);
         (s.pdf.is_finite() && s.pdf > 0.0).then_some(s)
@@ -147,6 +156,15 @@ impl DiffuseAreaLight {
                         area_to_solid_angle_pdf(1.0 / m.triangle_area(tri), ctx.p, p_hit, n_hit)
                     }
                 }
+            }
+            AreaShape::Bilinear { mesh, patch } => {
+                let m = &shapes.bilinear_meshes[mesh as usize];
+                // The density varies over a non-rectangular patch: recover (u, v) of the hit.
+                let pdf_area = match m.uv_of(patch, ctx.p, p_hit) {
+                    Some(uv) => m.pdf_area(patch, uv),
+                    None => 1.0 / m.area(patch),
+                };
+                area_to_solid_angle_pdf(pdf_area, ctx.p, p_hit, n_hit)
             }
             _ => area_to_solid_angle_pdf(1.0 / self.area(shapes), ctx.p, p_hit, n_hit),
         }

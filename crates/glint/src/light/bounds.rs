@@ -357,6 +357,28 @@ fn shape_bounds(shape: AreaShape, shapes: &Shapes) -> (Aabb, DirectionCone) {
             };
             (d.bounds(), nb)
         }
+        AreaShape::Bilinear { mesh, patch } => {
+            // pbrt-v4 `BilinearPatch::NormalBounds`: the corner normals' cone (the normal of
+            // a planar patch is constant; a curved one gets the cone of its corners').
+            let m = &shapes.bilinear_meshes[mesh as usize];
+            let corners = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)];
+            let mut cone: Option<DirectionCone> = None;
+            for (u, v) in corners {
+                let n = m.normal_at(patch, glam::Vec2::new(u, v));
+                if n == Vec3::ZERO {
+                    continue;
+                }
+                let c = DirectionCone::from_dir(n);
+                cone = Some(match cone {
+                    None => c,
+                    Some(k) => k.union(&c),
+                });
+            }
+            (
+                m.bounds(patch),
+                cone.unwrap_or_else(DirectionCone::entire_sphere),
+            )
+        }
         AreaShape::Sphere(i) => (
             shapes.spheres[i as usize].bounds(),
             DirectionCone::entire_sphere(),

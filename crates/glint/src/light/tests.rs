@@ -51,6 +51,11 @@ fn hit_light(al: &DiffuseAreaLight, shapes: &Shapes, p: Vec3, wi: Vec3) -> Optio
             let h = s.intersect(&ray, t_max)?;
             s.interaction(&ray, &h)
         }
+        AreaShape::Bilinear { mesh, patch } => {
+            let m = &shapes.bilinear_meshes[mesh as usize];
+            let h = m.intersect(patch, &ray, t_max)?;
+            m.interaction(patch, &ray, &h)
+        }
     };
     Some((si.p, si.n))
 }
@@ -697,4 +702,48 @@ fn spot_light_falloff_and_power_match_pbrt_v4() {
     // A point light's "power" is 4π I; an area light's L · A · π (· 2 two-sided).
     let p = PointLight::new(Vec3::ZERO, Rgb::splat(1.0), 1.0, Some(50.0));
     assert!((p.phi().r - 50.0).abs() < 1e-3);
+}
+
+#[test]
+fn chi2_bilinear_patches() {
+    // A rectangle (uniform (u, v) sampling) and a curved patch (bilinear Jacobian warp):
+    // `sample_li` against `pdf_li`, which recovers (u, v) from the hit point.
+    for (k, corners) in [
+        [
+            Vec3::new(-1.0, -0.5, 2.0),
+            Vec3::new(1.0, -0.5, 2.0),
+            Vec3::new(-1.0, 0.5, 2.5),
+            Vec3::new(1.0, 0.5, 2.5),
+        ],
+        [
+            Vec3::new(-1.0, -0.7, 2.0),
+            Vec3::new(1.2, -0.4, 2.8),
+            Vec3::new(-0.8, 0.9, 2.6),
+            Vec3::new(0.9, 0.6, 1.7),
+        ],
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let mut shapes = Shapes::default();
+        shapes.bilinear_meshes.push(crate::shape::BilinearMesh {
+            positions: corners.to_vec(),
+            indices: vec![0, 1, 2, 3],
+            ..Default::default()
+        });
+        assert_eq!(shapes.bilinear_meshes[0].is_rectangle(0), k == 0);
+        let l = area_light(AreaShape::Bilinear { mesh: 0, patch: 0 }, true);
+        let p = Vec3::new(0.1, 0.0, 0.0);
+        let axis = corners.iter().sum::<Vec3>() / 4.0 - p;
+        let tmax = 1.15 * max_angle(axis, p, &corners);
+        let ctx = ctx_at(p, Vec3::Z);
+        assert_chi2(
+            if k == 0 {
+                "bilinear rectangle"
+            } else {
+                "bilinear curved patch"
+            },
+            chi2_light(&l, &shapes, &ctx, axis, tmax, false, 200_000, 40 + k as u64),
+        );
+    }
 }

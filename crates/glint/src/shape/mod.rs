@@ -1,6 +1,7 @@
-//! Shapes: spheres, disks, cylinders and triangle meshes, with intersection and sampling;
+//! Shapes: spheres, disks, cylinders, triangle meshes and bilinear patch meshes, with intersection and sampling;
 //! Loop subdivision surfaces become triangle meshes at load time.
 
+pub mod bilinear;
 pub mod cylinder;
 pub mod disk;
 pub mod loopsubdiv;
@@ -8,6 +9,7 @@ pub mod mesh;
 pub mod sphere;
 pub mod triangle;
 
+pub use bilinear::BilinearMesh;
 pub use cylinder::Cylinder;
 pub use disk::Disk;
 pub use mesh::Mesh;
