@@ -934,7 +934,7 @@ impl Parser {
             .insert("camera".into(), self.gs.ctm.inverse());
         let what = format!("Camera \"{ty}\"");
         match ty.as_str() {
-            "perspective" | "orthographic" => {
+            "perspective" | "orthographic" | "spherical" | "realistic" => {
                 cam.shutter_open = p.float("shutteropen", 0.0)?;
                 cam.shutter_close = p.float("shutterclose", 1.0)?;
                 if cam.shutter_close < cam.shutter_open {
@@ -963,6 +963,31 @@ impl Parser {
                         fov = 2.0 * h;
                     }
                     cam.kind = CameraKind::Perspective { fov };
+                } else if ty == "spherical" {
+                    // pbrt-v4 reads lensradius, focaldistance and screenwindow here and
+                    // ignores them.
+                    let mapping = match p.string("mapping")?.as_deref() {
+                        None | Some("equalarea") => SphericalMapping::EqualArea,
+                        Some("equirectangular") => SphericalMapping::EquiRectangular,
+                        Some(other) => {
+                            return Err(SceneError::parse(
+                                p.take("mapping").unwrap_or(loc),
+                                format!(
+                                    "Camera \"spherical\": unknown \"mapping\" \"{other}\" (expected \"equalarea\" or \"equirectangular\")"
+                                ),
+                            ))
+                        }
+                    };
+                    cam.kind = CameraKind::Spherical { mapping };
+                } else if ty == "realistic" {
+                    for n in ["lensfile", "aperturediameter", "focusdistance", "aperture"] {
+                        p.take(n);
+                    }
+                    w.push(Warning::new(
+                        loc.clone(),
+                        "Camera \"realistic\" (lens system) is not supported yet; rendering with a perspective camera with fov 90",
+                    ));
+                    cam.kind = CameraKind::Perspective { fov: 90.0 };
                 } else {
                     cam.kind = CameraKind::Orthographic;
                 }
@@ -987,11 +1012,20 @@ impl Parser {
         let (ty, _) = self.expect_string("a film type", "Film")?;
         let p = self.param_list("Film")?;
         let w = &mut self.warnings;
-        if !matches!(ty.as_str(), "rgb" | "gbuffer" | "spectral") {
-            w.push(Warning::new(
+        match ty.as_str() {
+            "rgb" => {}
+            "gbuffer" => w.push(Warning::new(
+                loc.clone(),
+                "Film \"gbuffer\": rendered as an \"rgb\" film; its extra channels (albedo, normals, depth, variance) are not written",
+            )),
+            "spectral" => w.push(Warning::new(
+                loc.clone(),
+                "Film \"spectral\": rendered as an \"rgb\" film; its spectral channels are not written",
+            )),
+            _ => w.push(Warning::new(
                 loc.clone(),
                 format!("Film \"{ty}\" is not supported; using an \"rgb\" film"),
-            ));
+            )),
         }
         let mut f = FilmDesc {
             loc: loc.clone(),
@@ -1049,13 +1083,34 @@ impl Parser {
         ] {
             p.take(n);
         }
-        for n in ["iso", "exposuretime", "whitebalance", "sensor"] {
-            if let Some(l) = p.take(n) {
+        // pbrt-v4 PixelSensor: imaging ratio = exposure time · ISO / 100, applied in
+        // `finish` once the camera's shutter interval is known.
+        f.iso = p.float("iso", 100.0)?;
+        if !(f.iso.is_finite() && f.iso > 0.0) {
+            return Err(SceneError::parse(
+                p.take("iso").unwrap_or(loc.clone()),
+                format!("Film: \"iso\" must be positive, got {}", f.iso),
+            ));
+        }
+        if let Some(sensor) = p.string("sensor")? {
+            if sensor != "cie1931" {
                 w.push(Warning::new(
-                    l,
-                    format!("Film: \"{n}\" is not supported yet; ignored"),
+                    p.take("sensor").unwrap_or(loc.clone()),
+                    format!("Film: \"sensor\" \"{sensor}\" (measured camera response) is not supported; using \"cie1931\""),
                 ));
             }
+        }
+        if p.float("whitebalance", 0.0)? != 0.0 {
+            w.push(Warning::new(
+                p.take("whitebalance").unwrap_or(loc.clone()),
+                "Film: \"whitebalance\" is not supported yet; no white balancing is done",
+            ));
+        }
+        if let Some(l) = p.take("exposuretime") {
+            w.push(Warning::new(
+                l,
+                "Film: \"exposuretime\" is not a pbrt-v4 film parameter (the exposure time is the camera's shutterclose − shutteropen); ignored",
+            ));
         }
         p.report_unused(&format!("Film \"{ty}\""), w)?;
         self.desc.film = f;
@@ -1645,6 +1700,14 @@ impl Parser {
                 phi_max: p.float("phimax", 360.0)?,
             },
             "trianglemesh" => ShapeGeom::TriangleMesh(triangle_mesh(&p, &loc)?),
+            "bilinearmesh" => ShapeGeom::BilinearMesh(bilinear_mesh(&p, &loc)?),
+            "loopsubdiv" => {
+                let (mesh, warning) = loop_subdiv_mesh(&p, &loc)?;
+                if let Some((l, m)) = warning {
+                    self.warn(l, m);
+                }
+                ShapeGeom::TriangleMesh(mesh)
+            }
             "plymesh" => {
                 let Some(file) = p.string("filename")? else {
                     return Err(SceneError::parse(
@@ -1785,6 +1848,14 @@ impl Parser {
                 *materials = ids;
             }
         }
+        let exposure = self.desc.camera.shutter_close - self.desc.camera.shutter_open;
+        if exposure <= 0.0 {
+            return Err(SceneError::parse(
+                self.desc.camera.loc.clone(),
+                "Camera: \"shutteropen\" equals \"shutterclose\": the shutter does not open and the image would be black",
+            ));
+        }
+        self.desc.film.imaging_ratio = exposure * self.desc.film.iso / 100.0;
         let seed = match self.sampler_seed {
             Some(s) => s as i64,
             None => self.option_seed.unwrap_or(0),
@@ -1872,6 +1943,150 @@ fn triangle_mesh(p: &ParamList, loc: &SourceLoc) -> R<TriangleMeshDesc> {
         None => Vec::new(),
     };
     Ok(TriangleMeshDesc {
+        positions,
+        normals,
+        uvs,
+        indices,
+    })
+}
+
+/// `Shape "loopsubdiv"`: "integer levels" 3, "integer indices", "point3 P" (pbrt-v4 reads
+/// only these; "scheme" is accepted and ignored as there). The control mesh is subdivided
+/// here, at load time, as pbrt-v4 does at scene creation. A control mesh the subdivision
+/// cannot handle (not a consistently oriented manifold) is kept unsubdivided with a warning.
+fn loop_subdiv_mesh(
+    p: &ParamList,
+    loc: &SourceLoc,
+) -> R<(TriangleMeshDesc, Option<(SourceLoc, String)>)> {
+    let err = |l: &SourceLoc, m: String| SceneError::parse(l.clone(), m);
+    let levels = p.int("levels", 3)?;
+    if levels < 0 {
+        return Err(err(
+            p.take("levels").as_ref().unwrap_or(loc),
+            format!("Shape \"loopsubdiv\": \"levels\" must be at least 0, got {levels}"),
+        ));
+    }
+    let _ = p.string("scheme")?;
+    let Some((positions, ploc)) = p.point3s("P") else {
+        return Err(err(
+            loc,
+            "Shape \"loopsubdiv\": no \"point3 P\" (vertex positions) given".into(),
+        ));
+    };
+    let ploc = ploc.clone();
+    if let Some(i) = positions.iter().position(|v| !v.is_finite()) {
+        return Err(err(
+            &ploc,
+            format!("Shape \"loopsubdiv\": vertex {i} of \"P\" is not finite"),
+        ));
+    }
+    let Some((idx, iloc)) = p.ints("indices") else {
+        return Err(err(
+            loc,
+            "Shape \"loopsubdiv\": no \"integer indices\" (vertex indices) given".into(),
+        ));
+    };
+    let iloc = iloc.clone();
+    if idx.is_empty() || idx.len() % 3 != 0 {
+        return Err(err(
+            &iloc,
+            format!(
+                "Shape \"loopsubdiv\": the number of \"indices\" ({}) is not a positive multiple of 3",
+                idx.len()
+            ),
+        ));
+    }
+    let n = positions.len();
+    if let Some(&bad) = idx.iter().find(|&&i| i < 0 || i as usize >= n) {
+        return Err(err(
+            &iloc,
+            format!("Shape \"loopsubdiv\": vertex index {bad} is out of range ({n} vertices in \"P\")"),
+        ));
+    }
+    let indices: Vec<u32> = idx.iter().map(|&i| i as u32).collect();
+    match glint::shape::loopsubdiv::loop_subdivide(levels as u32, &indices, &positions) {
+        Ok(mesh) => Ok((mesh, None)),
+        Err(m) => Ok((
+            TriangleMeshDesc {
+                positions,
+                normals: Vec::new(),
+                uvs: Vec::new(),
+                indices,
+            },
+            Some((
+                loc.clone(),
+                format!("Shape \"loopsubdiv\": cannot subdivide ({m}); using the control mesh"),
+            )),
+        )),
+    }
+}
+
+/// `Shape "bilinearmesh"`: "point3 P", "integer indices" (four per patch: p00 p10 p01 p11;
+/// may be omitted for a single patch of four vertices), "normal N", "point2 uv".
+fn bilinear_mesh(p: &ParamList, loc: &SourceLoc) -> R<BilinearMeshDesc> {
+    let err = |l: &SourceLoc, m: String| SceneError::parse(l.clone(), m);
+    let Some((positions, ploc)) = p.point3s("P") else {
+        return Err(err(
+            loc,
+            "Shape \"bilinearmesh\": no \"point3 P\" (vertex positions) given".into(),
+        ));
+    };
+    let ploc = ploc.clone();
+    if let Some(i) = positions.iter().position(|v| !v.is_finite()) {
+        return Err(err(
+            &ploc,
+            format!("Shape \"bilinearmesh\": vertex {i} of \"P\" is not finite"),
+        ));
+    }
+    let n = positions.len();
+    let indices: Vec<u32> = match p.ints("indices") {
+        Some((idx, iloc)) => {
+            if idx.is_empty() || idx.len() % 4 != 0 {
+                return Err(err(
+                    iloc,
+                    format!(
+                        "Shape \"bilinearmesh\": the number of \"indices\" ({}) is not a positive multiple of 4",
+                        idx.len()
+                    ),
+                ));
+            }
+            if let Some(&bad) = idx.iter().find(|&&i| i < 0 || i as usize >= n) {
+                return Err(err(
+                    iloc,
+                    format!("Shape \"bilinearmesh\": vertex index {bad} is out of range ({n} vertices in \"P\")"),
+                ));
+            }
+            idx.iter().map(|&i| i as u32).collect()
+        }
+        None if n == 4 => vec![0, 1, 2, 3],
+        None => {
+            return Err(err(
+                loc,
+                format!("Shape \"bilinearmesh\": \"integer indices\" must be given (\"P\" has {n} vertices, not 4)"),
+            ))
+        }
+    };
+    let normals = match p.normals("N") {
+        Some((v, nloc)) if v.len() != n => {
+            return Err(err(
+                nloc,
+                format!("Shape \"bilinearmesh\": {} normals \"N\" given for {n} vertices \"P\"", v.len()),
+            ))
+        }
+        Some((v, _)) => v,
+        None => Vec::new(),
+    };
+    let uvs = match p.point2s("uv") {
+        Some((v, uloc)) if v.len() != n => {
+            return Err(err(
+                uloc,
+                format!("Shape \"bilinearmesh\": {} \"uv\" given for {n} vertices \"P\"", v.len()),
+            ))
+        }
+        Some((v, _)) => v,
+        None => Vec::new(),
+    };
+    Ok(BilinearMeshDesc {
         positions,
         normals,
         uvs,
