@@ -282,7 +282,15 @@ impl Scene {
             .par_iter()
             .map(|p| prim_bounds(&shapes, p.shape))
             .collect();
-        let accel = Accel::build(opts.accel, &prim_bounds);
+        // Triangles are handed to the accelerator so the wide BVH can test them inline.
+        let accel = Accel::build_with_triangles(opts.accel, &prim_bounds, |i| {
+            match prims[i as usize].shape {
+                AreaShape::Triangle { mesh, tri } => {
+                    Some(shapes.meshes[mesh as usize].vertices(tri))
+                }
+                _ => None,
+            }
+        });
         let bounds = accel.bounds();
         let (_, scene_radius) = if bounds.is_empty() {
             (Vec3::ZERO, 1.0)
@@ -450,17 +458,22 @@ impl Scene {
         t_max: f32,
         stats: Option<&mut TraversalStats>,
     ) -> Option<SurfaceInteraction> {
-        let mut best: Option<(u32, Hit)> = None;
-        self.accel.closest_hit(ray, t_max, stats, |prim, t_max| {
-            if let Some(h) = self.intersect_prim(prim, ray, *t_max) {
-                *t_max = h.t();
-                best = Some((prim, h));
-                true
-            } else {
-                false
-            }
-        });
-        let (prim, hit) = best?;
+        let mut other: Option<Hit> = None;
+        let best = self
+            .accel
+            .closest_hit_triangles(ray, t_max, stats, |prim, t_max| {
+                if let Some(h) = self.intersect_prim(prim, ray, *t_max) {
+                    *t_max = h.t();
+                    other = Some(h);
+                    true
+                } else {
+                    false
+                }
+            });
+        let (prim, hit) = match best? {
+            (prim, Some(h)) => (prim, Hit::Triangle(h)),
+            (prim, None) => (prim, other?),
+        };
         let p = &self.prims[prim as usize];
         let mut si = match (p.shape, hit) {
             (AreaShape::Triangle { mesh, tri }, Hit::Triangle(h)) => {
@@ -485,7 +498,7 @@ impl Scene {
     /// Whether anything blocks `ray` for t in (0, `t_max`).
     #[inline]
     pub fn intersect_p(&self, ray: &Ray, t_max: f32, stats: Option<&mut TraversalStats>) -> bool {
-        self.accel.any_hit(ray, t_max, stats, |prim, t_max| {
+        self.accel.any_hit_triangles(ray, t_max, stats, |prim, t_max| {
             self.intersect_prim(prim, ray, t_max).is_some()
         })
     }

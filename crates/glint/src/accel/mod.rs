@@ -5,17 +5,24 @@
 //! (an index into the `bounds` slice given to [`Accel::build`]). The closure performs the
 //! actual intersection test. Traversal allocates nothing and dispatches statically.
 //!
+//! - [`WideBvh`] (the default): the binary BVH collapsed to 4 children per node, tested with
+//!   one SIMD box test per node; it can also store triangle vertices and test them inline
+//!   ([`Accel::closest_hit_triangles`]).
 //! - [`Bvh`]: binned-SAH bounding volume hierarchy, built in parallel, flattened into a
 //!   depth-first array of 32-byte nodes.
 //! - [`Linear`]: the O(n) baseline that tests every primitive.
 
 pub mod bvh;
 pub mod linear;
+pub mod wide;
 
 pub use bvh::Bvh;
 pub use linear::Linear;
+pub use wide::WideBvh;
 
 use crate::geometry::{Aabb, Ray};
+use crate::shape::triangle::TriangleHit;
+use glam::Vec3;
 
 /// Counters gathered during traversal when a [`TraversalStats`] is passed in.
 #[derive(Clone, Copy, Default, Debug, PartialEq, Eq)]
@@ -37,8 +44,11 @@ impl std::ops::AddAssign for TraversalStats {
 /// baseline, useful for testing and for tiny scenes).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum AccelKind {
+    /// The 4-wide SIMD BVH ([`WideBvh`]).
     #[default]
     Bvh,
+    /// The binary BVH it is collapsed from ([`Bvh`]), kept for comparison.
+    Bvh2,
     None,
 }
 
@@ -63,6 +73,7 @@ pub struct AccelInfo {
 /// An acceleration structure: a closed set, dispatched by `match`.
 #[derive(Clone, Debug)]
 pub enum Accel {
+    Wide(WideBvh),
     Bvh(Bvh),
     Linear(Linear),
 }
@@ -70,9 +81,63 @@ pub enum Accel {
 impl Accel {
     /// Builds the structure of the given kind over one bounding box per primitive.
     pub fn build(kind: AccelKind, bounds: &[Aabb]) -> Accel {
+        Self::build_with_triangles(kind, bounds, |_| None)
+    }
+
+    /// As [`Accel::build`]; `triangle(i)` gives primitive `i`'s vertices when it is a
+    /// triangle, which [`WideBvh`] stores to test inline (the other kinds ignore them).
+    pub fn build_with_triangles(
+        kind: AccelKind,
+        bounds: &[Aabb],
+        triangle: impl Fn(u32) -> Option<[Vec3; 3]> + Sync,
+    ) -> Accel {
         match kind {
-            AccelKind::Bvh => Accel::Bvh(Bvh::build(bounds)),
+            AccelKind::Bvh => Accel::Wide(WideBvh::build_with_triangles(bounds, triangle)),
+            AccelKind::Bvh2 => Accel::Bvh(Bvh::build(bounds)),
             AccelKind::None => Accel::Linear(Linear::build(bounds)),
+        }
+    }
+
+    /// Closest hit where the accelerator may test triangles itself: `other` has the contract
+    /// of [`Accel::closest_hit`]'s closure and must handle every primitive, but a [`WideBvh`]
+    /// built with triangles only calls it for the others. Returns the closest primitive with
+    /// its triangle hit when the accelerator found it, or with `None` when `other` did (the
+    /// closure keeps that hit's data: it is the last one it reported).
+    #[inline]
+    pub fn closest_hit_triangles<F: FnMut(u32, &mut f32) -> bool>(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        stats: Option<&mut TraversalStats>,
+        mut other: F,
+    ) -> Option<(u32, Option<TriangleHit>)> {
+        if let Accel::Wide(w) = self {
+            return w.closest_hit_triangles(ray, t_max, stats, other);
+        }
+        let mut best = None;
+        self.closest_hit(ray, t_max, stats, |p, t| {
+            let h = other(p, t);
+            if h {
+                best = Some((p, None));
+            }
+            h
+        });
+        best
+    }
+
+    /// Any hit where the accelerator may test triangles itself (see
+    /// [`Accel::closest_hit_triangles`]).
+    #[inline]
+    pub fn any_hit_triangles<F: FnMut(u32, f32) -> bool>(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        stats: Option<&mut TraversalStats>,
+        other: F,
+    ) -> bool {
+        match self {
+            Accel::Wide(w) => w.any_hit_triangles(ray, t_max, stats, other),
+            _ => self.any_hit(ray, t_max, stats, other),
         }
     }
 
@@ -80,6 +145,7 @@ impl Accel {
     #[inline]
     pub fn bounds(&self) -> Aabb {
         match self {
+            Accel::Wide(w) => w.bounds(),
             Accel::Bvh(b) => b.bounds(),
             Accel::Linear(l) => l.bounds(),
         }
@@ -98,6 +164,7 @@ impl Accel {
         hit: F,
     ) -> bool {
         match self {
+            Accel::Wide(w) => w.closest_hit(ray, t_max, stats, hit),
             Accel::Bvh(b) => b.closest_hit(ray, t_max, stats, hit),
             Accel::Linear(l) => l.closest_hit(ray, t_max, stats, hit),
         }
@@ -114,6 +181,7 @@ impl Accel {
         hit: F,
     ) -> bool {
         match self {
+            Accel::Wide(w) => w.any_hit(ray, t_max, stats, hit),
             Accel::Bvh(b) => b.any_hit(ray, t_max, stats, hit),
             Accel::Linear(l) => l.any_hit(ray, t_max, stats, hit),
         }
@@ -121,6 +189,7 @@ impl Accel {
 
     pub fn info(&self) -> AccelInfo {
         match self {
+            Accel::Wide(w) => w.info(),
             Accel::Bvh(b) => b.info(),
             Accel::Linear(l) => l.info(),
         }
@@ -130,6 +199,7 @@ impl Accel {
     #[inline]
     pub fn prim_count(&self) -> usize {
         match self {
+            Accel::Wide(w) => w.prim_count(),
             Accel::Bvh(b) => b.prim_count(),
             Accel::Linear(l) => l.prim_count(),
         }

@@ -65,98 +65,142 @@ pub fn intersect_triangle(
     p2: Vec3,
 ) -> Option<TriangleHit> {
     // Degenerate triangle: no hit.
-    if (p2 - p0).cross(p1 - p0).length_squared() == 0.0 {
+    if is_degenerate(p0, p1, p2) {
         return None;
     }
+    WatertightRay::new(o, d).intersect(t_max, p0, p1, p2)
+}
 
-    // Translate vertices to the ray origin.
-    let p0t = p0 - o;
-    let p1t = p1 - o;
-    let p2t = p2 - o;
+/// Whether [`intersect_triangle`] treats the triangle as degenerate (zero area: it can never
+/// be hit). Accelerators that precompute triangle data leave such triangles out.
+#[inline(always)]
+pub fn is_degenerate(p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
+    (p2 - p0).cross(p1 - p0).length_squared() == 0.0
+}
 
-    // Permute so that the ray direction's largest-magnitude component is z.
-    let kz = max_dimension(d.abs());
-    let kx = if kz == 2 { 0 } else { kz + 1 };
-    let ky = if kx == 2 { 0 } else { kx + 1 };
-    let d = permute(d, kx, ky, kz);
-    if d.z == 0.0 {
-        // Zero direction (or NaN): nothing to hit.
-        return None;
-    }
-    let mut p0t = permute(p0t, kx, ky, kz);
-    let mut p1t = permute(p1t, kx, ky, kz);
-    let mut p2t = permute(p2t, kx, ky, kz);
+/// The per-ray part of the watertight test (the axis permutation and the shear of Woop et
+/// al. 2013, §3), computed once per ray so that a traversal testing many triangles pays for
+/// it once. [`WatertightRay::intersect`] does exactly the arithmetic of
+/// [`intersect_triangle`] (which is built on it), so hits are bit-identical.
+#[derive(Clone, Copy, Debug)]
+pub struct WatertightRay {
+    o: Vec3,
+    kx: u8,
+    ky: u8,
+    kz: u8,
+    /// False for a zero (or NaN-dominant) direction: nothing can be hit.
+    valid: bool,
+    sx: f32,
+    sy: f32,
+    sz: f32,
+}
 
-    // Shear so that the ray direction becomes +z (z is only sheared if there is a
-    // candidate hit, below).
-    let sx = -d.x / d.z;
-    let sy = -d.y / d.z;
-    let sz = 1.0 / d.z;
-    p0t.x += sx * p0t.z;
-    p0t.y += sy * p0t.z;
-    p1t.x += sx * p1t.z;
-    p1t.y += sy * p1t.z;
-    p2t.x += sx * p2t.z;
-    p2t.y += sy * p2t.z;
-
-    // Edge functions.
-    let mut e0 = difference_of_products(p1t.x, p2t.y, p1t.y, p2t.x);
-    let mut e1 = difference_of_products(p2t.x, p0t.y, p2t.y, p0t.x);
-    let mut e2 = difference_of_products(p0t.x, p1t.y, p0t.y, p1t.x);
-
-    // Fall back to double precision at triangle edges.
-    if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
-        e0 = (p1t.x as f64 * p2t.y as f64 - p1t.y as f64 * p2t.x as f64) as f32;
-        e1 = (p2t.x as f64 * p0t.y as f64 - p2t.y as f64 * p0t.x as f64) as f32;
-        e2 = (p0t.x as f64 * p1t.y as f64 - p0t.y as f64 * p1t.x as f64) as f32;
-    }
-
-    // Edge and determinant tests.
-    if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
-        return None;
-    }
-    let det = e0 + e1 + e2;
-    if det == 0.0 || det.is_nan() {
-        return None;
+impl WatertightRay {
+    #[inline(always)]
+    pub fn new(o: Vec3, d: Vec3) -> WatertightRay {
+        // Permute so that the ray direction's largest-magnitude component is z.
+        let kz = max_dimension(d.abs());
+        let kx = if kz == 2 { 0 } else { kz + 1 };
+        let ky = if kx == 2 { 0 } else { kx + 1 };
+        let d = permute(d, kx, ky, kz);
+        // Shear so that the ray direction becomes +z (z is only sheared if there is a
+        // candidate hit, in `intersect`).
+        WatertightRay {
+            o,
+            kx: kx as u8,
+            ky: ky as u8,
+            kz: kz as u8,
+            valid: d.z != 0.0,
+            sx: -d.x / d.z,
+            sy: -d.y / d.z,
+            sz: 1.0 / d.z,
+        }
     }
 
-    // Scaled hit distance, tested against (0, t_max) without dividing.
-    p0t.z *= sz;
-    p1t.z *= sz;
-    p2t.z *= sz;
-    let t_scaled = e0 * p0t.z + e1 * p1t.z + e2 * p2t.z;
-    if (det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det))
-        || (det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max * det))
-    {
-        return None;
-    }
+    /// The triangle part of the watertight test; the caller has checked that the triangle is
+    /// not degenerate ([`is_degenerate`]).
+    #[inline(always)]
+    pub fn intersect(&self, t_max: f32, p0: Vec3, p1: Vec3, p2: Vec3) -> Option<TriangleHit> {
+        if !self.valid {
+            // Zero direction (or NaN): nothing to hit.
+            return None;
+        }
+        let (kx, ky, kz) = (self.kx as usize, self.ky as usize, self.kz as usize);
+        let (sx, sy, sz) = (self.sx, self.sy, self.sz);
+        let o = self.o;
 
-    let inv_det = 1.0 / det;
-    let b0 = e0 * inv_det;
-    let b1 = e1 * inv_det;
-    let b2 = e2 * inv_det;
-    let t = t_scaled * inv_det;
-    // `t_scaled > t_max * det` can round either way; make `t < t_max` strict.
-    if t.is_nan() || t >= t_max {
-        return None;
-    }
+        // Translate vertices to the ray origin, and permute.
+        let mut p0t = permute(p0 - o, kx, ky, kz);
+        let mut p1t = permute(p1 - o, kx, ky, kz);
+        let mut p2t = permute(p2 - o, kx, ky, kz);
 
-    // Ensure t is conservatively greater than zero (pbrt-v4 §6.8.4).
-    let max_zt = p0t.z.abs().max(p1t.z.abs()).max(p2t.z.abs());
-    let delta_z = gamma(3) * max_zt;
-    let max_xt = p0t.x.abs().max(p1t.x.abs()).max(p2t.x.abs());
-    let max_yt = p0t.y.abs().max(p1t.y.abs()).max(p2t.y.abs());
-    let delta_x = gamma(5) * (max_xt + max_zt);
-    let delta_y = gamma(5) * (max_yt + max_zt);
-    let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
-    let max_e = e0.abs().max(e1.abs()).max(e2.abs());
-    let delta_t =
-        3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
-    if t <= delta_t {
-        return None;
-    }
+        // Shear x and y.
+        p0t.x += sx * p0t.z;
+        p0t.y += sy * p0t.z;
+        p1t.x += sx * p1t.z;
+        p1t.y += sy * p1t.z;
+        p2t.x += sx * p2t.z;
+        p2t.y += sy * p2t.z;
 
-    Some(TriangleHit { t, b0, b1, b2 })
+        // Edge functions.
+        let mut e0 = difference_of_products(p1t.x, p2t.y, p1t.y, p2t.x);
+        let mut e1 = difference_of_products(p2t.x, p0t.y, p2t.y, p0t.x);
+        let mut e2 = difference_of_products(p0t.x, p1t.y, p0t.y, p1t.x);
+
+        // Fall back to double precision at triangle edges.
+        if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
+            e0 = (p1t.x as f64 * p2t.y as f64 - p1t.y as f64 * p2t.x as f64) as f32;
+            e1 = (p2t.x as f64 * p0t.y as f64 - p2t.y as f64 * p0t.x as f64) as f32;
+            e2 = (p0t.x as f64 * p1t.y as f64 - p0t.y as f64 * p1t.x as f64) as f32;
+        }
+
+        // Edge and determinant tests.
+        if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+            return None;
+        }
+        let det = e0 + e1 + e2;
+        if det == 0.0 || det.is_nan() {
+            return None;
+        }
+
+        // Scaled hit distance, tested against (0, t_max) without dividing.
+        p0t.z *= sz;
+        p1t.z *= sz;
+        p2t.z *= sz;
+        let t_scaled = e0 * p0t.z + e1 * p1t.z + e2 * p2t.z;
+        if (det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det))
+            || (det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max * det))
+        {
+            return None;
+        }
+
+        let inv_det = 1.0 / det;
+        let b0 = e0 * inv_det;
+        let b1 = e1 * inv_det;
+        let b2 = e2 * inv_det;
+        let t = t_scaled * inv_det;
+        // `t_scaled > t_max * det` can round either way; make `t < t_max` strict.
+        if t.is_nan() || t >= t_max {
+            return None;
+        }
+
+        // Ensure t is conservatively greater than zero (pbrt-v4 §6.8.4).
+        let max_zt = p0t.z.abs().max(p1t.z.abs()).max(p2t.z.abs());
+        let delta_z = gamma(3) * max_zt;
+        let max_xt = p0t.x.abs().max(p1t.x.abs()).max(p2t.x.abs());
+        let max_yt = p0t.y.abs().max(p1t.y.abs()).max(p2t.y.abs());
+        let delta_x = gamma(5) * (max_xt + max_zt);
+        let delta_y = gamma(5) * (max_yt + max_zt);
+        let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+        let max_e = e0.abs().max(e1.abs()).max(e2.abs());
+        let delta_t =
+            3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
+        if t <= delta_t {
+            return None;
+        }
+
+        Some(TriangleHit { t, b0, b1, b2 })
+    }
 }
 
 /// The classic Möller–Trumbore (1997) ray–triangle test (not watertight), with the same
@@ -201,7 +245,7 @@ pub fn intersect_triangle_moller_trumbore(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// xorshift64* — a fixed-seed generator for reproducible tests.
@@ -387,7 +431,7 @@ mod tests {
 
     /// A closed triangle mesh: an icosahedron subdivided `levels` times, projected onto the
     /// unit sphere, with shared vertices (so neighbouring triangles share exact edges).
-    fn icosphere(levels: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    pub(crate) fn icosphere(levels: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         let t = (1.0 + 5f32.sqrt()) / 2.0;
         let mut v: Vec<Vec3> = [
             (-1.0, t, 0.0),

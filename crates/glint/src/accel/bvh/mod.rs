@@ -7,7 +7,7 @@ mod traverse;
 pub use traverse::RayBoxTest;
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 use super::AccelInfo;
 use crate::geometry::Aabb;

@@ -7,31 +7,31 @@ use crate::shape::triangle::intersect_triangle;
 use glam::Vec3;
 
 /// xorshift64* with a fixed seed.
-struct Rng(u64);
+pub(crate) struct Rng(pub u64);
 impl Rng {
-    fn next_u64(&mut self) -> u64 {
+    pub(crate) fn next_u64(&mut self) -> u64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;
         self.0 ^= self.0 >> 27;
         self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
     }
-    fn f32(&mut self) -> f32 {
+    pub(crate) fn f32(&mut self) -> f32 {
         (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
     }
-    fn range(&mut self, a: f32, b: f32) -> f32 {
+    pub(crate) fn range(&mut self, a: f32, b: f32) -> f32 {
         a + (b - a) * self.f32()
     }
-    fn below(&mut self, n: usize) -> usize {
+    pub(crate) fn below(&mut self, n: usize) -> usize {
         (self.next_u64() % n as u64) as usize
     }
-    fn vec(&mut self, a: Vec3, b: Vec3) -> Vec3 {
+    pub(crate) fn vec(&mut self, a: Vec3, b: Vec3) -> Vec3 {
         Vec3::new(
             self.range(a.x, b.x),
             self.range(a.y, b.y),
             self.range(a.z, b.z),
         )
     }
-    fn dir(&mut self) -> Vec3 {
+    pub(crate) fn dir(&mut self) -> Vec3 {
         loop {
             let v = self.vec(Vec3::splat(-1.0), Vec3::splat(1.0));
             let l = v.length_squared();
@@ -42,14 +42,14 @@ impl Rng {
     }
 }
 
-type Tri = [Vec3; 3];
+pub(crate) type Tri = [Vec3; 3];
 
-fn tri_bounds(t: &Tri) -> Aabb {
+pub(crate) fn tri_bounds(t: &Tri) -> Aabb {
     Aabb::new(t[0], t[1]).union_point(t[2])
 }
 
 /// A soup of `n` triangles: clustered small ones, some long thin ones, a few big ones.
-fn soup(rng: &mut Rng, n: usize) -> Vec<Tri> {
+pub(crate) fn soup(rng: &mut Rng, n: usize) -> Vec<Tri> {
     let centres: Vec<Vec3> = (0..8)
         .map(|_| rng.vec(Vec3::splat(-10.0), Vec3::splat(10.0)))
         .collect();
@@ -76,7 +76,7 @@ fn soup(rng: &mut Rng, n: usize) -> Vec<Tri> {
         .collect()
 }
 
-fn closest(accel: &Accel, tris: &[Tri], ray: &Ray, t_max: f32) -> Option<(u32, f32)> {
+pub(crate) fn closest(accel: &Accel, tris: &[Tri], ray: &Ray, t_max: f32) -> Option<(u32, f32)> {
     let mut best = None;
     let found = accel.closest_hit(ray, t_max, None, |p, t| {
         let [a, b, c] = tris[p as usize];
@@ -93,7 +93,7 @@ fn closest(accel: &Accel, tris: &[Tri], ray: &Ray, t_max: f32) -> Option<(u32, f
     best
 }
 
-fn any(accel: &Accel, tris: &[Tri], ray: &Ray, t_max: f32) -> bool {
+pub(crate) fn any(accel: &Accel, tris: &[Tri], ray: &Ray, t_max: f32) -> bool {
     accel.any_hit(ray, t_max, None, |p, t| {
         let [a, b, c] = tris[p as usize];
         intersect_triangle(ray.o, ray.d, t, a, b, c).is_some()
@@ -101,7 +101,7 @@ fn any(accel: &Accel, tris: &[Tri], ray: &Ray, t_max: f32) -> bool {
 }
 
 /// Checks that the BVH and the linear baseline agree on `ray`.
-fn compare(bvh: &Accel, lin: &Accel, tris: &[Tri], ray: &Ray, t_max: f32) -> bool {
+pub(crate) fn compare(bvh: &Accel, lin: &Accel, tris: &[Tri], ray: &Ray, t_max: f32) -> bool {
     let hb = closest(bvh, tris, ray, t_max);
     let hl = closest(lin, tris, ray, t_max);
     match (hb, hl) {
@@ -128,7 +128,7 @@ fn compare(bvh: &Accel, lin: &Accel, tris: &[Tri], ray: &Ray, t_max: f32) -> boo
     hb.is_some()
 }
 
-fn random_rays(rng: &mut Rng, tris: &[Tri], bounds: Aabb, n: usize) -> Vec<(Ray, f32)> {
+pub(crate) fn random_rays(rng: &mut Rng, tris: &[Tri], bounds: Aabb, n: usize) -> Vec<(Ray, f32)> {
     let ext = bounds.diagonal();
     let lo = bounds.min - 0.25 * ext;
     let hi = bounds.max + 0.25 * ext;
@@ -186,7 +186,7 @@ fn check_soup(seed: u64, n_tris: usize, n_rays: usize) {
     let mut rng = Rng(seed);
     let tris = soup(&mut rng, n_tris);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
-    let bvh = Accel::build(AccelKind::Bvh, &bounds);
+    let bvh = Accel::build(AccelKind::Bvh2, &bounds);
     let lin = Accel::build(AccelKind::None, &bounds);
     assert_eq!(bvh.bounds(), lin.bounds());
     if let Accel::Bvh(b) = &bvh {
@@ -255,7 +255,7 @@ fn bvh_matches_linear_large_soup_parallel_build() {
     let mut rng = Rng(3);
     let tris = soup(&mut rng, 70_000);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
-    let bvh = Accel::build(AccelKind::Bvh, &bounds);
+    let bvh = Accel::build(AccelKind::Bvh2, &bounds);
     let lin = Accel::build(AccelKind::None, &bounds);
     if let Accel::Bvh(b) = &bvh {
         validate(b, &bounds);
@@ -270,7 +270,7 @@ fn rays_from_inside() {
     let mut rng = Rng(4);
     let tris = soup(&mut rng, 1000);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
-    let bvh = Accel::build(AccelKind::Bvh, &bounds);
+    let bvh = Accel::build(AccelKind::Bvh2, &bounds);
     let lin = Accel::build(AccelKind::None, &bounds);
     let b = bvh.bounds();
     for i in 0..3000 {
@@ -298,7 +298,7 @@ fn deterministic_build() {
 
 #[test]
 fn empty_and_single() {
-    let empty = Accel::build(AccelKind::Bvh, &[]);
+    let empty = Accel::build(AccelKind::Bvh2, &[]);
     let ray = Ray::new(Vec3::ZERO, Vec3::X);
     assert!(empty.bounds().is_empty());
     assert!(!empty.closest_hit(&ray, f32::INFINITY, None, |_, _| panic!()));
@@ -310,7 +310,7 @@ fn empty_and_single() {
         Vec3::new(2.0, 1.0, -1.0),
         Vec3::new(2.0, 0.0, 1.0),
     ];
-    let one = Accel::build(AccelKind::Bvh, &[tri_bounds(&tri)]);
+    let one = Accel::build(AccelKind::Bvh2, &[tri_bounds(&tri)]);
     assert_eq!(one.info().node_count, 1);
     assert_eq!(one.info().leaf_count, 1);
     assert_eq!(closest(&one, &[tri], &ray, f32::INFINITY), Some((0, 2.0)));
@@ -360,7 +360,7 @@ fn identical_centroids_and_flat_bounds() {
     assert_eq!(offered, 100, "0·∞ in the slab test must not cull");
     // A point-like primitive (zero-area box) is still offered.
     let p = Aabb::from_point(Vec3::new(1.0, 2.0, 3.0));
-    let pts = Accel::build(AccelKind::Bvh, &[p; 20]);
+    let pts = Accel::build(AccelKind::Bvh2, &[p; 20]);
     let mut offered = 0;
     pts.any_hit(
         &Ray::new(Vec3::new(1.0, 2.0, 0.0), Vec3::Z),
@@ -418,7 +418,7 @@ fn stats_count_and_do_not_change_results() {
     let mut rng = Rng(6);
     let tris = soup(&mut rng, 5000);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
-    let bvh = Accel::build(AccelKind::Bvh, &bounds);
+    let bvh = Accel::build(AccelKind::Bvh2, &bounds);
     let lin = Accel::build(AccelKind::None, &bounds);
     let rays = random_rays(&mut rng, &tris, bvh.bounds(), 1000);
     let mut sb = TraversalStats::default();
@@ -449,7 +449,7 @@ fn info_is_consistent() {
     let mut rng = Rng(7);
     let tris = soup(&mut rng, 10_000);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
-    let info = Accel::build(AccelKind::Bvh, &bounds).info();
+    let info = Accel::build(AccelKind::Bvh2, &bounds).info();
     assert_eq!(info.prim_count, 10_000);
     assert_eq!(info.node_count, 2 * info.leaf_count - 1);
     assert!(info.avg_leaf_size >= 1.0 && info.avg_leaf_size <= MAX_LEAF_SIZE as f32);

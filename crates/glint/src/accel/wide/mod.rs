@@ -1,0 +1,330 @@
+//! A 4-wide BVH collapsed from the binned-SAH binary [`Bvh`] (Wald, Benthin and Boulos 2008,
+//! "Getting rid of packets"; Dammertz et al. 2008, "Shallow bounding volume hierarchies for
+//! fast SIMD ray tracing of incoherent rays").
+//!
+//! Each [`Node4`] stores the boxes of its (up to) four children as structure-of-arrays lanes,
+//! so one SIMD sequence ([`simd`]) slab-tests all four against a ray. Leaves are not nodes:
+//! a child slot is either an interior node or a leaf range of primitives, which keeps the
+//! node count at about a third of the binary tree's. Traversal ([`traverse`]) visits hit
+//! children nearest first from a small fixed stack, culls stack entries that are farther than
+//! the closest hit found so far, and stops at the first hit for shadow rays.
+//!
+//! For triangle meshes the structure also holds the triangles' vertices in leaf order
+//! ([`WideBvh::build_with_triangles`]), so the closest-hit loop tests them inline with the
+//! watertight test hoisted per ray ([`WatertightRay`]); other primitives (quadrics) are still
+//! handed to a closure. Hits are bit-identical to `intersect_triangle` on the same vertices.
+//!
+//! Collapse: starting from a binary node's two children, the interior child with the largest
+//! surface area is repeatedly replaced by its own two children until there are four or only
+//! leaves remain (the greedy rule of Wald et al. 2008 §3). The binary builder's SAH decides
+//! leaf sizes (at most [`MAX_LEAF_SIZE`]).
+//!
+//! [`WatertightRay`]: crate::shape::triangle::WatertightRay
+
+pub mod simd;
+mod traverse;
+
+#[cfg(test)]
+mod tests;
+
+pub use simd::Kernel;
+
+use super::bvh::{Bvh, MAX_DEPTH, MAX_LEAF_SIZE, TRAVERSAL_COST};
+use super::AccelInfo;
+use crate::geometry::Aabb;
+use crate::shape::triangle::is_degenerate;
+use glam::Vec3;
+
+/// Children per node (the SIMD width of the box test).
+pub const WIDTH: usize = 4;
+/// Marks an empty child slot.
+pub(crate) const EMPTY: u32 = u32::MAX;
+/// Set in `prims` for a primitive that is not a stored triangle (tested by the closure).
+pub(crate) const OTHER: u32 = 1 << 31;
+/// Traversal stack entries: at most `WIDTH - 1` pending siblings per level of a tree no
+/// deeper than the binary tree ([`MAX_DEPTH`]), plus the root.
+pub(crate) const STACK: usize = (WIDTH - 1) * MAX_DEPTH + 1;
+
+/// Four child boxes as SoA lanes (`b[axis]` = min, `b[3 + axis]` = max), then per child
+/// either an interior node index (`count == 0`) or a leaf's first primitive and count.
+/// 128 bytes: two cache lines, aligned.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub(crate) struct Node4 {
+    pub b: [[f32; WIDTH]; 6],
+    pub child: [u32; WIDTH],
+    pub count: [u32; WIDTH],
+}
+
+const _: () = assert!(std::mem::size_of::<Node4>() == 128);
+
+impl Node4 {
+    /// No children: empty boxes (min = +∞, max = −∞) never pass the slab test.
+    const EMPTY_NODE: Node4 = Node4 {
+        b: [
+            [f32::INFINITY; WIDTH],
+            [f32::INFINITY; WIDTH],
+            [f32::INFINITY; WIDTH],
+            [f32::NEG_INFINITY; WIDTH],
+            [f32::NEG_INFINITY; WIDTH],
+            [f32::NEG_INFINITY; WIDTH],
+        ],
+        child: [EMPTY; WIDTH],
+        count: [0; WIDTH],
+    };
+
+    fn set_bounds(&mut self, i: usize, b: &Aabb) {
+        for k in 0..3 {
+            self.b[k][i] = b.min[k];
+            self.b[3 + k][i] = b.max[k];
+        }
+    }
+
+    pub(crate) fn child_bounds(&self, i: usize) -> Aabb {
+        Aabb {
+            min: Vec3::new(self.b[0][i], self.b[1][i], self.b[2][i]),
+            max: Vec3::new(self.b[3][i], self.b[4][i], self.b[5][i]),
+        }
+    }
+}
+
+/// The 4-wide BVH.
+#[derive(Clone, Debug, Default)]
+pub struct WideBvh {
+    /// Node 0 is the root (absent when there are no primitives).
+    pub(crate) nodes: Vec<Node4>,
+    /// Leaf ranges index this array: original primitive indices, with [`OTHER`] set for
+    /// primitives without stored triangle vertices.
+    pub(crate) prims: Vec<u32>,
+    /// Vertices of the triangle primitives, parallel to `prims` (empty when built without
+    /// triangles; entries of `OTHER` primitives are unused).
+    pub(crate) tris: Vec<[Vec3; 3]>,
+    pub(crate) kernel: Kernel,
+    bounds: Aabb,
+    prim_count: usize,
+    leaf_count: usize,
+    max_depth: usize,
+    sah_cost: f32,
+}
+
+impl WideBvh {
+    /// Builds over primitive bounds only; every primitive is tested by the closure.
+    pub fn build(bounds: &[Aabb]) -> WideBvh {
+        Self::build_with_triangles(bounds, |_| None)
+    }
+
+    /// Builds over primitive bounds; `triangle(i)` gives primitive `i`'s vertices if it is a
+    /// triangle, which are then stored in leaf order and tested inline by
+    /// [`WideBvh::closest_hit_triangles`] / [`WideBvh::any_hit_triangles`]. Degenerate
+    /// triangles (which `intersect_triangle` never hits) and primitives with empty or NaN
+    /// bounds are left out.
+    pub fn build_with_triangles(
+        bounds: &[Aabb],
+        triangle: impl Fn(u32) -> Option<[Vec3; 3]> + Sync,
+    ) -> WideBvh {
+        assert!(
+            bounds.len() < OTHER as usize,
+            "too many primitives for one BVH"
+        );
+        use rayon::prelude::*;
+        let tri_of: Vec<Option<[Vec3; 3]>> = (0..bounds.len() as u32)
+            .into_par_iter()
+            .map(&triangle)
+            .collect();
+        let degenerate =
+            |t: &Option<[Vec3; 3]>| matches!(t, Some([a, b, c]) if is_degenerate(*a, *b, *c));
+        let filtered: Vec<Aabb>;
+        let bounds = if tri_of.iter().any(degenerate) {
+            filtered = bounds
+                .iter()
+                .zip(&tri_of)
+                .map(|(b, t)| if degenerate(t) { Aabb::EMPTY } else { *b })
+                .collect();
+            &filtered[..]
+        } else {
+            bounds
+        };
+        let bin = Bvh::build(bounds);
+        let info = bin.info();
+        let has_tris = tri_of.iter().any(|t| t.is_some());
+        let mut prims = Vec::with_capacity(bin.prim_indices.len());
+        let mut tris = Vec::with_capacity(if has_tris { bin.prim_indices.len() } else { 0 });
+        for &p in &bin.prim_indices {
+            match tri_of[p as usize] {
+                Some(t) => {
+                    prims.push(p);
+                    tris.push(t);
+                }
+                None => {
+                    prims.push(p | OTHER);
+                    if has_tris {
+                        tris.push([Vec3::NAN; 3]);
+                    }
+                }
+            }
+        }
+        let mut nodes = Vec::with_capacity(bin.nodes.len() / 3 + 1);
+        let mut bounds_all = Aabb::EMPTY;
+        if let Some(root) = bin.nodes.first() {
+            bounds_all = root.bounds();
+            if root.is_leaf() {
+                let mut n = Node4::EMPTY_NODE;
+                n.set_bounds(0, &root.bounds());
+                n.child[0] = root.offset;
+                n.count[0] = root.count as u32;
+                nodes.push(n);
+            } else {
+                collapse(&bin, 0, &mut nodes);
+            }
+        }
+        nodes.shrink_to_fit();
+        let mut w = WideBvh {
+            nodes,
+            prims,
+            tris,
+            kernel: Kernel::detect(),
+            bounds: bounds_all,
+            prim_count: bounds.len(),
+            leaf_count: info.leaf_count,
+            max_depth: 0,
+            sah_cost: 0.0,
+        };
+        w.max_depth = if w.nodes.is_empty() { 0 } else { w.depth(0) };
+        w.sah_cost = w.compute_sah();
+        w
+    }
+
+    /// The box-test kernel in use.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
+    /// Selects the box-test kernel (the portable one is always available; the others only
+    /// where the CPU has them, else this returns false and keeps the current one).
+    pub fn set_kernel(&mut self, k: Kernel) -> bool {
+        if k.available() {
+            self.kernel = k;
+            true
+        } else {
+            false
+        }
+    }
+
+    #[inline]
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    #[inline]
+    pub fn prim_count(&self) -> usize {
+        self.prim_count
+    }
+
+    /// Whether triangle vertices are stored (so the `_triangles` queries test them inline).
+    pub fn has_triangles(&self) -> bool {
+        !self.tris.is_empty()
+    }
+
+    fn depth(&self, n: usize) -> usize {
+        let node = &self.nodes[n];
+        (0..WIDTH)
+            .filter(|&i| node.child[i] != EMPTY && node.count[i] == 0)
+            .map(|i| 1 + self.depth(node.child[i] as usize))
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// SAH cost with the binary tree's constants: each interior node costs
+    /// [`TRAVERSAL_COST`] weighted by its area (one SIMD test for all children).
+    fn compute_sah(&self) -> f32 {
+        let ra = self.bounds.surface_area();
+        if self.nodes.is_empty() {
+            return 0.0;
+        }
+        if !(ra > 0.0) || !ra.is_finite() {
+            return self.prim_count as f32;
+        }
+        let mut cost = TRAVERSAL_COST as f64; // the root
+        for n in &self.nodes {
+            for i in 0..WIDTH {
+                if n.child[i] == EMPTY {
+                    continue;
+                }
+                let a = (n.child_bounds(i).surface_area() / ra) as f64;
+                cost += a * if n.count[i] > 0 {
+                    n.count[i] as f64
+                } else {
+                    TRAVERSAL_COST as f64
+                };
+            }
+        }
+        cost as f32
+    }
+
+    pub fn info(&self) -> AccelInfo {
+        let leaf_prims: usize = self
+            .nodes
+            .iter()
+            .flat_map(|n| n.count.iter())
+            .map(|&c| c as usize)
+            .sum();
+        AccelInfo {
+            prim_count: self.prim_count,
+            node_count: self.nodes.len(),
+            leaf_count: self.leaf_count,
+            max_depth: self.max_depth,
+            memory_bytes: self.nodes.capacity() * std::mem::size_of::<Node4>()
+                + self.prims.capacity() * std::mem::size_of::<u32>()
+                + self.tris.capacity() * std::mem::size_of::<[Vec3; 3]>(),
+            avg_leaf_size: if self.leaf_count > 0 {
+                leaf_prims as f32 / self.leaf_count as f32
+            } else {
+                0.0
+            },
+            sah_cost: self.sah_cost,
+        }
+    }
+}
+
+/// Emits the wide node for binary interior node `idx` (and, recursively, its subtree);
+/// returns its index.
+fn collapse(bin: &Bvh, idx: usize, out: &mut Vec<Node4>) -> u32 {
+    let slot = out.len();
+    out.push(Node4::EMPTY_NODE);
+    let nodes = &bin.nodes;
+    let kids = |i: usize| (i + 1, nodes[i].offset as usize);
+    let (a, b) = kids(idx);
+    let mut children = [a, b, 0, 0];
+    let mut n = 2;
+    while n < WIDTH {
+        // The interior child with the largest surface area.
+        let mut best: Option<(usize, f32)> = None;
+        for (j, &c) in children[..n].iter().enumerate() {
+            if !nodes[c].is_leaf() {
+                let a = nodes[c].bounds().surface_area();
+                if best.is_none_or(|(_, ba)| a > ba) {
+                    best = Some((j, a));
+                }
+            }
+        }
+        let Some((j, _)) = best else { break };
+        let (l, r) = kids(children[j]);
+        children[j] = l;
+        children[n] = r;
+        n += 1;
+    }
+    for (i, &c) in children[..n].iter().enumerate() {
+        let node = &nodes[c];
+        let (child, count) = if node.is_leaf() {
+            debug_assert!(node.count as usize <= MAX_LEAF_SIZE);
+            (node.offset, node.count as u32)
+        } else {
+            (collapse(bin, c, out), 0)
+        };
+        let w = &mut out[slot];
+        w.set_bounds(i, &node.bounds());
+        w.child[i] = child;
+        w.count[i] = count;
+    }
+    slot as u32
+}

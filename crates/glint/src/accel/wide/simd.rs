@@ -1,0 +1,167 @@
+//! The 4-wide ray–box slab test (Kay and Kajiya 1986; Williams et al. 2005 for the sign
+//! trick), as SSE intrinsics and as a portable scalar loop that performs exactly the same
+//! IEEE operations in the same order, so both give bit-identical masks and distances.
+//!
+//! The far distance of each slab is enlarged by `1 + 2γ(3)` (pbrt-v4 §6.8.2) so rounding
+//! cannot make a grazing ray miss. A slab distance is NaN only for `0 · ∞` (a ray lying in a
+//! slab plane with a zero direction component); `max(tn, t0)` / `min(tf, t1)` are written so
+//! that a NaN leaves the interval unchanged, exactly as `maxps`/`minps` return their second
+//! operand when the first is NaN.
+
+use super::{Node4, WIDTH};
+use crate::geometry::Ray;
+use crate::math::gamma;
+
+/// Which box-test implementation traversal uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Kernel {
+    /// Portable scalar code (always compiled, always available).
+    #[default]
+    Scalar,
+    /// SSE (`std::arch::x86_64`), selected at run time by `is_x86_feature_detected!`.
+    Sse,
+}
+
+impl Kernel {
+    /// The fastest kernel this CPU supports.
+    pub fn detect() -> Kernel {
+        if Kernel::Sse.available() {
+            Kernel::Sse
+        } else {
+            Kernel::Scalar
+        }
+    }
+
+    pub fn available(self) -> bool {
+        match self {
+            Kernel::Scalar => true,
+            Kernel::Sse => {
+                #[cfg(target_arch = "x86_64")]
+                {
+                    std::arch::is_x86_feature_detected!("sse2")
+                }
+                #[cfg(not(target_arch = "x86_64"))]
+                {
+                    false
+                }
+            }
+        }
+    }
+}
+
+/// A ray prepared for slab tests: origin, reciprocal direction, and for each axis which of
+/// the node's SoA rows (`min` = `axis`, `max` = `3 + axis`) is the near and the far plane.
+#[derive(Clone, Copy, Debug)]
+pub struct RayBox4 {
+    pub o: [f32; 3],
+    pub inv_d: [f32; 3],
+    pub near: [usize; 3],
+    pub far: [usize; 3],
+    /// Whether the direction is negative on each axis.
+    pub neg: [bool; 3],
+}
+
+/// The far-distance enlargement `1 + 2γ(3)` (constant-folded).
+#[inline(always)]
+fn scale() -> f32 {
+    1.0 + 2.0 * gamma(3)
+}
+
+impl RayBox4 {
+    #[inline(always)]
+    pub fn new(ray: &Ray) -> RayBox4 {
+        // 1/±0 = ±∞: axis-parallel rays need no special case beyond the NaN handling.
+        let inv_d = ray.d.recip().to_array();
+        let neg = [inv_d[0] < 0.0, inv_d[1] < 0.0, inv_d[2] < 0.0];
+        let mut near = [0; 3];
+        let mut far = [0; 3];
+        for k in 0..3 {
+            (near[k], far[k]) = if neg[k] { (3 + k, k) } else { (k, 3 + k) };
+        }
+        RayBox4 {
+            o: ray.o.to_array(),
+            inv_d,
+            near,
+            far,
+            neg,
+        }
+    }
+}
+
+/// Slab-tests the four child boxes of `n` against `[0, t_max]`: returns the mask of children
+/// hit (bit i for child i) and each child's entry distance (meaningful where hit).
+#[inline(always)]
+pub(crate) fn test_scalar(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
+    let mut mask = 0;
+    let mut t_near = [0.0; WIDTH];
+    for i in 0..WIDTH {
+        let mut t0 = 0.0f32;
+        let mut t1 = t_max;
+        for k in 0..3 {
+            let tn = (n.b[r.near[k]][i] - r.o[k]) * r.inv_d[k];
+            let tf = (n.b[r.far[k]][i] - r.o[k]) * r.inv_d[k] * scale();
+            t0 = if tn > t0 { tn } else { t0 };
+            t1 = if tf < t1 { tf } else { t1 };
+        }
+        if t0 <= t1 {
+            mask |= 1 << i;
+        }
+        t_near[i] = t0;
+    }
+    (mask, t_near)
+}
+
+/// The SSE version of [`test_scalar`].
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn test_sse(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
+    use std::arch::x86_64::*;
+    // SAFETY: SSE and SSE2 are part of the x86_64 baseline (every x86_64 CPU has them, and
+    // `Kernel::Sse` is only selected after `is_x86_feature_detected!` confirmed it); the loads
+    // read the 16-byte-aligned rows of `Node4` (align 64, rows of 16 bytes at 16-byte offsets).
+    unsafe {
+        let mut t0 = _mm_setzero_ps();
+        let mut t1 = _mm_set1_ps(t_max);
+        let scale = _mm_set1_ps(scale());
+        for k in 0..3 {
+            let o = _mm_set1_ps(r.o[k]);
+            let inv = _mm_set1_ps(r.inv_d[k]);
+            let near = _mm_load_ps(n.b[r.near[k]].as_ptr());
+            let far = _mm_load_ps(n.b[r.far[k]].as_ptr());
+            let tn = _mm_mul_ps(_mm_sub_ps(near, o), inv);
+            let tf = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(far, o), inv), scale);
+            // maxps/minps return the second operand when the first is NaN, as the scalar
+            // `if tn > t0 { tn } else { t0 }`.
+            t0 = _mm_max_ps(tn, t0);
+            t1 = _mm_min_ps(tf, t1);
+        }
+        let mask = _mm_movemask_ps(_mm_cmple_ps(t0, t1)) as u32;
+        let mut t_near = [0.0f32; WIDTH];
+        _mm_storeu_ps(t_near.as_mut_ptr(), t0);
+        (mask, t_near)
+    }
+}
+
+/// A compile-time choice of kernel, so the traversal loop is monomorphised per kernel and the
+/// dispatch happens once per ray.
+pub(crate) trait BoxTest {
+    fn test(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]);
+}
+
+pub(crate) struct ScalarTest;
+impl BoxTest for ScalarTest {
+    #[inline(always)]
+    fn test(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
+        test_scalar(r, n, t_max)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) struct SseTest;
+#[cfg(target_arch = "x86_64")]
+impl BoxTest for SseTest {
+    #[inline(always)]
+    fn test(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
+        test_sse(r, n, t_max)
+    }
+}

@@ -1,0 +1,377 @@
+//! The wide BVH against the linear baseline (closure and inline-triangle paths), the SSE
+//! kernel against the portable one, watertightness through the BVH, and structure checks.
+
+use super::simd::{test_scalar, RayBox4};
+use super::{Kernel, Node4, WideBvh, EMPTY, OTHER, WIDTH};
+use crate::accel::bvh::tests::{any, closest, compare, random_rays, soup, tri_bounds, Rng, Tri};
+use crate::accel::bvh::MAX_LEAF_SIZE;
+use crate::accel::{Accel, AccelKind, TraversalStats};
+use crate::geometry::{Aabb, Ray};
+use crate::shape::triangle::{intersect_triangle, TriangleHit};
+use glam::Vec3;
+
+fn build_tris(tris: &[Tri]) -> WideBvh {
+    let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
+    WideBvh::build_with_triangles(&bounds, |i| Some(tris[i as usize]))
+}
+
+/// Closest hit through the inline-triangle path: (prim, t, full hit).
+fn closest_inline(w: &WideBvh, ray: &Ray, t_max: f32) -> Option<(u32, TriangleHit)> {
+    w.closest_hit_triangles(ray, t_max, None, |_, _| panic!("no other primitives"))
+        .map(|(p, h)| (p, h.expect("a triangle hit")))
+}
+
+/// Structural invariants: each primitive in exactly one leaf, leaves within size, child
+/// boxes bounding their subtrees and primitives, no empty slot before a used one.
+fn validate(w: &WideBvh, bounds: &[Aabb]) {
+    let mut seen = vec![0u32; bounds.len()];
+    let mut stack = vec![(0usize, Aabb::EMPTY, false)];
+    while let Some((n, parent, check)) = stack.pop() {
+        let node = &w.nodes[n];
+        let mut used = 0;
+        for i in 0..WIDTH {
+            if node.child[i] == EMPTY {
+                assert!(node.child[i + 1..].iter().all(|&c| c == EMPTY));
+                break;
+            }
+            used += 1;
+            let b = node.child_bounds(i);
+            if check {
+                assert_eq!(parent.union(&b), parent, "child box outside its parent");
+            }
+            let c = node.child[i] as usize;
+            if node.count[i] > 0 {
+                assert!(node.count[i] as usize <= MAX_LEAF_SIZE);
+                for &p in &w.prims[c..c + node.count[i] as usize] {
+                    let p = (p & !OTHER) as usize;
+                    seen[p] += 1;
+                    assert_eq!(b.union(&bounds[p]), b, "primitive outside its leaf box");
+                }
+            } else {
+                stack.push((c, b, true));
+            }
+        }
+        assert!(used >= 1);
+    }
+    for (i, &s) in seen.iter().enumerate() {
+        let ok = !bounds[i].is_empty() && !bounds[i].min.is_nan() && !bounds[i].max.is_nan();
+        assert_eq!(s, ok as u32, "primitive {i} appears {s} times");
+    }
+}
+
+fn check_soup(seed: u64, n_tris: usize, n_rays: usize) {
+    let mut rng = Rng(seed);
+    let tris = soup(&mut rng, n_tris);
+    let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
+    let wide = Accel::build(AccelKind::Bvh, &bounds);
+    let lin = Accel::build(AccelKind::None, &bounds);
+    let Accel::Wide(w) = &wide else {
+        panic!("the default accelerator is the wide BVH")
+    };
+    validate(w, &bounds);
+    let inline = build_tris(&tris);
+    validate(&inline, &bounds);
+    let mut scalar = inline.clone();
+    assert!(scalar.set_kernel(Kernel::Scalar));
+    let rays = random_rays(&mut rng, &tris, wide.bounds(), n_rays);
+    let mut hits = 0;
+    for (r, t) in &rays {
+        // Closure path against the baseline (prim and bit-identical t, ties allowed; any hit).
+        if compare(&wide, &lin, &tris, r, *t) {
+            hits += 1;
+        }
+        // The inline path returns the very same primitive and hit as the closure path.
+        let c = closest(&wide, &tris, r, *t);
+        let i = closest_inline(&inline, r, *t);
+        assert_eq!(c, i.map(|(p, h)| (p, h.t)), "inline vs closure for {r:?}");
+        if let Some((p, h)) = i {
+            let [a, b, cc] = tris[p as usize];
+            assert_eq!(Some(h), intersect_triangle(r.o, r.d, *t, a, b, cc));
+        }
+        assert_eq!(
+            inline.any_hit_triangles(r, *t, None, |_, _| panic!()),
+            c.is_some()
+        );
+        // The portable kernel gives the same answers and visits the same nodes.
+        let (mut s1, mut s2) = (TraversalStats::default(), TraversalStats::default());
+        let a = inline.closest_hit_triangles(r, *t, Some(&mut s1), |_, _| false);
+        let b = scalar.closest_hit_triangles(r, *t, Some(&mut s2), |_, _| false);
+        assert_eq!(a, b, "SSE vs scalar kernel for {r:?}");
+        assert_eq!(s1, s2);
+        assert_eq!(
+            scalar.any_hit_triangles(r, *t, None, |_, _| false),
+            c.is_some()
+        );
+    }
+    assert!(hits > n_rays / 10, "only {hits} of {n_rays} rays hit");
+}
+
+#[test]
+fn wide_matches_linear_small_soup() {
+    check_soup(1, 50, 4000);
+}
+
+#[test]
+fn wide_matches_linear_medium_soup() {
+    check_soup(2, 3000, 4000);
+}
+
+#[test]
+fn wide_matches_linear_large_soup_parallel_build() {
+    check_soup(3, 150_000, 1500);
+}
+
+#[test]
+fn sse_and_scalar_box_tests_are_bit_identical() {
+    if !Kernel::Sse.available() {
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        let mut rng = Rng(11);
+        let specials = [0.0, -0.0, 1.0, -1.0, f32::INFINITY, f32::NEG_INFINITY];
+        for i in 0..200_000 {
+            let mut n = Node4::EMPTY_NODE;
+            for c in 0..WIDTH {
+                if i % 13 == 0 && c == 3 {
+                    continue; // an empty slot
+                }
+                let a = rng.vec(Vec3::splat(-2.0), Vec3::splat(2.0));
+                let b = rng.vec(Vec3::splat(-2.0), Vec3::splat(2.0));
+                n.set_bounds(c, &Aabb::new(a, b));
+            }
+            let mut o = rng.vec(Vec3::splat(-3.0), Vec3::splat(3.0));
+            let mut d = rng.dir();
+            if i % 3 == 0 {
+                // Zero components and origins exactly on box planes: the 0·∞ = NaN cases.
+                let k = rng.below(3);
+                d[k] = specials[rng.below(2)];
+                o[k] = n.b[rng.below(6)][rng.below(WIDTH)];
+            }
+            let r = RayBox4::new(&Ray::new(o, d));
+            let t_max = if i % 2 == 0 {
+                f32::INFINITY
+            } else {
+                rng.range(0.0, 4.0)
+            };
+            let (ms, ts) = test_scalar(&r, &n, t_max);
+            let (mv, tv) = super::simd::test_sse(&r, &n, t_max);
+            assert_eq!(ms, mv);
+            for c in 0..WIDTH {
+                if ms & (1 << c) != 0 {
+                    assert_eq!(ts[c].to_bits(), tv[c].to_bits());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn mixed_triangles_and_other_primitives() {
+    // Every third primitive is "not a triangle": the BVH hands it to the closure, which tests
+    // it (with the same triangle test). Results must equal the linear scan.
+    let mut rng = Rng(21);
+    let tris = soup(&mut rng, 4000);
+    let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
+    let w = WideBvh::build_with_triangles(&bounds, |i| (i % 3 != 0).then(|| tris[i as usize]));
+    let lin = Accel::build(AccelKind::None, &bounds);
+    let rays = random_rays(&mut rng, &tris, w.bounds(), 3000);
+    let mut others = 0;
+    for (r, t) in &rays {
+        let mut other_t = None;
+        let got = w.closest_hit_triangles(r, *t, None, |p, tm| {
+            assert_eq!(p % 3, 0, "a stored triangle was handed to the closure");
+            let [a, b, c] = tris[p as usize];
+            match intersect_triangle(r.o, r.d, *tm, a, b, c) {
+                Some(h) => {
+                    *tm = h.t;
+                    other_t = Some(h.t);
+                    true
+                }
+                None => false,
+            }
+        });
+        let got = got.map(|(p, h)| {
+            (
+                p,
+                match h {
+                    Some(h) => h.t,
+                    None => {
+                        others += 1;
+                        other_t.unwrap()
+                    }
+                },
+            )
+        });
+        let want = closest(&lin, &tris, r, *t);
+        assert_eq!(
+            got.map(|g| g.1.to_bits()),
+            want.map(|w| w.1.to_bits()),
+            "{r:?}"
+        );
+        let any_w = w.any_hit_triangles(r, *t, None, |p, tm| {
+            let [a, b, c] = tris[p as usize];
+            intersect_triangle(r.o, r.d, tm, a, b, c).is_some()
+        });
+        assert_eq!(any_w, want.is_some());
+    }
+    assert!(
+        others > 10,
+        "the closure path was hardly exercised ({others})"
+    );
+}
+
+#[test]
+fn empty_one_triangle_and_degenerate() {
+    let empty = WideBvh::build_with_triangles(&[], |_| None);
+    let ray = Ray::new(Vec3::ZERO, Vec3::X);
+    assert!(empty.bounds().is_empty());
+    assert!(closest_inline(&empty, &ray, f32::INFINITY).is_none());
+    assert!(!empty.any_hit_triangles(&ray, f32::INFINITY, None, |_, _| panic!()));
+    assert_eq!(empty.info().node_count, 0);
+
+    let tri = [
+        Vec3::new(2.0, -1.0, -1.0),
+        Vec3::new(2.0, 1.0, -1.0),
+        Vec3::new(2.0, 0.0, 1.0),
+    ];
+    let one = build_tris(&[tri]);
+    assert_eq!(one.info().node_count, 1);
+    assert_eq!(one.info().leaf_count, 1);
+    let (p, h) = closest_inline(&one, &ray, f32::INFINITY).unwrap();
+    assert_eq!((p, h.t), (0, 2.0));
+    assert!(closest_inline(&one, &ray, 1.5).is_none());
+    assert!(
+        closest_inline(&one, &ray, 2.0).is_none(),
+        "t < t_max is strict"
+    );
+    assert!(one.any_hit_triangles(&ray, f32::INFINITY, None, |_, _| panic!()));
+    assert!(!one.any_hit_triangles(
+        &Ray::new(Vec3::ZERO, -Vec3::X),
+        f32::INFINITY,
+        None,
+        |_, _| panic!()
+    ));
+    // Closure API on the same structure.
+    let a = Accel::Wide(one);
+    assert_eq!(closest(&a, &[tri], &ray, f32::INFINITY), Some((0, 2.0)));
+    assert!(any(&a, &[tri], &ray, f32::INFINITY));
+
+    // A degenerate (collinear) triangle next to a good one is left out; the good one still hits.
+    let bad = [
+        Vec3::new(2.0, 0.0, 0.0),
+        Vec3::new(2.0, 1.0, 0.0),
+        Vec3::new(2.0, 2.0, 0.0),
+    ];
+    let w = build_tris(&[bad, tri]);
+    assert_eq!(w.prims.len(), 1);
+    assert_eq!(closest_inline(&w, &ray, f32::INFINITY).unwrap().0, 1);
+}
+
+/// Rays from inside a closed mesh aimed exactly at shared vertices and edges must all hit
+/// (the watertight test through the BVH; a box test that lost grazing rays would show here).
+fn assert_watertight(v: &[Vec3], f: &[[u32; 3]], seed: u64, n: usize, spread: f32) {
+    let tris: Vec<Tri> = f
+        .iter()
+        .map(|t| [v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]])
+        .collect();
+    let w = build_tris(&tris);
+    let mut scalar = w.clone();
+    scalar.set_kernel(Kernel::Scalar);
+    let mut rng = Rng(seed);
+    let mut misses = 0;
+    for i in 0..n {
+        let o = rng.vec(Vec3::splat(-spread), Vec3::splat(spread));
+        let t = tris[rng.below(tris.len())];
+        let target = match i % 4 {
+            0 => t[rng.below(3)],
+            1 => t[0] + rng.f32() * (t[1] - t[0]),
+            2 => t[1].lerp(t[2], 0.5),
+            _ => t[2] + rng.f32() * (t[0] - t[2]),
+        };
+        let mut d = target - o;
+        let k = rng.below(3);
+        if i % 5 == 0 && target[k].abs() > 0.05 {
+            // Axis-parallel from an inside origin that shares the target's other coordinates.
+            let mut o2 = target;
+            o2[k] = 0.0;
+            d = Vec3::ZERO;
+            d[k] = if target[k] > 0.0 { 1.0 } else { -1.0 };
+            let r = Ray::new(o2, d);
+            if closest_inline(&w, &r, f32::INFINITY).is_none()
+                || closest_inline(&scalar, &r, f32::INFINITY).is_none()
+            {
+                misses += 1;
+            }
+            continue;
+        }
+        let r = Ray::new(o, d);
+        if closest_inline(&w, &r, f32::INFINITY).is_none()
+            || closest_inline(&scalar, &r, f32::INFINITY).is_none()
+            || !w.any_hit_triangles(&r, f32::INFINITY, None, |_, _| false)
+        {
+            misses += 1;
+        }
+    }
+    assert_eq!(misses, 0, "{misses} of {n} rays escaped the closed mesh");
+}
+
+#[test]
+fn watertight_icosphere_through_the_bvh() {
+    let (v, f) = crate::shape::triangle::tests::icosphere(4);
+    assert_watertight(&v, &f, 31, 30_000, 0.3);
+}
+
+#[test]
+fn watertight_cube_through_the_bvh() {
+    let v: Vec<Vec3> = (0..8)
+        .map(|i| {
+            Vec3::new(
+                if i & 1 == 0 { -1.0 } else { 1.0 },
+                if i & 2 == 0 { -1.0 } else { 1.0 },
+                if i & 4 == 0 { -1.0 } else { 1.0 },
+            )
+        })
+        .collect();
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let mut f = Vec::new();
+    for q in quads {
+        f.push([q[0], q[1], q[2]]);
+        f.push([q[0], q[2], q[3]]);
+    }
+    assert_watertight(&v, &f, 32, 20_000, 0.9);
+}
+
+#[test]
+fn ordered_traversal_visits_fewer_nodes_than_binary() {
+    // Not a timing test: a structural property. The wide tree has fewer nodes and the same
+    // leaves as the binary one, and a closest-hit query visits fewer nodes.
+    let mut rng = Rng(41);
+    let tris = soup(&mut rng, 20_000);
+    let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
+    let bin = Accel::build(AccelKind::Bvh2, &bounds);
+    let w = Accel::build(AccelKind::Bvh, &bounds);
+    let (bi, wi) = (bin.info(), w.info());
+    assert_eq!(bi.leaf_count, wi.leaf_count);
+    assert!(wi.node_count * 2 < bi.node_count, "{wi:?} vs {bi:?}");
+    let rays = random_rays(&mut rng, &tris, w.bounds(), 2000);
+    let (mut sb, mut sw) = (TraversalStats::default(), TraversalStats::default());
+    for (r, t) in &rays {
+        let f = |p: u32, t: &mut f32| {
+            let [a, b, c] = tris[p as usize];
+            intersect_triangle(r.o, r.d, *t, a, b, c)
+                .map(|h| *t = h.t)
+                .is_some()
+        };
+        bin.closest_hit(r, *t, Some(&mut sb), f);
+        w.closest_hit(r, *t, Some(&mut sw), f);
+    }
+    assert!(sw.nodes_visited * 2 < sb.nodes_visited, "{sw:?} vs {sb:?}");
+}
