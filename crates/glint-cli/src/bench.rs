@@ -1,11 +1,19 @@
-//! `glint bench`: repeatable throughput measurements.
+//! `glint bench`: repeatable throughput measurements (`render`: whole-scene samples per
+//! CPU-second; `rays`: closest-hit traversal of a ray batch against one mesh, the figure
+//! compared with Embree's `rtcIntersect1` on the very same rays).
 
 use anyhow::{Context, Result};
-use clap::{Args, Subcommand};
-use glint::accel::AccelKind;
+use clap::{Args, Subcommand, ValueEnum};
+use glint::accel::wide::Kernel;
+use glint::accel::{Accel, AccelKind, TraversalStats};
+use glint::geometry::{Aabb, Ray};
+use glint::glam::Vec3;
 use glint::integrator::Integrator;
 use glint::render::{render, Callbacks, RenderOptions};
 use glint::scene::{BuildOptions, Scene};
+use glint::shape::triangle::intersect_triangle;
+use glint_io::rawmesh::{RawMesh, RawRays};
+use rayon::prelude::*;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
@@ -15,6 +23,9 @@ use std::time::Instant;
 pub enum BenchCommand {
     /// Render a scene several times and report samples/s, rays/s and samples per CPU-second.
     Render(BenchRenderArgs),
+    /// Trace closest hits of a ray batch against one mesh: build time, Mrays/s, hits, and
+    /// nodes visited / triangles tested per ray.
+    Rays(BenchRaysArgs),
 }
 
 #[derive(Args)]
@@ -36,7 +47,7 @@ pub struct BenchRenderArgs {
 }
 
 /// CPU time (user + system) of this process so far, in seconds.
-fn cpu_seconds() -> f64 {
+pub(crate) fn cpu_seconds() -> f64 {
     // SAFETY: getrusage only writes into the struct we pass.
     unsafe {
         let mut ru: libc::rusage = std::mem::zeroed();
@@ -48,7 +59,7 @@ fn cpu_seconds() -> f64 {
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     v[v.len() / 2]
 }
@@ -56,6 +67,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 pub fn run(cmd: BenchCommand) -> Result<ExitCode> {
     match cmd {
         BenchCommand::Render(a) => render_bench(a),
+        BenchCommand::Rays(a) => rays_bench(a),
     }
 }
 
@@ -129,5 +141,341 @@ fn render_bench(a: BenchRenderArgs) -> Result<ExitCode> {
         median(rps),
         median(spcs)
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RaysAccel {
+    /// The 4-wide SIMD BVH with triangles tested inline (the renderer's default).
+    Bvh,
+    /// The binary binned-SAH BVH, triangles tested through a closure (glint before the wide
+    /// BVH, commit 9f69597).
+    Bvh2,
+    /// Every triangle for every ray (slow: for checking hit counts on small meshes).
+    Linear,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RaysKernel {
+    /// The fastest the CPU supports (SSE on x86_64).
+    Auto,
+    Sse,
+    /// The portable scalar box test.
+    Scalar,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RayGen {
+    Coherent,
+    Incoherent,
+    Both,
+}
+
+/// Ray generators used without `--rays`, with `c`, `r` the centre and radius of the mesh's
+/// bounding sphere and a fixed-seed xorshift generator:
+///
+/// - coherent: a pinhole camera at `c + (0, 0, r / sin 20°)` looking down −z with a 40°
+///   vertical field of view (so the bounding sphere fills the frame), one ray per pixel of a
+///   square `sqrt(N)`² grid through pixel centres, in scanline order (the camera of
+///   `embree_rays.py`, scaled to the mesh);
+/// - incoherent: origins uniform on the bounding sphere, directions towards points uniform in
+///   the bounding box.
+#[derive(Args)]
+#[command(verbatim_doc_comment)]
+pub struct BenchRaysArgs {
+    /// Mesh: `.mesh` (u32 nv, u32 nt, f32[nv*3] positions, u32[nt*3] indices, little-endian),
+    /// `.ply` or `.obj`.
+    #[arg(long)]
+    pub mesh: PathBuf,
+    /// Ray batch: `.rays` (u32 n, f32[n*3] origins, f32[n*3] directions). Without it, rays are
+    /// generated (see --generate).
+    #[arg(long)]
+    pub rays: Option<PathBuf>,
+    /// Which rays to generate without --rays. Coherent: pinhole camera at c + (0,0,r/sin 20°)
+    /// looking down -z, 40° vertical FOV, sqrt(N)² pixel grid (c, r: the mesh's bounding
+    /// sphere). Incoherent: origins uniform on the bounding sphere towards points uniform in
+    /// the bounding box.
+    #[arg(long, value_enum, default_value = "both")]
+    pub generate: RayGen,
+    /// Number of rays to generate.
+    #[arg(long, default_value_t = 1_000_000)]
+    pub count: usize,
+    /// Seed of the incoherent ray generator.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Tracing threads (default: all cores). The build always uses all cores.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    #[arg(long, value_enum, default_value = "bvh")]
+    pub accel: RaysAccel,
+    /// Box-test kernel of the wide BVH.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub kernel: RaysKernel,
+    /// Timed passes over the batch (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    pub repeat: u32,
+}
+
+fn load_mesh(path: &std::path::Path) -> Result<RawMesh> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    match ext.as_str() {
+        "mesh" => Ok(glint_io::rawmesh::read_mesh(path)?),
+        "ply" => {
+            let m = glint_io::ply::read_ply(path)?;
+            Ok(RawMesh {
+                positions: m.positions,
+                indices: m.indices,
+            })
+        }
+        "obj" => {
+            let loaded = glint_io::obj::load_obj(path)?;
+            let mut out = RawMesh::default();
+            for s in &loaded.desc.shapes {
+                if let glint::desc::ShapeGeom::TriangleMesh(m) = &s.geom {
+                    let base = out.positions.len() as u32;
+                    out.positions
+                        .extend(m.positions.iter().map(|p| s.world_from_object.point(*p)));
+                    out.indices.extend(m.indices.iter().map(|i| base + i));
+                }
+            }
+            Ok(out)
+        }
+        _ => anyhow::bail!(
+            "{}: unknown mesh format (expected .mesh, .ply or .obj)",
+            path.display()
+        ),
+    }
+}
+
+/// xorshift64*, fixed seed.
+struct Rng(u64);
+impl Rng {
+    fn next_f32(&mut self) -> f32 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn sphere(&mut self) -> Vec3 {
+        // Uniform on the unit sphere (Archimedes: z uniform in [-1, 1]).
+        let z = 1.0 - 2.0 * self.next_f32();
+        let phi = std::f32::consts::TAU * self.next_f32();
+        let s = (1.0 - z * z).max(0.0).sqrt();
+        Vec3::new(s * phi.cos(), s * phi.sin(), z)
+    }
+}
+
+fn coherent_rays(b: &Aabb, n: usize) -> RawRays {
+    let (c, r) = b.bounding_sphere();
+    let half = 20f32.to_radians();
+    let eye = c + Vec3::new(0.0, 0.0, r.max(1e-6) / half.sin());
+    let side = ((n as f64).sqrt().round() as usize).max(1);
+    let tan = half.tan();
+    let mut rays = RawRays::default();
+    for y in 0..side {
+        for x in 0..side {
+            let px = ((x as f32 + 0.5) / side as f32 * 2.0 - 1.0) * tan;
+            let py = (1.0 - (y as f32 + 0.5) / side as f32 * 2.0) * tan;
+            rays.origins.push(eye);
+            rays.directions.push(Vec3::new(px, py, -1.0).normalize());
+        }
+    }
+    rays
+}
+
+fn incoherent_rays(b: &Aabb, n: usize, seed: u64) -> RawRays {
+    let (c, r) = b.bounding_sphere();
+    let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let mut rays = RawRays::default();
+    while rays.origins.len() < n {
+        let o = c + r * rng.sphere();
+        let t = b.min + b.diagonal() * Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+        let d = t - o;
+        if d.length_squared() > 0.0 {
+            rays.origins.push(o);
+            rays.directions.push(d.normalize());
+        }
+    }
+    rays
+}
+
+/// One pass over the batch: (hits, sum of hit t, stats). Rays are traced in chunks over the
+/// pool's threads.
+fn trace(accel: &Accel, mesh: &RawMesh, rays: &[Ray], stats: bool) -> (u64, f64, TraversalStats) {
+    let idx = &mesh.indices;
+    let pos = &mesh.positions;
+    rays.par_chunks(1024)
+        .map(|chunk| {
+            let mut s = TraversalStats::default();
+            let (mut hits, mut tsum) = (0u64, 0f64);
+            for r in chunk {
+                // What the renderer does through a closure: the mesh's index lookup, then
+                // pbrt-v4's watertight test. The wide BVH only calls it for non-triangles.
+                let mut t_hit = f32::INFINITY;
+                let other = |p: u32, t_max: &mut f32| {
+                    let i = 3 * p as usize;
+                    let (a, b, c) = (
+                        pos[idx[i] as usize],
+                        pos[idx[i + 1] as usize],
+                        pos[idx[i + 2] as usize],
+                    );
+                    match intersect_triangle(r.o, r.d, *t_max, a, b, c) {
+                        Some(h) => {
+                            *t_max = h.t;
+                            t_hit = h.t;
+                            true
+                        }
+                        None => false,
+                    }
+                };
+                let st = if stats { Some(&mut s) } else { None };
+                if let Some((_, h)) = accel.closest_hit_triangles(r, f32::INFINITY, st, other) {
+                    hits += 1;
+                    tsum += h.map_or(t_hit, |h| h.t) as f64;
+                }
+            }
+            (hits, tsum, s)
+        })
+        .reduce(
+            || (0, 0.0, TraversalStats::default()),
+            |a, b| {
+                let mut s = a.2;
+                s += b.2;
+                (a.0 + b.0, a.1 + b.1, s)
+            },
+        )
+}
+
+fn rays_bench(a: BenchRaysArgs) -> Result<ExitCode> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+        .context("creating the thread pool")?;
+    let threads = pool.current_num_threads();
+    let mesh = load_mesh(&a.mesh)?;
+    let nt = mesh.indices.len() / 3;
+
+    let kind = match a.accel {
+        RaysAccel::Bvh => AccelKind::Bvh,
+        RaysAccel::Bvh2 => AccelKind::Bvh2,
+        RaysAccel::Linear => AccelKind::None,
+    };
+    let tri = |t: u32| {
+        let i = 3 * t as usize;
+        [
+            mesh.positions[mesh.indices[i] as usize],
+            mesh.positions[mesh.indices[i + 1] as usize],
+            mesh.positions[mesh.indices[i + 2] as usize],
+        ]
+    };
+    let t0 = Instant::now();
+    let bounds: Vec<Aabb> = (0..nt as u32)
+        .into_par_iter()
+        .map(|t| {
+            let [p0, p1, p2] = tri(t);
+            Aabb::from_point(p0).union_point(p1).union_point(p2)
+        })
+        .collect();
+    let mut accel = Accel::build_with_triangles(kind, &bounds, |t| Some(tri(t)));
+    let build_s = t0.elapsed().as_secs_f64();
+    drop(bounds);
+    let mut kernel = String::from("-");
+    if let Accel::Wide(w) = &mut accel {
+        let k = match a.kernel {
+            RaysKernel::Auto => Kernel::detect(),
+            RaysKernel::Sse => Kernel::Sse,
+            RaysKernel::Scalar => Kernel::Scalar,
+        };
+        if !w.set_kernel(k) {
+            anyhow::bail!("the {k:?} kernel is not available on this CPU");
+        }
+        kernel = format!("{:?}", w.kernel());
+    }
+    let info = accel.info();
+    println!(
+        "mesh {}: {} vertices, {} triangles; accel {:?} (kernel {kernel}): build {:.3} s, {} nodes, {} leaves, {:.1} bytes per triangle",
+        a.mesh.display(),
+        mesh.positions.len(),
+        nt,
+        a.accel,
+        build_s,
+        info.node_count,
+        info.leaf_count,
+        info.memory_bytes as f64 / nt.max(1) as f64
+    );
+
+    let batches: Vec<(String, RawRays)> = match &a.rays {
+        Some(p) => vec![(p.display().to_string(), glint_io::rawmesh::read_rays(p)?)],
+        None => {
+            let b = accel.bounds();
+            if b.is_empty() {
+                anyhow::bail!(
+                    "{}: the mesh has no triangles to aim rays at",
+                    a.mesh.display()
+                );
+            }
+            let mut v = vec![];
+            if a.generate != RayGen::Incoherent {
+                v.push(("coherent".to_string(), coherent_rays(&b, a.count)));
+            }
+            if a.generate != RayGen::Coherent {
+                v.push((
+                    "incoherent".to_string(),
+                    incoherent_rays(&b, a.count, a.seed),
+                ));
+            }
+            v
+        }
+    };
+    for (name, batch) in batches {
+        let rays: Vec<Ray> = batch
+            .origins
+            .iter()
+            .zip(&batch.directions)
+            .map(|(o, d)| Ray::new(*o, *d))
+            .collect();
+        if rays.is_empty() {
+            anyhow::bail!("{name}: no rays");
+        }
+        let n = rays.len() as f64;
+        // Counters in a separate, untimed pass so that they cannot slow the timed ones.
+        let (hits, tsum, s) = pool.install(|| trace(&accel, &mesh, &rays, true));
+        let (mut rate, mut per_cpu) = (vec![], vec![]);
+        for i in 0..a.repeat.max(1) {
+            let c0 = cpu_seconds();
+            let w0 = Instant::now();
+            let (h, ts, _) = pool.install(|| trace(&accel, &mesh, &rays, false));
+            let wall = w0.elapsed().as_secs_f64();
+            let cpu = cpu_seconds() - c0;
+            if h != hits || ts.to_bits() != tsum.to_bits() {
+                anyhow::bail!("pass {} found different hits ({h} vs {hits})", i + 1);
+            }
+            println!(
+                "  {name} pass {}: {:.3} s wall, {:.3} s CPU: {:.2} Mrays/s, {:.2} per thread, {:.2} per CPU-second",
+                i + 1,
+                wall,
+                cpu,
+                n / wall / 1e6,
+                n / wall / 1e6 / threads as f64,
+                n / cpu / 1e6
+            );
+            rate.push(n / wall / 1e6);
+            per_cpu.push(n / cpu / 1e6);
+        }
+        let m = median(rate);
+        println!(
+            "RESULT rays={name} accel={:?} threads={threads} n={} hits={hits} t_sum={tsum:.6e} mrays_per_s={m:.3} per_thread={:.3} per_cpu_s={:.3} nodes_per_ray={:.2} tris_per_ray={:.2} build_s={build_s:.3}",
+            a.accel,
+            rays.len(),
+            m / threads as f64,
+            median(per_cpu),
+            s.nodes_visited as f64 / n,
+            s.prims_tested as f64 / n,
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -11,6 +11,7 @@ pub mod loader;
 pub mod obj;
 pub mod pbrt;
 pub mod ply;
+pub mod rawmesh;
 
 pub use error::{SceneError, Warning};
 pub use loader::load_scene;

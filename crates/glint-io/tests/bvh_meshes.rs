@@ -1,5 +1,6 @@
 //! The BVH against the O(n) baseline on real scanned meshes (Stanford bunny and dragon):
-//! identical closest hits (primitive and bit-identical t) and identical any-hit answers.
+//! identical closest hits (primitive and bit-identical t) and identical any-hit answers, for
+//! the wide BVH (closure and inline-triangle paths) and the binary BVH.
 
 use glint::accel::{Accel, AccelKind, TraversalStats};
 use glint::geometry::{Aabb, Ray};
@@ -140,7 +141,43 @@ struct Ctx<'a> {
     rel: &'a str,
     bvh: &'a Accel,
     lin: &'a Accel,
+    /// The wide BVH with the triangles stored in it, tested inline.
+    inline: &'a Accel,
+    /// The binary BVH.
+    bin: &'a Accel,
     tris: &'a [Tri],
+}
+
+/// `got` must be the baseline's closest hit `want`: bit-identical t, and the same primitive
+/// unless another one hits at exactly that t (a tie at a shared edge or vertex).
+fn same_hit(
+    rel: &str,
+    tris: &[Tri],
+    r: &Ray,
+    t_max: f32,
+    got: Option<(u32, f32)>,
+    want: Option<(u32, f32)>,
+) {
+    match (got, want) {
+        (Some((pg, tg)), Some((pw, tw))) => {
+            assert_eq!(
+                tg.to_bits(),
+                tw.to_bits(),
+                "{rel}: t differs for {r:?}: {got:?} vs {want:?}"
+            );
+            if pg != pw {
+                let [a, b, c] = tris[pg as usize];
+                let h = intersect_triangle(r.o, r.d, t_max, a, b, c).unwrap();
+                assert_eq!(
+                    h.t.to_bits(),
+                    tw.to_bits(),
+                    "{rel}: {r:?}: {got:?} vs {want:?}"
+                );
+            }
+        }
+        (None, None) => {}
+        _ => panic!("{rel}: closest hits differ for {r:?} (t_max {t_max}): {got:?} vs {want:?}"),
+    }
 }
 
 fn compare(
@@ -154,6 +191,8 @@ fn compare(
         rel,
         bvh,
         lin,
+        inline,
+        bin,
         tris,
     } = *ctx;
     let hb = closest(bvh, tris, r, t_max, Some(stats));
@@ -181,6 +220,17 @@ fn compare(
             "{rel}: closest hits differ for {r:?} (t_max {t_max}): bvh {hb:?}, linear {hl:?}"
         ),
     }
+    // The inline-triangle path (what the renderer uses) and the binary BVH.
+    let hi = inline
+        .closest_hit_triangles(r, t_max, None, |_, _| panic!("all primitives are stored"))
+        .map(|(p, h)| (p, h.expect("a triangle hit").t));
+    same_hit(rel, tris, r, t_max, hi, hl);
+    same_hit(rel, tris, r, t_max, closest(bin, tris, r, t_max, None), hl);
+    assert_eq!(
+        inline.any_hit_triangles(r, t_max, None, |_, _| panic!()),
+        hl.is_some(),
+        "{rel}: inline any-hit for {r:?}"
+    );
     let ab = any(bvh, tris, r, t_max);
     assert_eq!(
         ab,
@@ -209,6 +259,11 @@ fn check_mesh(rel: &str, n_rays: usize) {
     let bvh = Accel::build(AccelKind::Bvh, &bounds);
     let build = t0.elapsed();
     let lin = Accel::build(AccelKind::None, &bounds);
+    let bin = Accel::build(AccelKind::Bvh2, &bounds);
+    let inline = Accel::build_with_triangles(AccelKind::Bvh, &bounds, |i| Some(tris[i as usize]));
+    assert!(
+        matches!(&bvh, Accel::Wide(_)) && matches!(&inline, Accel::Wide(w) if w.has_triangles())
+    );
     let info = bvh.info();
     eprintln!("{rel}: {} triangles, build {build:?}, {info:?}", tris.len());
     assert_eq!(info.prim_count, tris.len());
@@ -228,6 +283,8 @@ fn check_mesh(rel: &str, n_rays: usize) {
                     rel,
                     bvh: &bvh,
                     lin: &lin,
+                    inline: &inline,
+                    bin: &bin,
                     tris: &tris,
                 };
                 s.spawn(move || {

@@ -498,9 +498,10 @@ impl Scene {
     /// Whether anything blocks `ray` for t in (0, `t_max`).
     #[inline]
     pub fn intersect_p(&self, ray: &Ray, t_max: f32, stats: Option<&mut TraversalStats>) -> bool {
-        self.accel.any_hit_triangles(ray, t_max, stats, |prim, t_max| {
-            self.intersect_prim(prim, ray, t_max).is_some()
-        })
+        self.accel
+            .any_hit_triangles(ray, t_max, stats, |prim, t_max| {
+                self.intersect_prim(prim, ray, t_max).is_some()
+            })
     }
 
     #[inline]

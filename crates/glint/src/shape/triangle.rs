@@ -128,11 +128,17 @@ impl WatertightRay {
         let (kx, ky, kz) = (self.kx as usize, self.ky as usize, self.kz as usize);
         let (sx, sy, sz) = (self.sx, self.sy, self.sz);
         let o = self.o;
+        // Permutation by indexing a 4-array with `k & 3`: no bounds checks or branches (the
+        // same values as `permute`).
+        let perm = |v: Vec3| {
+            let a = [v.x, v.y, v.z, 0.0];
+            Vec3::new(a[kx & 3], a[ky & 3], a[kz & 3])
+        };
 
         // Translate vertices to the ray origin, and permute.
-        let mut p0t = permute(p0 - o, kx, ky, kz);
-        let mut p1t = permute(p1 - o, kx, ky, kz);
-        let mut p2t = permute(p2 - o, kx, ky, kz);
+        let mut p0t = perm(p0 - o);
+        let mut p1t = perm(p1 - o);
+        let mut p2t = perm(p2 - o);
 
         // Shear x and y.
         p0t.x += sx * p0t.z;

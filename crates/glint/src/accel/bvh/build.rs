@@ -9,7 +9,7 @@
 //! [`PARALLEL_BINNING`] primitives bin and bound in parallel chunks. The tree is then
 //! flattened depth-first into [`Node`]s.
 
-use super::{Bvh, Node, MAX_DEPTH, MAX_LEAF_SIZE, TRAVERSAL_COST};
+use super::{Bvh, Node, MAX_DEPTH, MAX_LEAF_SIZE};
 use crate::geometry::Aabb;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -67,7 +67,7 @@ impl Default for Bin {
 
 type Bins = [[Bin; BINS]; 3];
 
-pub(super) fn build(bounds: &[Aabb]) -> Bvh {
+pub(super) fn build(bounds: &[Aabb], traversal_cost: f32) -> Bvh {
     assert!(
         bounds.len() < u32::MAX as usize,
         "too many primitives for one BVH"
@@ -102,7 +102,7 @@ pub(super) fn build(bounds: &[Aabb]) -> Bvh {
         };
     }
 
-    let (root, counts) = build_node(&mut prims, 0, 0);
+    let (root, counts) = build_node(&mut prims, 0, 0, traversal_cost);
     let mut nodes = Vec::with_capacity(counts.nodes);
     flatten(&root, &mut nodes);
     debug_assert_eq!(nodes.len(), counts.nodes);
@@ -232,7 +232,7 @@ fn bin_prims(prims: &[Prim], map: &BinMap) -> Bins {
 }
 
 /// The cheapest SAH split: (cost, axis, last bin on the left side).
-fn best_split(bins: &Bins, map: &BinMap, area: f32) -> Option<(f32, usize, usize)> {
+fn best_split(bins: &Bins, map: &BinMap, area: f32, ct: f32) -> Option<(f32, usize, usize)> {
     let mut best: Option<(f32, usize, usize)> = None;
     for (axis, bins) in bins.iter().enumerate() {
         if map.scale[axis] == 0.0 {
@@ -259,7 +259,7 @@ fn best_split(bins: &Bins, map: &BinMap, area: f32) -> Option<(f32, usize, usize
             if n == 0 || right[i].is_nan() {
                 continue;
             }
-            let cost = TRAVERSAL_COST + (n as f32 * b.surface_area() + right[i]) / area;
+            let cost = ct + (n as f32 * b.surface_area() + right[i]) / area;
             if !matches!(best, Some((c, _, _)) if c <= cost) {
                 best = Some((cost, axis, i));
             }
@@ -305,7 +305,7 @@ fn leaf(bounds: Aabb, first: usize, count: usize, depth: usize) -> (BuildNode, C
 }
 
 /// Builds the subtree over `prims`, which start at `first` in the whole primitive array.
-fn build_node(prims: &mut [Prim], first: usize, depth: usize) -> (BuildNode, Counts) {
+fn build_node(prims: &mut [Prim], first: usize, depth: usize, ct: f32) -> (BuildNode, Counts) {
     let n = prims.len();
     let (bounds, cbounds) = node_bounds(prims);
     if n == 1 {
@@ -323,7 +323,7 @@ fn build_node(prims: &mut [Prim], first: usize, depth: usize) -> (BuildNode, Cou
     let mut axis = cbounds.max_extent_axis();
     if sah_allowed && area > 0.0 && area.is_finite() && map.scale != Vec3::ZERO {
         let bins = bin_prims(prims, &map);
-        if let Some((cost, a, split)) = best_split(&bins, &map, area) {
+        if let Some((cost, a, split)) = best_split(&bins, &map, area, ct) {
             let leaf_cost = n as f32;
             if n <= MAX_LEAF_SIZE && leaf_cost <= cost {
                 return leaf(bounds, first, n, depth);
@@ -352,13 +352,13 @@ fn build_node(prims: &mut [Prim], first: usize, depth: usize) -> (BuildNode, Cou
     let (left, right) = prims.split_at_mut(mid);
     let ((l, lc), (r, rc)) = if n >= PARALLEL_SUBTREE {
         rayon::join(
-            || build_node(left, first, depth + 1),
-            || build_node(right, first + mid, depth + 1),
+            || build_node(left, first, depth + 1, ct),
+            || build_node(right, first + mid, depth + 1, ct),
         )
     } else {
         (
-            build_node(left, first, depth + 1),
-            build_node(right, first + mid, depth + 1),
+            build_node(left, first, depth + 1, ct),
+            build_node(right, first + mid, depth + 1, ct),
         )
     };
     (

@@ -68,7 +68,13 @@ impl Bvh {
     /// Builds a BVH over `bounds` (one box per primitive). Primitives with empty or NaN bounds
     /// can never be hit and are left out.
     pub fn build(bounds: &[Aabb]) -> Bvh {
-        build::build(bounds)
+        build::build(bounds, TRAVERSAL_COST)
+    }
+
+    /// As [`Bvh::build`] with another SAH traversal cost (relative to one primitive test):
+    /// a higher cost makes larger leaves.
+    pub fn build_with_cost(bounds: &[Aabb], traversal_cost: f32) -> Bvh {
+        build::build(bounds, traversal_cost)
     }
 
     /// The bounds of all primitives ([`Aabb::EMPTY`] when there are none).

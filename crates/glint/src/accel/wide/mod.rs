@@ -88,17 +88,34 @@ impl Node4 {
     }
 }
 
+/// A leaf entry: the triangle's vertices next to its primitive index, so one leaf is one
+/// contiguous run of memory (40 bytes per triangle).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct TriRecord {
+    pub v: [Vec3; 3],
+    /// The original primitive index, with [`OTHER`] set for a primitive that is not a stored
+    /// triangle (its `v` are unused).
+    pub prim: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<TriRecord>() == 40);
+
+/// SAH traversal cost (relative to one triangle test) of the binary build that is collapsed:
+/// higher than the binary BVH's 1 because a wide node fetches two cache lines and tests four
+/// boxes at once. Measured on the 82k and 1.31M icospheres (benches/README.md): costs 1, 2
+/// and 3 trace at the same speed within noise, and 3 makes leaves of ~4.5 triangles and a
+/// structure of 53 bytes per triangle (74 at cost 1).
+pub const WIDE_TRAVERSAL_COST: f32 = 3.0;
+
 /// The 4-wide BVH.
 #[derive(Clone, Debug, Default)]
 pub struct WideBvh {
     /// Node 0 is the root (absent when there are no primitives).
     pub(crate) nodes: Vec<Node4>,
-    /// Leaf ranges index this array: original primitive indices, with [`OTHER`] set for
-    /// primitives without stored triangle vertices.
-    pub(crate) prims: Vec<u32>,
-    /// Vertices of the triangle primitives, parallel to `prims` (empty when built without
-    /// triangles; entries of `OTHER` primitives are unused).
-    pub(crate) tris: Vec<[Vec3; 3]>,
+    /// Leaf ranges index this array: one record per primitive, in leaf order.
+    pub(crate) prims: Vec<TriRecord>,
+    /// Whether any record holds a triangle.
+    has_tris: bool,
     pub(crate) kernel: Kernel,
     bounds: Aabb,
     prim_count: usize,
@@ -144,25 +161,20 @@ impl WideBvh {
         } else {
             bounds
         };
-        let bin = Bvh::build(bounds);
+        let bin = Bvh::build_with_cost(bounds, WIDE_TRAVERSAL_COST);
         let info = bin.info();
         let has_tris = tri_of.iter().any(|t| t.is_some());
-        let mut prims = Vec::with_capacity(bin.prim_indices.len());
-        let mut tris = Vec::with_capacity(if has_tris { bin.prim_indices.len() } else { 0 });
-        for &p in &bin.prim_indices {
-            match tri_of[p as usize] {
-                Some(t) => {
-                    prims.push(p);
-                    tris.push(t);
-                }
-                None => {
-                    prims.push(p | OTHER);
-                    if has_tris {
-                        tris.push([Vec3::NAN; 3]);
-                    }
-                }
-            }
-        }
+        let prims: Vec<TriRecord> = bin
+            .prim_indices
+            .iter()
+            .map(|&p| match tri_of[p as usize] {
+                Some(v) => TriRecord { v, prim: p },
+                None => TriRecord {
+                    v: [Vec3::NAN; 3],
+                    prim: p | OTHER,
+                },
+            })
+            .collect();
         let mut nodes = Vec::with_capacity(bin.nodes.len() / 3 + 1);
         let mut bounds_all = Aabb::EMPTY;
         if let Some(root) = bin.nodes.first() {
@@ -181,7 +193,7 @@ impl WideBvh {
         let mut w = WideBvh {
             nodes,
             prims,
-            tris,
+            has_tris,
             kernel: Kernel::detect(),
             bounds: bounds_all,
             prim_count: bounds.len(),
@@ -222,7 +234,7 @@ impl WideBvh {
 
     /// Whether triangle vertices are stored (so the `_triangles` queries test them inline).
     pub fn has_triangles(&self) -> bool {
-        !self.tris.is_empty()
+        self.has_tris
     }
 
     fn depth(&self, n: usize) -> usize {
@@ -241,7 +253,7 @@ impl WideBvh {
         if self.nodes.is_empty() {
             return 0.0;
         }
-        if !(ra > 0.0) || !ra.is_finite() {
+        if ra.is_nan() || ra <= 0.0 || !ra.is_finite() {
             return self.prim_count as f32;
         }
         let mut cost = TRAVERSAL_COST as f64; // the root
@@ -274,8 +286,7 @@ impl WideBvh {
             leaf_count: self.leaf_count,
             max_depth: self.max_depth,
             memory_bytes: self.nodes.capacity() * std::mem::size_of::<Node4>()
-                + self.prims.capacity() * std::mem::size_of::<u32>()
-                + self.tris.capacity() * std::mem::size_of::<[Vec3; 3]>(),
+                + self.prims.capacity() * std::mem::size_of::<TriRecord>(),
             avg_leaf_size: if self.leaf_count > 0 {
                 leaf_prims as f32 / self.leaf_count as f32
             } else {

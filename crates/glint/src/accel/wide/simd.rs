@@ -94,6 +94,7 @@ impl RayBox4 {
 pub(crate) fn test_scalar(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
     let mut mask = 0;
     let mut t_near = [0.0; WIDTH];
+    #[allow(clippy::needless_range_loop)] // `i` is a SIMD lane of every row
     for i in 0..WIDTH {
         let mut t0 = 0.0f32;
         let mut t1 = t_max;

@@ -42,8 +42,8 @@ fn validate(w: &WideBvh, bounds: &[Aabb]) {
             let c = node.child[i] as usize;
             if node.count[i] > 0 {
                 assert!(node.count[i] as usize <= MAX_LEAF_SIZE);
-                for &p in &w.prims[c..c + node.count[i] as usize] {
-                    let p = (p & !OTHER) as usize;
+                for r in &w.prims[c..c + node.count[i] as usize] {
+                    let p = (r.prim & !OTHER) as usize;
                     seen[p] += 1;
                     assert_eq!(b.union(&bounds[p]), b, "primitive outside its leaf box");
                 }

@@ -10,6 +10,7 @@ use super::{Kernel, WideBvh, EMPTY, OTHER, STACK, WIDTH};
 use crate::accel::TraversalStats;
 use crate::geometry::Ray;
 use crate::shape::triangle::{TriangleHit, WatertightRay};
+use std::mem::MaybeUninit;
 
 #[derive(Clone, Copy, Default)]
 struct Entry {
@@ -31,8 +32,8 @@ impl<F: FnMut(u32, &mut f32) -> bool> Leaf for ClosureLeaf<F> {
     #[inline(always)]
     fn visit(&mut self, bvh: &WideBvh, first: usize, count: usize, t_max: &mut f32) -> bool {
         let mut hit = false;
-        for &p in &bvh.prims[first..first + count] {
-            hit |= (self.0)(p & !OTHER, t_max);
+        for r in &bvh.prims[first..first + count] {
+            hit |= (self.0)(r.prim & !OTHER, t_max);
         }
         hit
     }
@@ -50,9 +51,8 @@ impl<F: FnMut(u32, &mut f32) -> bool> Leaf for TriangleLeaf<F> {
     #[inline(always)]
     fn visit(&mut self, bvh: &WideBvh, first: usize, count: usize, t_max: &mut f32) -> bool {
         let mut hit = false;
-        let prims = &bvh.prims[first..first + count];
-        let tris = &bvh.tris[first..first + count];
-        for (&p, t) in prims.iter().zip(tris) {
+        for rec in &bvh.prims[first..first + count] {
+            let (p, t) = (rec.prim, &rec.v);
             if p & OTHER != 0 {
                 if (self.other)(p & !OTHER, t_max) {
                     self.best = Some((p & !OTHER, None));
@@ -174,6 +174,27 @@ impl WideBvh {
         }
     }
 
+    /// Hints the cache to load a stack entry's node (both lines) or leaf records.
+    #[inline(always)]
+    fn prefetch(&self, e: &Entry) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            let p: *const i8 = if e.count == 0 {
+                self.nodes.as_ptr().wrapping_add(e.child as usize).cast()
+            } else {
+                self.prims.as_ptr().wrapping_add(e.child as usize).cast()
+            };
+            // SAFETY: prefetching is a hint; it never faults, even on an invalid address.
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(p);
+                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = e;
+    }
+
     /// The traversal loop. `ANY`: unordered, return at the first hit; `STATS`: count (when
     /// false the counters compile away).
     #[inline(always)]
@@ -189,17 +210,20 @@ impl WideBvh {
             return false;
         }
         let r = RayBox4::new(ray);
-        let mut stack = [Entry::default(); STACK];
-        stack[0] = Entry {
+        // Not zeroed: initialising 2 KiB per ray costs more than a short traversal. Only
+        // entries below `sp` are ever read, and each was written first.
+        let mut stack = [const { MaybeUninit::<Entry>::uninit() }; STACK + WIDTH];
+        stack[0].write(Entry {
             child: 0,
             count: 0,
             t_near: 0.0,
-        };
+        });
         let mut sp = 1usize;
         let mut found = false;
         while sp > 0 {
             sp -= 1;
-            let e = stack[sp];
+            // SAFETY: every slot below `sp` was written (the root above, children below).
+            let e = unsafe { stack[sp].assume_init() };
             // The box was entered beyond the closest hit found since it was pushed.
             if !ANY && e.t_near > t_max {
                 continue;
@@ -226,11 +250,11 @@ impl WideBvh {
                     let i = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
                     if node.child[i] != EMPTY {
-                        stack[sp] = Entry {
+                        stack[sp].write(Entry {
                             child: node.child[i],
                             count: node.count[i],
                             t_near: t_near[i],
-                        };
+                        });
                         sp += 1;
                     }
                 }
@@ -259,7 +283,14 @@ impl WideBvh {
                 hits[j] = e;
                 n += 1;
             }
-            stack[sp..sp + n].copy_from_slice(&hits[..n]);
+            // Start fetching what the nearest child needs; it is visited next.
+            if n > 0 {
+                self.prefetch(&hits[n - 1]);
+            }
+            // A fixed-size copy (the slots past `n` are scratch: the stack has `WIDTH` spare).
+            for (slot, h) in stack[sp..sp + WIDTH].iter_mut().zip(hits) {
+                slot.write(h);
+            }
             sp += n;
         }
         found
