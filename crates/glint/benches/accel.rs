@@ -1,14 +1,19 @@
-//! Acceleration-structure benchmarks: the slab test, ray–triangle tests (watertight vs
-//! Möller–Trumbore), BVH build and BVH traversal on a random triangle soup.
+//! Acceleration-structure benchmarks: the slab test (one box, and four boxes with the wide
+//! BVH's scalar and SSE kernels), ray–triangle tests (watertight, watertight with the per-ray
+//! part hoisted, Möller–Trumbore), BVH build and traversal on a random triangle soup for the
+//! binary BVH and the 4-wide BVH (closure path, inline triangles, both kernels).
 //!
 //! `cargo bench -p glint --bench accel`
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use glint::accel::bvh::RayBoxTest;
+use glint::accel::wide::{simd, Kernel, Node4};
 use glint::accel::{Accel, AccelKind};
 use glint::geometry::{Aabb, Ray};
 use glint::glam::Vec3;
-use glint::shape::triangle::{intersect_triangle, intersect_triangle_moller_trumbore};
+use glint::shape::triangle::{
+    intersect_triangle, intersect_triangle_moller_trumbore, WatertightRay,
+};
 use std::hint::black_box;
 
 struct Rng(u64);
@@ -76,6 +81,36 @@ fn bench_primitives(c: &mut Criterion) {
             n
         })
     });
+    // Four boxes per node, one ray per node: the wide BVH's kernels.
+    let nodes: Vec<Node4> = boxes.chunks(4).map(Node4::from_boxes).collect();
+    let rs4: Vec<simd::RayBox4> = (0..nodes.len())
+        .map(|_| simd::RayBox4::new(&Ray::new(rng.vec(-3.0, 3.0), rng.dir())))
+        .collect();
+    g.bench_function("ray_box4_scalar", |b| {
+        b.iter(|| {
+            let mut n = 0u32;
+            for (r, nd) in rs4.iter().zip(&nodes) {
+                n += simd::test_scalar(r, black_box(nd), f32::INFINITY)
+                    .0
+                    .count_ones();
+            }
+            n
+        })
+    });
+    #[cfg(target_arch = "x86_64")]
+    if Kernel::Sse.available() {
+        g.bench_function("ray_box4_sse", |b| {
+            b.iter(|| {
+                let mut n = 0u32;
+                for (r, nd) in rs4.iter().zip(&nodes) {
+                    n += simd::test_sse(r, black_box(nd), f32::INFINITY)
+                        .0
+                        .count_ones();
+                }
+                n
+            })
+        });
+    }
     let tris: Vec<[Vec3; 3]> = (0..N)
         .map(|_| [rng.vec(-1.0, 1.0), rng.vec(-1.0, 1.0), rng.vec(-1.0, 1.0)])
         .collect();
@@ -105,6 +140,19 @@ fn bench_primitives(c: &mut Criterion) {
             })
         });
     }
+    // The per-ray part computed once per ray, then four triangles (a leaf's worth).
+    g.bench_function("triangle_watertight_hoisted_x4", |b| {
+        b.iter(|| {
+            let mut n = 0u32;
+            for (r, t4) in trays.chunks(4).zip(tris.chunks(4)) {
+                let w = WatertightRay::new(r[0].o, r[0].d);
+                for t in t4 {
+                    n += w.intersect(f32::INFINITY, t[0], t[1], t[2]).is_some() as u32;
+                }
+            }
+            n
+        })
+    });
     g.finish();
 }
 
@@ -156,6 +204,53 @@ fn bench_bvh(c: &mut Criterion) {
             n
         })
     });
+    // Binary vs wide, triangles through the closure vs stored inline, SSE vs scalar kernel.
+    for (name, kind) in [("bvh2", AccelKind::Bvh2), ("wide", AccelKind::Bvh)] {
+        let a = Accel::build(kind, &bounds);
+        g.bench_function(format!("closest_200k_{name}_closure"), |b| {
+            b.iter(|| {
+                let mut n = 0u32;
+                for r in &rs {
+                    n += a.closest_hit(r, f32::INFINITY, None, |p, t| {
+                        let [a, b, c] = tris[p as usize];
+                        intersect_triangle(r.o, r.d, *t, a, b, c)
+                            .map(|h| *t = h.t)
+                            .is_some()
+                    }) as u32;
+                }
+                n
+            })
+        });
+    }
+    let mut wide = Accel::build_with_triangles(AccelKind::Bvh, &bounds, |i| Some(tris[i as usize]));
+    for k in [Kernel::Sse, Kernel::Scalar] {
+        let Accel::Wide(w) = &mut wide else {
+            unreachable!()
+        };
+        if !w.set_kernel(k) {
+            continue;
+        }
+        g.bench_function(format!("closest_200k_wide_inline_{k:?}"), |b| {
+            b.iter(|| {
+                let mut n = 0u32;
+                for r in &rs {
+                    n += wide
+                        .closest_hit_triangles(r, f32::INFINITY, None, |_, _| false)
+                        .is_some() as u32;
+                }
+                n
+            })
+        });
+        g.bench_function(format!("any_200k_wide_inline_{k:?}"), |b| {
+            b.iter(|| {
+                let mut n = 0u32;
+                for r in &rs {
+                    n += wide.any_hit_triangles(r, f32::INFINITY, None, |_, _| false) as u32;
+                }
+                n
+            })
+        });
+    }
     g.finish();
 }
 

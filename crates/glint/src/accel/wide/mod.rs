@@ -50,7 +50,7 @@ pub(crate) const STACK: usize = (WIDTH - 1) * MAX_DEPTH + 1;
 /// 128 bytes: two cache lines, aligned.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
-pub(crate) struct Node4 {
+pub struct Node4 {
     pub b: [[f32; WIDTH]; 6],
     pub child: [u32; WIDTH],
     pub count: [u32; WIDTH],
@@ -72,6 +72,18 @@ impl Node4 {
         child: [EMPTY; WIDTH],
         count: [0; WIDTH],
     };
+
+    /// A node whose children have the given boxes (at most [`WIDTH`]) and no subtrees: for
+    /// benchmarks and tests of the box test.
+    pub fn from_boxes(boxes: &[Aabb]) -> Node4 {
+        let mut n = Node4::EMPTY_NODE;
+        for (i, b) in boxes.iter().take(WIDTH).enumerate() {
+            n.set_bounds(i, b);
+            n.child[i] = 0;
+            n.count[i] = 1;
+        }
+        n
+    }
 
     fn set_bounds(&mut self, i: usize, b: &Aabb) {
         for k in 0..3 {

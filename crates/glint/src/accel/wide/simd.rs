@@ -91,7 +91,7 @@ impl RayBox4 {
 /// Slab-tests the four child boxes of `n` against `[0, t_max]`: returns the mask of children
 /// hit (bit i for child i) and each child's entry distance (meaningful where hit).
 #[inline(always)]
-pub(crate) fn test_scalar(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
+pub fn test_scalar(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
     let mut mask = 0;
     let mut t_near = [0.0; WIDTH];
     #[allow(clippy::needless_range_loop)] // `i` is a SIMD lane of every row
@@ -115,7 +115,7 @@ pub(crate) fn test_scalar(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WID
 /// The SSE version of [`test_scalar`].
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-pub(crate) fn test_sse(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
+pub fn test_sse(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
     use std::arch::x86_64::*;
     // SAFETY: SSE and SSE2 are part of the x86_64 baseline (every x86_64 CPU has them, and
     // `Kernel::Sse` is only selected after `is_x86_feature_detected!` confirmed it); the loads

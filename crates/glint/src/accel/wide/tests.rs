@@ -351,15 +351,18 @@ fn watertight_cube_through_the_bvh() {
 
 #[test]
 fn ordered_traversal_visits_fewer_nodes_than_binary() {
-    // Not a timing test: a structural property. The wide tree has fewer nodes and the same
-    // leaves as the binary one, and a closest-hit query visits fewer nodes.
+    // Not a timing test: a structural property. The wide tree has fewer nodes than the binary
+    // one, and a closest-hit query visits fewer nodes.
     let mut rng = Rng(41);
     let tris = soup(&mut rng, 20_000);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
     let bin = Accel::build(AccelKind::Bvh2, &bounds);
     let w = Accel::build(AccelKind::Bvh, &bounds);
     let (bi, wi) = (bin.info(), w.info());
-    assert_eq!(bi.leaf_count, wi.leaf_count);
+    // The leaves are those of the binary tree built with the wide SAH cost.
+    let same_cost = crate::accel::Bvh::build_with_cost(&bounds, super::WIDE_TRAVERSAL_COST);
+    assert_eq!(same_cost.info().leaf_count, wi.leaf_count);
+    assert!(wi.avg_leaf_size > bi.avg_leaf_size);
     assert!(wi.node_count * 2 < bi.node_count, "{wi:?} vs {bi:?}");
     let rays = random_rays(&mut rng, &tris, w.bounds(), 2000);
     let (mut sb, mut sw) = (TraversalStats::default(), TraversalStats::default());
