@@ -153,7 +153,7 @@ impl Scene {
             .par_iter()
             .map(|p| prim_bounds(&shapes, p.shape))
             .collect();
-        let accel = Accel::build(opts.accel, &prim_bounds);
+        let accel = build_accel(opts.accel, &shapes, &prims, &prim_bounds);
         let bounds = accel.bounds().union(&instance_accel.bounds());
         let (_, scene_radius) = if bounds.is_empty() {
             (Vec3::ZERO, 1.0)
@@ -324,17 +324,14 @@ impl Scene {
         t_max: f32,
         mut stats: Option<&mut TraversalStats>,
     ) -> Option<SurfaceInteraction> {
-        let mut best: Option<(u32, Hit)> = None;
-        self.accel
-            .closest_hit(ray, t_max, stats.as_deref_mut(), |prim, t_max| {
-                if let Some(h) = intersect_prim(&self.shapes, &self.prims, prim, ray, *t_max) {
-                    *t_max = h.t();
-                    best = Some((prim, h));
-                    true
-                } else {
-                    false
-                }
-            });
+        let best = closest_in(
+            &self.shapes,
+            &self.prims,
+            &self.accel,
+            ray,
+            t_max,
+            stats.as_deref_mut(),
+        );
         if !self.instances.is_empty() {
             let t_best = best.map_or(t_max, |(_, h)| h.t());
             if let Some(si) = self.intersect_instances(ray, t_best, stats) {
@@ -364,23 +361,16 @@ impl Scene {
                 let inst = &self.instances[i as usize];
                 let obj = &self.objects[inst.object as usize];
                 let (r, dt) = inst.object_ray(ray);
-                let mut found = false;
                 let st = if count_inner { Some(&mut inner) } else { None };
-                obj.accel
-                    .closest_hit(&r, (*t_max - dt).max(0.0), st, |prim, tm| {
-                        if let Some(h) = intersect_prim(&obj.shapes, &obj.prims, prim, &r, *tm) {
-                            *tm = h.t();
-                            best = Some((i, prim, h, r, dt));
-                            found = true;
-                            true
-                        } else {
-                            false
-                        }
-                    });
-                if let (true, Some((_, _, h, _, dt))) = (found, &best) {
-                    *t_max = h.t() + dt;
+                let t_obj = (*t_max - dt).max(0.0);
+                match closest_in(&obj.shapes, &obj.prims, &obj.accel, &r, t_obj, st) {
+                    Some((prim, h)) => {
+                        *t_max = h.t() + dt;
+                        best = Some((i, prim, h, r, dt));
+                        true
+                    }
+                    None => false,
                 }
-                found
             });
         if let Some(s) = stats {
             *s += inner;
@@ -402,12 +392,14 @@ impl Scene {
         t_max: f32,
         mut stats: Option<&mut TraversalStats>,
     ) -> bool {
-        if self
-            .accel
-            .any_hit(ray, t_max, stats.as_deref_mut(), |prim, t_max| {
-                intersect_prim(&self.shapes, &self.prims, prim, ray, t_max).is_some()
-            })
-        {
+        if any_in(
+            &self.shapes,
+            &self.prims,
+            &self.accel,
+            ray,
+            t_max,
+            stats.as_deref_mut(),
+        ) {
             return true;
         }
         !self.instances.is_empty()
@@ -416,10 +408,7 @@ impl Scene {
                 let obj = &self.objects[inst.object as usize];
                 let (r, dt) = inst.object_ray(ray);
                 let t_obj = t_max - dt;
-                t_obj > 0.0
-                    && obj.accel.any_hit(&r, t_obj, None, |prim, tm| {
-                        intersect_prim(&obj.shapes, &obj.prims, prim, &r, tm).is_some()
-                    })
+                t_obj > 0.0 && any_in(&obj.shapes, &obj.prims, &obj.accel, &r, t_obj, None)
             })
     }
 
@@ -437,6 +426,56 @@ impl Scene {
         }
         l
     }
+}
+
+/// The accelerator over `prims`; triangles are handed over so the wide BVH can test them
+/// inline, everything else goes through [`intersect_prim`].
+fn build_accel(kind: AccelKind, shapes: &Shapes, prims: &[Prim], bounds: &[Aabb]) -> Accel {
+    Accel::build_with_triangles(kind, bounds, |i| match prims[i as usize].shape {
+        AreaShape::Triangle { mesh, tri } => Some(shapes.meshes[mesh as usize].vertices(tri)),
+        _ => None,
+    })
+}
+
+/// Closest hit among `prims` (through `accel`) with t < `t_max`.
+#[inline]
+fn closest_in(
+    shapes: &Shapes,
+    prims: &[Prim],
+    accel: &Accel,
+    ray: &Ray,
+    t_max: f32,
+    stats: Option<&mut TraversalStats>,
+) -> Option<(u32, Hit)> {
+    let mut other: Option<Hit> = None;
+    let best = accel.closest_hit_triangles(ray, t_max, stats, |prim, t_max| {
+        if let Some(h) = intersect_prim(shapes, prims, prim, ray, *t_max) {
+            *t_max = h.t();
+            other = Some(h);
+            true
+        } else {
+            false
+        }
+    });
+    match best? {
+        (prim, Some(h)) => Some((prim, Hit::Triangle(h))),
+        (prim, None) => Some((prim, other?)),
+    }
+}
+
+/// Whether any of `prims` blocks `ray` for t in (0, `t_max`).
+#[inline]
+fn any_in(
+    shapes: &Shapes,
+    prims: &[Prim],
+    accel: &Accel,
+    ray: &Ray,
+    t_max: f32,
+    stats: Option<&mut TraversalStats>,
+) -> bool {
+    accel.any_hit_triangles(ray, t_max, stats, |prim, t_max| {
+        intersect_prim(shapes, prims, prim, ray, t_max).is_some()
+    })
 }
 
 /// The closest hit of `ray` with primitive `prim`, if nearer than `t_max`.
@@ -533,7 +572,7 @@ fn build_instances(
                 .collect();
             Ok(ObjectGeometry {
                 name: od.name.clone(),
-                accel: Accel::build(accel, &bounds),
+                accel: build_accel(accel, &shapes, &prims, &bounds),
                 shapes,
                 prims,
             })
