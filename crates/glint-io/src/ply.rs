@@ -1,10 +1,13 @@
-//! PLY mesh reader (ASCII, binary little and big endian) producing a [`TriangleMeshDesc`].
+//! PLY mesh reader (ASCII, binary little and big endian, optionally gzip-compressed as
+//! `.ply.gz`) producing triangles and quads.
 //!
 //! Vertex `x y z` are required; `nx ny nz` and one of `u v` / `s t` / `texture_u texture_v` /
 //! `texture_s texture_t` are optional (all-or-nothing per set). Faces come from the list
-//! `vertex_indices` (or `vertex_index`); quads are split into two triangles as pbrt-v4 does
-//! (`v0 v1 v2`, `v0 v2 v3`), larger polygons are fan-triangulated the same way. Other
-//! properties and elements are ignored. Malformed input gives an error naming the file.
+//! `vertex_indices` (or `vertex_index`). [`read_ply_mesh`] keeps quads as bilinear patches
+//! like pbrt-v4's `TriQuadMesh::ReadPLY` (a quad v0 v1 v2 v3 becomes the patch p00 = v0,
+//! p10 = v1, p01 = v3, p11 = v2); [`read_ply`] splits them into two triangles as pbrt-v4's
+//! `ConvertToOnlyTriangles` (`v0 v1 v2`, `v0 v2 v3`). Larger polygons are fan-triangulated.
+//! Other properties and elements are ignored. Malformed input gives an error naming the file.
 
 use crate::error::SceneError;
 use glam::{Vec2, Vec3};
@@ -128,11 +131,49 @@ impl PropertyAccess for Ignored {
     }
 }
 
-/// Reads a PLY file into an indexed triangle mesh.
+/// A PLY mesh with its triangles and its quads (as bilinear patches, p00 p10 p01 p11).
+#[derive(Clone, Debug, Default)]
+pub struct PlyMesh {
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub uvs: Vec<Vec2>,
+    pub tri_indices: Vec<u32>,
+    pub quad_indices: Vec<u32>,
+}
+
+impl PlyMesh {
+    /// The triangles, with every quad split in two (pbrt-v4 `ConvertToOnlyTriangles`).
+    pub fn into_triangles(self) -> TriangleMeshDesc {
+        let mut indices = self.tri_indices;
+        for q in self.quad_indices.chunks_exact(4) {
+            indices.extend_from_slice(&[q[0], q[1], q[3], q[0], q[3], q[2]]);
+        }
+        TriangleMeshDesc {
+            positions: self.positions,
+            normals: self.normals,
+            uvs: self.uvs,
+            indices,
+        }
+    }
+}
+
+/// Reads a PLY file into an indexed triangle mesh (quads split into triangles).
 pub fn read_ply(path: &Path) -> Result<TriangleMeshDesc, SceneError> {
+    read_ply_mesh(path).map(PlyMesh::into_triangles)
+}
+
+/// Reads a PLY file (or a gzip-compressed one) keeping its quads.
+pub fn read_ply_mesh(path: &Path) -> Result<PlyMesh, SceneError> {
     let fail = |msg: String| SceneError::file(path, msg);
-    let file = std::fs::File::open(path).map_err(|e| fail(format!("cannot open PLY file: {e}")))?;
-    let mut reader = Reader::new(BufReader::new(file));
+    let mut bytes =
+        std::fs::read(path).map_err(|e| fail(format!("cannot open PLY file: {e}")))?;
+    if bytes.starts_with(&[0x1f, 0x8b]) {
+        let mut out = Vec::new();
+        std::io::Read::read_to_end(&mut flate2::read::GzDecoder::new(&bytes[..]), &mut out)
+            .map_err(|e| fail(format!("cannot decompress the gzip-compressed PLY file: {e}")))?;
+        bytes = out;
+    }
+    let mut reader = Reader::new(BufReader::new(std::io::Cursor::new(bytes)));
     // ply-rs-bw should not panic, but user input must never take the renderer down.
     let result =
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| read_ply_from(&mut reader)));
@@ -142,7 +183,7 @@ pub fn read_ply(path: &Path) -> Result<TriangleMeshDesc, SceneError> {
     }
 }
 
-fn read_ply_from<R: std::io::BufRead>(reader: &mut Reader<R>) -> Result<TriangleMeshDesc, String> {
+fn read_ply_from<R: std::io::BufRead>(reader: &mut Reader<R>) -> Result<PlyMesh, String> {
     let vparser = Parser::<Vertex>::new();
     let fparser = Parser::<Face>::new();
     let iparser = Parser::<Ignored>::new();
@@ -197,11 +238,12 @@ fn read_ply_from<R: std::io::BufRead>(reader: &mut Reader<R>) -> Result<Triangle
         return Err(format!("PLY file has too many vertices ({n})"));
     }
 
-    let mut mesh = TriangleMeshDesc {
+    let mut mesh = PlyMesh {
         positions: Vec::with_capacity(n),
         normals: Vec::with_capacity(if has[1] { n } else { 0 }),
         uvs: Vec::with_capacity(if has[2] { n } else { 0 }),
-        indices: Vec::with_capacity(faces.len() * 3),
+        tri_indices: Vec::with_capacity(faces.len().min(1 << 24) * 3),
+        quad_indices: Vec::new(),
     };
     for (i, v) in vertices.iter().enumerate() {
         let p = Vec3::from_array(v.p);
@@ -236,10 +278,15 @@ fn read_ply_from<R: std::io::BufRead>(reader: &mut Reader<R>) -> Result<Triangle
                 ));
             }
         }
+        if idx.len() == 4 {
+            let q = [idx[0], idx[1], idx[3], idx[2]].map(|i| i as u32);
+            mesh.quad_indices.extend_from_slice(&q);
+            continue;
+        }
         for k in 1..idx.len() - 1 {
-            mesh.indices.push(idx[0] as u32);
-            mesh.indices.push(idx[k] as u32);
-            mesh.indices.push(idx[k + 1] as u32);
+            mesh.tri_indices.push(idx[0] as u32);
+            mesh.tri_indices.push(idx[k] as u32);
+            mesh.tri_indices.push(idx[k + 1] as u32);
         }
     }
     Ok(mesh)

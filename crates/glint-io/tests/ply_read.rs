@@ -55,7 +55,9 @@ fn quads_and_polygons_are_split_like_pbrt() {
     let src = ascii_header(5, 2, "property float s\nproperty float t\n")
         + "0 0 0 0 0\n1 0 0 1 0\n1 1 0 1 1\n0 1 0 0 1\n0.5 2 0 0.5 2\n4 0 1 2 3\n5 0 1 2 4 3\n";
     let m = read_ply(&tmp("quad.ply", src.as_bytes())).unwrap();
-    assert_eq!(m.indices, vec![0, 1, 2, 0, 2, 3, 0, 1, 2, 0, 2, 4, 0, 4, 3]);
+    // pbrt-v4 `ConvertToOnlyTriangles`: the file's triangles (here the fanned pentagon)
+    // first, then each quad's two triangles.
+    assert_eq!(m.indices, vec![0, 1, 2, 0, 2, 4, 0, 4, 3, 0, 1, 2, 0, 2, 3]);
     assert_eq!(m.uvs.len(), 5);
 }
 

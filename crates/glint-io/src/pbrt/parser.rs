@@ -1671,6 +1671,8 @@ impl Parser {
         let (ty, _) = self.expect_string("a shape type", "Shape")?;
         let p = self.param_list("Shape")?.with_defaults(self.attrs(0));
         let what = format!("Shape \"{ty}\"");
+        // A second shape from the same directive: a plymesh's quads (bilinear patches).
+        let mut extra_geom: Option<ShapeGeom> = None;
         let geom = match ty.as_str() {
             "sphere" => {
                 let radius = p.float("radius", 1.0)?;
@@ -1710,7 +1712,7 @@ impl Parser {
                     ));
                 };
                 let path = self.resolve_path(&file);
-                let mesh = crate::ply::read_ply(&path).map_err(|e| {
+                let mesh = crate::ply::read_ply_mesh(&path).map_err(|e| {
                     let msg = match e {
                         SceneError::File { message, .. } => message,
                         other => other.to_string(),
@@ -1723,15 +1725,39 @@ impl Parser {
                         ),
                     )
                 })?;
+                let mut displaced = false;
                 for n in ["displacement", "edgelength"] {
                     if let Some(l) = p.take(n) {
+                        displaced |= n == "displacement";
                         self.warn(
                             l,
                             format!("Shape \"plymesh\": \"{n}\" is not supported yet; ignored"),
                         );
                     }
                 }
-                ShapeGeom::TriangleMesh(mesh)
+                // pbrt-v4: quads stay bilinear patches unless the mesh is displaced (which
+                // needs triangles); triangles and quads become two shapes.
+                if displaced || mesh.quad_indices.is_empty() {
+                    ShapeGeom::TriangleMesh(mesh.into_triangles())
+                } else {
+                    let patches = BilinearMeshDesc {
+                        positions: mesh.positions.clone(),
+                        normals: mesh.normals.clone(),
+                        uvs: mesh.uvs.clone(),
+                        indices: mesh.quad_indices,
+                    };
+                    if mesh.tri_indices.is_empty() {
+                        ShapeGeom::BilinearMesh(patches)
+                    } else {
+                        extra_geom = Some(ShapeGeom::BilinearMesh(patches));
+                        ShapeGeom::TriangleMesh(TriangleMeshDesc {
+                            positions: mesh.positions,
+                            normals: mesh.normals,
+                            uvs: mesh.uvs,
+                            indices: mesh.tri_indices,
+                        })
+                    }
+                }
             }
             _ => {
                 p.take_all();
@@ -1764,17 +1790,27 @@ impl Parser {
             );
             area_light = None;
         }
-        let shape = ShapeDesc {
-            geom,
-            world_from_object: self.gs.ctm,
-            reverse_orientation: self.gs.reverse_orientation,
-            material,
-            area_light,
-            loc,
-        };
-        match &mut self.current_object {
-            Some((_, shapes)) => shapes.push(shape),
-            None => self.desc.shapes.push(shape),
+        if let (Some(i), true) = (index, extra_geom.is_some()) {
+            // The second shape waits for the same not-yet-defined named material.
+            if let Some((_, n, l)) = self.pending_shape_materials.last().cloned() {
+                if self.pending_shape_materials.last().is_some_and(|(s, ..)| *s == i) {
+                    self.pending_shape_materials.push((i + 1, n, l));
+                }
+            }
+        }
+        for geom in std::iter::once(geom).chain(extra_geom) {
+            let shape = ShapeDesc {
+                geom,
+                world_from_object: self.gs.ctm,
+                reverse_orientation: self.gs.reverse_orientation,
+                material,
+                area_light: area_light.clone(),
+                loc: loc.clone(),
+            };
+            match &mut self.current_object {
+                Some((_, shapes)) => shapes.push(shape),
+                None => self.desc.shapes.push(shape),
+            }
         }
         Ok(())
     }
