@@ -137,3 +137,12 @@ fn loopsubdiv_parameters() {
     };
     assert_eq!(m.indices.len(), 6);
 }
+
+#[test]
+fn curve_is_a_located_warning() {
+    let s = parse(
+        "WorldBegin\nShape \"sphere\"\n  Shape \"curve\" \"point3 P\" [0 0 0 1 0 0 2 0 0 3 0 0] \"float width\" 0.1\n",
+    );
+    assert!(has_warning(&s, "3:3", "curve"), "{:?}", s.warnings);
+    assert_eq!(s.desc.shapes.len(), 1);
+}
