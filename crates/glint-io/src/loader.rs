@@ -5,13 +5,18 @@ use crate::pbrt::LoadedScene;
 use std::path::Path;
 
 /// Reads a scene: pbrt-v4 (`.pbrt`), glTF 2.0 (`.gltf`, `.glb`), or a bare mesh (`.obj`,
-/// `.ply`), which gets a default camera and light.
+/// `.ply`, `.ply.gz`), which gets a default camera and light.
 pub fn load_scene(path: &Path) -> Result<LoadedScene, SceneError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase());
+    let ply_gz = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n.to_ascii_lowercase().ends_with(".ply.gz"));
     match ext.as_deref() {
+        _ if ply_gz => crate::obj::load_ply_scene(path),
         Some("pbrt") => crate::pbrt::load_scene(path),
         Some("gltf" | "glb") => crate::gltf::load_gltf(path),
         Some("obj") => crate::obj::load_obj(path),

@@ -1,4 +1,4 @@
-//! Random and mutated PLY, OBJ and glTF files (bit flips, truncations, deleted and
+//! Random and mutated PLY (plain and gzip-compressed), OBJ and glTF files (bit flips, truncations, deleted and
 //! duplicated spans, swapped numbers, extreme binary values) never panic, never hang, and
 //! every failure is an error that names the file.
 //!
@@ -185,8 +185,14 @@ fn fuzz(files: &[&str], ext: &str, iterations: usize, seed: u64) {
     let (mut ok, mut errs) = (0, 0);
     for rel in files {
         let path = Path::new(DATA).join(rel);
-        let src = std::fs::read(&path)
+        let mut src = std::fs::read(&path)
             .unwrap_or_else(|e| panic!("test data {} is missing: {e}", path.display()));
+        if ext == "ply.gz" {
+            // Mutate the compressed stream.
+            let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+            std::io::Write::write_all(&mut e, &src).unwrap();
+            src = e.finish().unwrap();
+        }
         // The unmodified file loads.
         assert!(
             check(&dir, &format!("orig.{ext}"), &src, rel),
@@ -243,6 +249,16 @@ fn mutated_ply_files() {
         "ply",
         400,
         0x1234_5678_9ABC_DEF1,
+    );
+}
+
+#[test]
+fn mutated_gzip_compressed_ply_files() {
+    fuzz(
+        &["pbrt-v4/bitterli-veach-bidir/models/Mesh003.ply"],
+        "ply.gz",
+        400,
+        0x5555_AAAA_1234_4321,
     );
 }
 

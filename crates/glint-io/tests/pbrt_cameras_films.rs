@@ -146,3 +146,44 @@ fn curve_is_a_located_warning() {
     assert!(has_warning(&s, "3:3", "curve"), "{:?}", s.warnings);
     assert_eq!(s.desc.shapes.len(), 1);
 }
+
+#[test]
+fn bilinearmesh_parameters_and_warnings() {
+    let s = parse(
+        "WorldBegin\nShape \"bilinearmesh\" \"point3 P\" [0 0 0 1 0 0 0 1 0 1 1 0]\n  \"string emissionfilename\" \"e.exr\"\n",
+    );
+    let ShapeGeom::BilinearMesh(m) = &s.desc.shapes[0].geom else {
+        panic!()
+    };
+    assert_eq!(m.indices, vec![0, 1, 2, 3], "four vertices need no indices");
+    assert!(
+        has_warning(&s, "3:3", "emissionfilename"),
+        "{:?}",
+        s.warnings
+    );
+    for (src, want) in [
+        ("\"point3 P\" [0 0 0 1 0 0 0 1 0 1 1 0 2 2 2]", "indices"),
+        (
+            "\"point3 P\" [0 0 0 1 0 0 0 1 0 1 1 0] \"integer indices\" [0 1 2]",
+            "multiple of 4",
+        ),
+        (
+            "\"point3 P\" [0 0 0 1 0 0 0 1 0 1 1 0] \"integer indices\" [0 1 2 4]",
+            "out of range",
+        ),
+        (
+            "\"point3 P\" [0 0 0 1 0 0 0 1 0 1 1 0] \"point2 uv\" [0 0 1 1]",
+            "uv",
+        ),
+        ("\"integer indices\" [0 1 2 3]", "P"),
+    ] {
+        let e = parse_pbrt_str(
+            &format!("WorldBegin\nShape \"bilinearmesh\" {src}\n"),
+            "t.pbrt",
+            Path::new("."),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("t.pbrt:2:") && e.contains(want), "{e}");
+    }
+}
