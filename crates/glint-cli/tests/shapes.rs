@@ -66,9 +66,9 @@ Shape "trianglemesh" "point3 P" [-50 -50 0  50 -50 0  50 50 0  -50 50 0] "intege
 
 /// iso and the shutter interval scale the image by pbrt-v4's imaging ratio
 /// exposure · ISO / 100: a diffuse plane under a distant light (a·E·cosθ/π, exact with
-/// whitted) comes out multiplied by 0.5 · 400 / 100 = 2.
+/// whitted) comes out multiplied by 0.5 · 400 / 100 = 2; "whitebalance" applies its matrix.
 #[test]
-fn iso_and_shutter_scale_the_image_by_the_imaging_ratio() {
+fn iso_shutter_and_whitebalance_change_the_image_as_pbrt() {
     let (a, e) = (0.5f32, 2.0f32);
     let src = |film: &str, shutter: &str| {
         format!(
@@ -100,6 +100,27 @@ Shape "trianglemesh" "point3 P" [-50 -50 0  50 -50 0  50 50 0  -50 50 0] "intege
             "{q} vs 2·{p}"
         );
     }
+    // "whitebalance" multiplies every pixel by the reader's white-balance matrix.
+    let wb_src = src("\"float whitebalance\" [3000]", "");
+    let m = glint_io::parse_pbrt_str(&wb_src, "t.pbrt", std::path::Path::new("."))
+        .unwrap()
+        .desc
+        .film
+        .white_balance
+        .unwrap();
+    let wb = render_str(&wb_src, &Opts::default());
+    let (b, w) = (base.pixel(3, 3), wb.pixel(3, 3));
+    for c in 0..3 {
+        let want = m[c][0] * b[0] + m[c][1] * b[1] + m[c][2] * b[2];
+        assert!(
+            (w[c] - want).abs() < 1e-4 * want.abs().max(1e-3),
+            "{w:?} vs {want}"
+        );
+    }
+    assert!(
+        w[2] > w[0],
+        "3000 K white balance makes a neutral surface bluish: {w:?}"
+    );
 }
 
 /// A spherical camera inside a sphere whose inner wall emits L sees L in every pixel, for

@@ -77,9 +77,13 @@ fn imaging_ratio_is_exposure_time_times_iso_over_100() {
     // "diagonal" only matters to the realistic camera: accepted silently.
     let s = parse("Film \"rgb\" \"float diagonal\" 50\nWorldBegin\n");
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
-    let s = parse("Film \"rgb\"\n \"string sensor\" \"canon_eos_100d\" \"float whitebalance\" 5000\nWorldBegin\n");
+    let s = parse("Film \"rgb\"\n \"string sensor\" \"canon_eos_100d\" \"float whitebalance\" 3000\nWorldBegin\n");
     assert!(has_warning(&s, "2:2", "canon_eos_100d"), "{:?}", s.warnings);
-    assert!(has_warning(&s, "2:35", "whitebalance"), "{:?}", s.warnings);
+    assert!(!s.warnings.iter().any(|w| w.message.contains("whitebalance")));
+    // 3000 K light is reddish: its white balance boosts blue over red.
+    let m = s.desc.film.white_balance.expect("white balance matrix");
+    assert!(m[2][0] + m[2][1] + m[2][2] > m[0][0] + m[0][1] + m[0][2]);
+    assert!(parse("WorldBegin\n").desc.film.white_balance.is_none());
     let e = parse_pbrt_str(
         "Camera \"perspective\" \"float shutteropen\" 1 \"float shutterclose\" 1\nWorldBegin\n",
         "t.pbrt",

@@ -127,6 +127,9 @@ pub struct FilmDesc {
     pub imaging_ratio: f32,
     /// "iso" 100 (the pbrt-v4 reader turns it into `imaging_ratio`).
     pub iso: f32,
+    /// "whitebalance": pbrt-v4's sensor white balance as a matrix on linear RGB (row-major),
+    /// applied to every sample with the imaging ratio; `None` = no white balancing.
+    pub white_balance: Option<[[f32; 3]; 3]>,
     pub loc: SourceLoc,
 }
 
@@ -141,6 +144,7 @@ impl Default for FilmDesc {
             max_component_value: f32::INFINITY,
             imaging_ratio: 1.0,
             iso: 100.0,
+            white_balance: None,
             loc: SourceLoc::default(),
         }
     }

@@ -167,7 +167,12 @@ fn render_tile(
                     continue;
                 }
                 // pbrt-v4 RGBFilm: sensor RGB (imaging ratio applied) is clamped, then added.
-                let l = l * scene.film.imaging_ratio;
+                let mut l = l * scene.film.imaging_ratio;
+                if let Some(m) = &scene.film.white_balance {
+                    let v = [l.r, l.g, l.b];
+                    let row = |r: &[f32; 3]| r[0] * v[0] + r[1] * v[1] + r[2] * v[2];
+                    l = crate::math::Rgb::new(row(&m[0]), row(&m[1]), row(&m[2]));
+                }
                 tile.pixel_mut(x, y)
                     .add(clamp_max_component(l, max_cv), fs.weight);
             }

@@ -18,6 +18,7 @@
 //! - a `NamedMaterial` whose name is never defined anywhere in the scene is an error.
 
 mod lexer;
+mod sensor;
 mod params;
 mod parser;
 mod spectra;

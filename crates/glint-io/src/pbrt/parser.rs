@@ -1094,11 +1094,16 @@ impl Parser {
                 ));
             }
         }
-        if p.float("whitebalance", 0.0)? != 0.0 {
-            w.push(Warning::new(
-                p.take("whitebalance").unwrap_or(loc.clone()),
-                "Film: \"whitebalance\" is not supported yet; no white balancing is done",
-            ));
+        // pbrt-v4: "whitebalance" 0 = none for the cie1931 sensor (6500 for others).
+        let wb = p.float("whitebalance", 0.0)?;
+        if wb != 0.0 {
+            if !(wb.is_finite() && wb > 0.0) {
+                return Err(SceneError::parse(
+                    p.take("whitebalance").unwrap_or(loc.clone()),
+                    format!("Film: \"whitebalance\" must be a positive temperature in kelvin, got {wb}"),
+                ));
+            }
+            f.white_balance = Some(super::sensor::white_balance_matrix(wb));
         }
         if let Some(l) = p.take("exposuretime") {
             w.push(Warning::new(
