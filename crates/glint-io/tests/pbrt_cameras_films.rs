@@ -77,9 +77,13 @@ fn imaging_ratio_is_exposure_time_times_iso_over_100() {
     // "diagonal" only matters to the realistic camera: accepted silently.
     let s = parse("Film \"rgb\" \"float diagonal\" 50\nWorldBegin\n");
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
-    let s = parse("Film \"rgb\"\n \"string sensor\" \"canon_eos_100d\" \"float whitebalance\" 5000\nWorldBegin\n");
+    let s = parse("Film \"rgb\"\n \"string sensor\" \"canon_eos_100d\" \"float whitebalance\" 3000\nWorldBegin\n");
     assert!(has_warning(&s, "2:2", "canon_eos_100d"), "{:?}", s.warnings);
-    assert!(has_warning(&s, "2:35", "whitebalance"), "{:?}", s.warnings);
+    assert!(!s.warnings.iter().any(|w| w.message.contains("whitebalance")));
+    // 3000 K light is reddish: its white balance boosts blue over red.
+    let m = s.desc.film.white_balance.expect("white balance matrix");
+    assert!(m[2][0] + m[2][1] + m[2][2] > m[0][0] + m[0][1] + m[0][2]);
+    assert!(parse("WorldBegin\n").desc.film.white_balance.is_none());
     let e = parse_pbrt_str(
         "Camera \"perspective\" \"float shutteropen\" 1 \"float shutterclose\" 1\nWorldBegin\n",
         "t.pbrt",
@@ -136,4 +140,54 @@ fn loopsubdiv_parameters() {
         panic!()
     };
     assert_eq!(m.indices.len(), 6);
+}
+
+#[test]
+fn curve_is_a_located_warning() {
+    let s = parse(
+        "WorldBegin\nShape \"sphere\"\n  Shape \"curve\" \"point3 P\" [0 0 0 1 0 0 2 0 0 3 0 0] \"float width\" 0.1\n",
+    );
+    assert!(has_warning(&s, "3:3", "curve"), "{:?}", s.warnings);
+    assert_eq!(s.desc.shapes.len(), 1);
+}
+
+#[test]
+fn bilinearmesh_parameters_and_warnings() {
+    let s = parse(
+        "WorldBegin\nShape \"bilinearmesh\" \"point3 P\" [0 0 0 1 0 0 0 1 0 1 1 0]\n  \"string emissionfilename\" \"e.exr\"\n",
+    );
+    let ShapeGeom::BilinearMesh(m) = &s.desc.shapes[0].geom else {
+        panic!()
+    };
+    assert_eq!(m.indices, vec![0, 1, 2, 3], "four vertices need no indices");
+    assert!(
+        has_warning(&s, "3:3", "emissionfilename"),
+        "{:?}",
+        s.warnings
+    );
+    for (src, want) in [
+        ("\"point3 P\" [0 0 0 1 0 0 0 1 0 1 1 0 2 2 2]", "indices"),
+        (
+            "\"point3 P\" [0 0 0 1 0 0 0 1 0 1 1 0] \"integer indices\" [0 1 2]",
+            "multiple of 4",
+        ),
+        (
+            "\"point3 P\" [0 0 0 1 0 0 0 1 0 1 1 0] \"integer indices\" [0 1 2 4]",
+            "out of range",
+        ),
+        (
+            "\"point3 P\" [0 0 0 1 0 0 0 1 0 1 1 0] \"point2 uv\" [0 0 1 1]",
+            "uv",
+        ),
+        ("\"integer indices\" [0 1 2 3]", "P"),
+    ] {
+        let e = parse_pbrt_str(
+            &format!("WorldBegin\nShape \"bilinearmesh\" {src}\n"),
+            "t.pbrt",
+            Path::new("."),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("t.pbrt:2:") && e.contains(want), "{e}");
+    }
 }

@@ -59,7 +59,7 @@ impl Default for GraphicsState {
 
 /// Where a shape lives: the world's shape list or an object definition (object index,
 /// shape index within it).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum ShapeRef {
     World(usize),
     Object(usize, usize),
@@ -1100,11 +1100,16 @@ impl Parser {
                 ));
             }
         }
-        if p.float("whitebalance", 0.0)? != 0.0 {
-            w.push(Warning::new(
-                p.take("whitebalance").unwrap_or(loc.clone()),
-                "Film: \"whitebalance\" is not supported yet; no white balancing is done",
-            ));
+        // pbrt-v4: "whitebalance" 0 = none for the cie1931 sensor (6500 for others).
+        let wb = p.float("whitebalance", 0.0)?;
+        if wb != 0.0 {
+            if !(wb.is_finite() && wb > 0.0) {
+                return Err(SceneError::parse(
+                    p.take("whitebalance").unwrap_or(loc.clone()),
+                    format!("Film: \"whitebalance\" must be a positive temperature in kelvin, got {wb}"),
+                ));
+            }
+            f.white_balance = Some(super::sensor::white_balance_matrix(wb));
         }
         if let Some(l) = p.take("exposuretime") {
             w.push(Warning::new(
@@ -1677,6 +1682,8 @@ impl Parser {
         let (ty, _) = self.expect_string("a shape type", "Shape")?;
         let p = self.param_list("Shape")?.with_defaults(self.attrs(0));
         let what = format!("Shape \"{ty}\"");
+        // A second shape from the same directive: a plymesh's quads (bilinear patches).
+        let mut extra_geom: Option<ShapeGeom> = None;
         let geom = match ty.as_str() {
             "sphere" => {
                 let radius = p.float("radius", 1.0)?;
@@ -1716,7 +1723,7 @@ impl Parser {
                     ));
                 };
                 let path = self.resolve_path(&file);
-                let mesh = crate::ply::read_ply(&path).map_err(|e| {
+                let mesh = crate::ply::read_ply_mesh(&path).map_err(|e| {
                     let msg = match e {
                         SceneError::File { message, .. } => message,
                         other => other.to_string(),
@@ -1729,15 +1736,39 @@ impl Parser {
                         ),
                     )
                 })?;
+                let mut displaced = false;
                 for n in ["displacement", "edgelength"] {
                     if let Some(l) = p.take(n) {
+                        displaced |= n == "displacement";
                         self.warn(
                             l,
                             format!("Shape \"plymesh\": \"{n}\" is not supported yet; ignored"),
                         );
                     }
                 }
-                ShapeGeom::TriangleMesh(mesh)
+                // pbrt-v4: quads stay bilinear patches unless the mesh is displaced (which
+                // needs triangles); triangles and quads become two shapes.
+                if displaced || mesh.quad_indices.is_empty() {
+                    ShapeGeom::TriangleMesh(mesh.into_triangles())
+                } else {
+                    let patches = BilinearMeshDesc {
+                        positions: mesh.positions.clone(),
+                        normals: mesh.normals.clone(),
+                        uvs: mesh.uvs.clone(),
+                        indices: mesh.quad_indices,
+                    };
+                    if mesh.tri_indices.is_empty() {
+                        ShapeGeom::BilinearMesh(patches)
+                    } else {
+                        extra_geom = Some(ShapeGeom::BilinearMesh(patches));
+                        ShapeGeom::TriangleMesh(TriangleMeshDesc {
+                            positions: mesh.positions,
+                            normals: mesh.normals,
+                            uvs: mesh.uvs,
+                            indices: mesh.tri_indices,
+                        })
+                    }
+                }
             }
             _ => {
                 p.take_all();
@@ -1769,17 +1800,31 @@ impl Parser {
             );
             area_light = None;
         }
-        let shape = ShapeDesc {
-            geom,
-            world_from_object: self.gs.ctm,
-            reverse_orientation: self.gs.reverse_orientation,
-            material,
-            area_light,
-            loc,
-        };
-        match &mut self.current_object {
-            Some((_, shapes, _)) => shapes.push(shape),
-            None => self.desc.shapes.push(shape),
+        if extra_geom.is_some() {
+            // The second shape waits for the same not-yet-defined named material.
+            if let Some((r, n, l)) = self.pending_shape_materials.last().cloned() {
+                if r == index {
+                    let next = match index {
+                        ShapeRef::World(i) => ShapeRef::World(i + 1),
+                        ShapeRef::Object(o, i) => ShapeRef::Object(o, i + 1),
+                    };
+                    self.pending_shape_materials.push((next, n, l));
+                }
+            }
+        }
+        for geom in std::iter::once(geom).chain(extra_geom) {
+            let shape = ShapeDesc {
+                geom,
+                world_from_object: self.gs.ctm,
+                reverse_orientation: self.gs.reverse_orientation,
+                material,
+                area_light: area_light.clone(),
+                loc: loc.clone(),
+            };
+            match &mut self.current_object {
+                Some((_, shapes, _)) => shapes.push(shape),
+                None => self.desc.shapes.push(shape),
+            }
         }
         Ok(())
     }
