@@ -165,12 +165,15 @@ pub fn read_ply(path: &Path) -> Result<TriangleMeshDesc, SceneError> {
 /// Reads a PLY file (or a gzip-compressed one) keeping its quads.
 pub fn read_ply_mesh(path: &Path) -> Result<PlyMesh, SceneError> {
     let fail = |msg: String| SceneError::file(path, msg);
-    let mut bytes =
-        std::fs::read(path).map_err(|e| fail(format!("cannot open PLY file: {e}")))?;
+    let mut bytes = std::fs::read(path).map_err(|e| fail(format!("cannot open PLY file: {e}")))?;
     if bytes.starts_with(&[0x1f, 0x8b]) {
         let mut out = Vec::new();
         std::io::Read::read_to_end(&mut flate2::read::GzDecoder::new(&bytes[..]), &mut out)
-            .map_err(|e| fail(format!("cannot decompress the gzip-compressed PLY file: {e}")))?;
+            .map_err(|e| {
+                fail(format!(
+                    "cannot decompress the gzip-compressed PLY file: {e}"
+                ))
+            })?;
         bytes = out;
     }
     let mut reader = Reader::new(BufReader::new(std::io::Cursor::new(bytes)));

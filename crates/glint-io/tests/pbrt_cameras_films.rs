@@ -79,7 +79,10 @@ fn imaging_ratio_is_exposure_time_times_iso_over_100() {
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
     let s = parse("Film \"rgb\"\n \"string sensor\" \"canon_eos_100d\" \"float whitebalance\" 3000\nWorldBegin\n");
     assert!(has_warning(&s, "2:2", "canon_eos_100d"), "{:?}", s.warnings);
-    assert!(!s.warnings.iter().any(|w| w.message.contains("whitebalance")));
+    assert!(!s
+        .warnings
+        .iter()
+        .any(|w| w.message.contains("whitebalance")));
     // 3000 K light is reddish: its white balance boosts blue over red.
     let m = s.desc.film.white_balance.expect("white balance matrix");
     assert!(m[2][0] + m[2][1] + m[2][2] > m[0][0] + m[0][1] + m[0][2]);

@@ -18,9 +18,9 @@
 //! - a `NamedMaterial` whose name is never defined anywhere in the scene is an error.
 
 mod lexer;
-mod sensor;
 mod params;
 mod parser;
+mod sensor;
 mod spectra;
 
 use crate::error::{SceneError, Warning};

@@ -1106,7 +1106,9 @@ impl Parser {
             if !(wb.is_finite() && wb > 0.0) {
                 return Err(SceneError::parse(
                     p.take("whitebalance").unwrap_or(loc.clone()),
-                    format!("Film: \"whitebalance\" must be a positive temperature in kelvin, got {wb}"),
+                    format!(
+                        "Film: \"whitebalance\" must be a positive temperature in kelvin, got {wb}"
+                    ),
                 ));
             }
             f.white_balance = Some(super::sensor::white_balance_matrix(wb));
@@ -2045,7 +2047,9 @@ fn loop_subdiv_mesh(
     if let Some(&bad) = idx.iter().find(|&&i| i < 0 || i as usize >= n) {
         return Err(err(
             &iloc,
-            format!("Shape \"loopsubdiv\": vertex index {bad} is out of range ({n} vertices in \"P\")"),
+            format!(
+                "Shape \"loopsubdiv\": vertex index {bad} is out of range ({n} vertices in \"P\")"
+            ),
         ));
     }
     let indices: Vec<u32> = idx.iter().map(|&i| i as u32).collect();
@@ -2115,7 +2119,10 @@ fn bilinear_mesh(p: &ParamList, loc: &SourceLoc) -> R<BilinearMeshDesc> {
         Some((v, nloc)) if v.len() != n => {
             return Err(err(
                 nloc,
-                format!("Shape \"bilinearmesh\": {} normals \"N\" given for {n} vertices \"P\"", v.len()),
+                format!(
+                    "Shape \"bilinearmesh\": {} normals \"N\" given for {n} vertices \"P\"",
+                    v.len()
+                ),
             ))
         }
         Some((v, _)) => v,
@@ -2125,7 +2132,10 @@ fn bilinear_mesh(p: &ParamList, loc: &SourceLoc) -> R<BilinearMeshDesc> {
         Some((v, uloc)) if v.len() != n => {
             return Err(err(
                 uloc,
-                format!("Shape \"bilinearmesh\": {} \"uv\" given for {n} vertices \"P\"", v.len()),
+                format!(
+                    "Shape \"bilinearmesh\": {} \"uv\" given for {n} vertices \"P\"",
+                    v.len()
+                ),
             ))
         }
         Some((v, _)) => v,
