@@ -62,6 +62,7 @@ impl Ctx<'_> {
                         reflectance: Rgb::splat(0.8),
                     },
                     loc: self.loc.clone(),
+                    textures: Default::default(),
                 });
                 self.desc.materials.len() as u32 - 1
             });
@@ -151,6 +152,7 @@ impl Ctx<'_> {
                 name: Some(format!("{name}{suffix}")),
                 kind,
                 loc: self.loc.clone(),
+                textures: Default::default(),
             });
             self.desc.materials.len() as u32 - 1
         };
@@ -277,6 +279,7 @@ impl Ctx<'_> {
             material,
             area_light,
             loc: self.loc.clone(),
+            alpha: None,
         });
     }
 

@@ -714,3 +714,110 @@ mod tests {
         assert_eq!(img.data, vec![1.5, 1.5, 1.5, -2.0, -2.0, -2.0]);
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Texture images
+
+/// How 8- and 16-bit pixel values map to linear values (pbrt-v4 `ColorEncoding`, the
+/// "encoding" parameter of image textures): "sRGB", "linear" or "gamma g". Floating-point
+/// images (EXR, PFM, HDR) are linear whatever the encoding says, as in pbrt-v4.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ColorEncoding {
+    Linear,
+    Srgb,
+    Gamma(f32),
+}
+
+impl ColorEncoding {
+    pub fn parse(s: &str) -> Option<ColorEncoding> {
+        match s {
+            "linear" => Some(ColorEncoding::Linear),
+            "sRGB" | "srgb" => Some(ColorEncoding::Srgb),
+            _ => {
+                let g = s.strip_prefix("gamma ")?.trim().parse::<f32>().ok()?;
+                (g.is_finite() && g > 0.0).then_some(ColorEncoding::Gamma(g))
+            }
+        }
+    }
+
+    /// Encoded value in [0, 1] → linear.
+    #[inline]
+    pub fn to_linear(self, v: f32) -> f32 {
+        match self {
+            ColorEncoding::Linear => v,
+            ColorEncoding::Srgb => srgb_decode(v),
+            ColorEncoding::Gamma(g) => v.max(0.0).powf(g),
+        }
+    }
+}
+
+/// The extensions [`read_texture_image`] understands.
+pub const TEXTURE_EXTENSIONS: &str = ".png, .tga, .hdr, .exr, .pfm";
+
+/// Reads an image for a texture as linear RGB (grey images replicated), top row first:
+/// PNG and TGA through `encoding`, HDR (Radiance RGBE), EXR and PFM as stored.
+pub fn read_texture_image(path: &Path, encoding: ColorEncoding) -> Result<Image, ImageError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default();
+    let fmt = match ext.as_str() {
+        "png" => ::image::ImageFormat::Png,
+        "tga" => ::image::ImageFormat::Tga,
+        "hdr" => ::image::ImageFormat::Hdr,
+        "exr" | "pfm" => return read_image(path),
+        _ => {
+            return Err(ImageError::Malformed {
+                path: path.to_path_buf(),
+                msg: format!(
+                    "unsupported texture image format {:?} (supported: {TEXTURE_EXTENSIONS})",
+                    if ext.is_empty() {
+                        "(none)".to_string()
+                    } else {
+                        format!(".{ext}")
+                    }
+                ),
+            })
+        }
+    };
+    let bytes = fs::read(path).map_err(|e| ImageError::io(path, e))?;
+    let decoded =
+        std::panic::catch_unwind(|| ::image::load_from_memory_with_format(&bytes, fmt));
+    let img = match decoded {
+        Ok(Ok(img)) => img,
+        Ok(Err(source)) => {
+            return Err(ImageError::Png {
+                path: path.to_path_buf(),
+                source,
+            })
+        }
+        Err(_) => return Err(ImageError::malformed(path, "decoder failed (malformed file)")),
+    };
+    use ::image::DynamicImage as D;
+    let (width, height) = (img.width(), img.height());
+    let data: Vec<f32> = match &img {
+        D::ImageRgb32F(_) | D::ImageRgba32F(_) => img.to_rgb32f().into_raw(),
+        D::ImageLuma8(_) | D::ImageLumaA8(_) | D::ImageRgb8(_) | D::ImageRgba8(_) => {
+            let table: Vec<f32> = (0..256)
+                .map(|i| encoding.to_linear(i as f32 / 255.0))
+                .collect();
+            img.to_rgb8()
+                .as_raw()
+                .iter()
+                .map(|&v| table[v as usize])
+                .collect()
+        }
+        _ => img
+            .to_rgb16()
+            .as_raw()
+            .iter()
+            .map(|&v| encoding.to_linear(v as f32 / 65535.0))
+            .collect(),
+    };
+    Ok(Image {
+        width,
+        height,
+        data,
+    })
+}

@@ -97,6 +97,7 @@ pub fn load_obj(path: &Path) -> Result<LoadedScene, SceneError> {
         name: None,
         kind: MaterialKind::default(),
         loc: loc.clone(),
+        textures: Default::default(),
     });
     let mut emitters = vec![None];
     match materials {
@@ -107,6 +108,7 @@ pub fn load_obj(path: &Path) -> Result<LoadedScene, SceneError> {
                     name: Some(m.name.clone()),
                     kind,
                     loc: loc.clone(),
+                    textures: Default::default(),
                 });
                 emitters.push(ke);
             }
@@ -182,6 +184,7 @@ pub fn load_obj(path: &Path) -> Result<LoadedScene, SceneError> {
             material,
             area_light,
             loc: loc.clone(),
+            alpha: None,
         });
     }
     if desc.shapes.is_empty() {
@@ -200,6 +203,7 @@ pub fn load_ply_scene(path: &Path) -> Result<LoadedScene, SceneError> {
         name: None,
         kind: MaterialKind::default(),
         loc: loc.clone(),
+        textures: Default::default(),
     });
     desc.shapes.push(ShapeDesc {
         geom: ShapeGeom::TriangleMesh(mesh),
@@ -208,6 +212,7 @@ pub fn load_ply_scene(path: &Path) -> Result<LoadedScene, SceneError> {
         material: 0,
         area_light: None,
         loc: loc.clone(),
+        alpha: None,
     });
     let mut warnings = Vec::new();
     defaults::complete(&mut desc, false, &mut warnings, &loc);

@@ -44,6 +44,9 @@ pub struct SceneDesc {
     pub materials: Vec<MaterialDesc>,
     pub shapes: Vec<ShapeDesc>,
     pub lights: Vec<LightDesc>,
+    /// `Texture` definitions; materials and other textures refer to them by index (a
+    /// texture only refers to textures before it).
+    pub textures: Vec<TextureDesc>,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -275,6 +278,28 @@ pub struct MaterialDesc {
     pub name: Option<String>,
     pub kind: MaterialKind,
     pub loc: SourceLoc,
+    /// Texture-valued parameters, displacement and normal map.
+    pub textures: MaterialTextures,
+}
+
+/// The textured parts of a material: each entry overrides the constant of the same pbrt-v4
+/// parameter in `MaterialKind`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MaterialTextures {
+    /// (pbrt-v4 parameter name, e.g. "reflectance" or "conductor.uroughness", index into
+    /// `SceneDesc::textures`). Float parameters refer to float textures, spectrum
+    /// parameters to spectrum textures.
+    pub params: Vec<(String, u32)>,
+    /// "displacement": a float texture for bump mapping.
+    pub displacement: Option<u32>,
+    /// "normalmap": a tangent-space normal map image (linear RGB).
+    pub normal_map: Option<Arc<TexImage>>,
+}
+
+impl MaterialTextures {
+    pub fn is_empty(&self) -> bool {
+        self.params.is_empty() && self.displacement.is_none() && self.normal_map.is_none()
+    }
 }
 
 /// Microfacet roughness as pbrt-v4 gives it: "roughness" sets both, "uroughness" /
@@ -379,6 +404,9 @@ pub struct ShapeDesc {
     pub reverse_orientation: bool,
     pub material: u32,
     pub area_light: Option<AreaLightDesc>,
+    /// "alpha": a float texture (index into `SceneDesc::textures`) or constant; `None` is
+    /// opaque (alpha 1).
+    pub alpha: Option<TexInput>,
     pub loc: SourceLoc,
 }
 
@@ -485,4 +513,176 @@ pub struct EnvImage {
     pub width: u32,
     pub height: u32,
     pub rgb: Vec<f32>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Textures
+
+/// A texture parameter: a constant (floats are stored as grey RGB) or another texture.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TexInput {
+    Value(Rgb),
+    Texture(u32),
+}
+
+impl TexInput {
+    pub fn float(v: f32) -> TexInput {
+        TexInput::Value(Rgb::splat(v))
+    }
+}
+
+/// Whether a texture yields floats or spectra (pbrt-v4 keeps separate name spaces).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TexType {
+    Float,
+    Spectrum,
+}
+
+#[derive(Clone, Debug)]
+pub struct TextureDesc {
+    pub name: String,
+    pub ty: TexType,
+    pub kind: TextureKind,
+    /// The CTM at the `Texture` directive: render (world) space from texture space.
+    pub world_from_texture: Transform,
+    pub loc: SourceLoc,
+}
+
+/// pbrt-v4 2D texture mappings ("mapping" parameter).
+#[derive(Clone, Debug, PartialEq)]
+pub enum MappingDesc {
+    /// "uscale" 1, "vscale" 1, "udelta" 0, "vdelta" 0.
+    Uv { su: f32, sv: f32, du: f32, dv: f32 },
+    Spherical,
+    Cylindrical,
+    /// "v1" (1,0,0), "v2" (0,1,0), "udelta", "vdelta".
+    Planar { v1: Vec3, v2: Vec3, du: f32, dv: f32 },
+}
+
+impl Default for MappingDesc {
+    fn default() -> Self {
+        MappingDesc::Uv {
+            su: 1.0,
+            sv: 1.0,
+            du: 0.0,
+            dv: 0.0,
+        }
+    }
+}
+
+/// Image-texture lookups outside [0, 1]² (pbrt-v4 `WrapMode`, "wrap" parameter).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
+pub enum WrapMode {
+    #[default]
+    Repeat,
+    Black,
+    Clamp,
+    OctahedralSphere,
+}
+
+impl WrapMode {
+    pub fn parse(s: &str) -> Option<WrapMode> {
+        Some(match s {
+            "repeat" => WrapMode::Repeat,
+            "black" => WrapMode::Black,
+            "clamp" => WrapMode::Clamp,
+            "octahedralsphere" => WrapMode::OctahedralSphere,
+            _ => return None,
+        })
+    }
+}
+
+/// pbrt-v4 `FilterFunction` ("filter" parameter of image textures, default "bilinear").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
+pub enum FilterFunction {
+    Point,
+    #[default]
+    Bilinear,
+    Trilinear,
+    Ewa,
+}
+
+impl FilterFunction {
+    pub fn parse(s: &str) -> Option<FilterFunction> {
+        Some(match s {
+            "point" => FilterFunction::Point,
+            "bilinear" => FilterFunction::Bilinear,
+            "trilinear" => FilterFunction::Trilinear,
+            "ewa" | "EWA" => FilterFunction::Ewa,
+            _ => return None,
+        })
+    }
+}
+
+/// Decoded image pixels for textures: linear values, `rgb[3 * (y * width + x) + c]`, top
+/// row first (single-channel images are stored grey).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TexImage {
+    pub width: u32,
+    pub height: u32,
+    pub rgb: Vec<f32>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum TextureKind {
+    /// "value" (1).
+    Constant { value: Rgb },
+    /// "tex" (1) × "scale" (1).
+    Scale { tex: TexInput, scale: TexInput },
+    /// "tex1" (0), "tex2" (1), "amount" (0.5).
+    Mix {
+        tex1: TexInput,
+        tex2: TexInput,
+        amount: TexInput,
+    },
+    /// "tex1" (0), "tex2" (1), "dir" (0,1,0) in texture space.
+    DirectionMix {
+        tex1: TexInput,
+        tex2: TexInput,
+        dir: Vec3,
+    },
+    /// "dimension" 2 or 3, "tex1" (1), "tex2" (0).
+    Checkerboard {
+        mapping: MappingDesc,
+        dimension: u8,
+        tex1: TexInput,
+        tex2: TexInput,
+    },
+    /// "inside" (1), "outside" (0).
+    Dots {
+        mapping: MappingDesc,
+        inside: TexInput,
+        outside: TexInput,
+    },
+    /// "v00" 0, "v01" 1, "v10" 0, "v11" 1.
+    Bilerp {
+        mapping: MappingDesc,
+        v00: Rgb,
+        v01: Rgb,
+        v10: Rgb,
+        v11: Rgb,
+    },
+    /// "filename", "filter" bilinear, "maxanisotropy" 8, "wrap" repeat, "scale" 1,
+    /// "invert" false; `image` already decoded with "encoding".
+    ImageMap {
+        mapping: MappingDesc,
+        filename: String,
+        image: Arc<TexImage>,
+        filter: FilterFunction,
+        max_anisotropy: f32,
+        wrap: WrapMode,
+        scale: f32,
+        invert: bool,
+    },
+    /// "octaves" 8, "roughness" 0.5, "scale" 1, "variation" 0.2.
+    Marble {
+        octaves: i32,
+        roughness: f32,
+        scale: f32,
+        variation: f32,
+    },
+    /// "octaves" 8, "roughness" 0.5.
+    Fbm { octaves: i32, roughness: f32 },
+    Wrinkled { octaves: i32, roughness: f32 },
+    Windy,
 }

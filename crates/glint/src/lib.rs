@@ -19,5 +19,6 @@ pub mod render;
 pub mod sampler;
 pub mod scene;
 pub mod shape;
+pub mod texture;
 
 pub use glam;

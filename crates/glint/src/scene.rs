@@ -14,6 +14,7 @@ use crate::light::{
 use crate::material::Material;
 use crate::sampler::Sampler;
 use crate::shape::{Cylinder, Disk, Mesh, ShapeHit, Sphere};
+use crate::texture::{CameraDifferentials, FloatTexture, SceneTextures, TextureEvalContext};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -33,6 +34,8 @@ pub struct Prim {
     pub material: u32,
     /// Index of this primitive's area light, or `u32::MAX`.
     pub light: u32,
+    /// Index into `Scene::alphas` of this primitive's alpha texture, or `u32::MAX`.
+    pub alpha: u32,
 }
 
 #[derive(Clone, Debug)]
@@ -94,6 +97,10 @@ pub struct Scene {
     pub filter: Filter,
     pub sampler: Sampler,
     pub integrator: IntegratorDesc,
+    /// Alpha (cut-out) textures of shapes, by `Prim::alpha`.
+    pub alphas: Vec<std::sync::Arc<FloatTexture>>,
+    /// Screen-space footprint estimation, present when some material has textures.
+    pub differentials: Option<CameraDifferentials>,
 }
 
 impl Scene {
@@ -109,11 +116,17 @@ impl Scene {
             })
         };
 
-        // Materials.
+        // Textures, then materials (which refer to them).
+        let mut textures = SceneTextures::build(&desc.textures)
+            .map_err(|(loc, message)| BuildError::Invalid { loc, message })?;
         let mut materials = Vec::with_capacity(desc.materials.len().max(1));
         for m in &desc.materials {
             let mut msgs = Vec::new();
-            let mat = Material::from_desc(m, &mut msgs);
+            let mat = Material::from_desc_textured(m, &mut textures, &mut msgs)
+                .map_err(|message| BuildError::Invalid {
+                    loc: m.loc.clone(),
+                    message,
+                })?;
             if let Material::Mix(mix) = &mat {
                 for &i in &mix.materials {
                     if i as usize >= desc.materials.len() {
@@ -194,8 +207,22 @@ impl Scene {
         let mut shapes = Shapes::default();
         let mut prims = Vec::new();
         let mut lights = Vec::new();
+        let mut alphas: Vec<std::sync::Arc<FloatTexture>> = Vec::new();
         for (s, b) in desc.shapes.iter().zip(built) {
             let b = b?;
+            // pbrt-v4: a constant alpha of 1 (or none) is opaque and costs nothing.
+            let alpha = match &s.alpha {
+                None => u32::MAX,
+                Some(crate::desc::TexInput::Value(v)) if v.r >= 1.0 => u32::MAX,
+                Some(a) => {
+                    alphas.push(
+                        textures
+                            .float_input(a, &s.loc)
+                            .map_err(|(loc, message)| BuildError::Invalid { loc, message })?,
+                    );
+                    (alphas.len() - 1) as u32
+                }
+            };
             let material = if (s.material as usize) < materials.len() {
                 s.material
             } else {
@@ -226,6 +253,7 @@ impl Scene {
                     shape,
                     material,
                     light,
+                    alpha,
                 });
             };
             match b {
@@ -414,6 +442,11 @@ impl Scene {
         for m in sampler_msgs {
             warn(&mut warnings, &desc.sampler.loc, m);
         }
+        let differentials = if materials.iter().any(|m| m.uses_textures()) {
+            Some(CameraDifferentials::new(&camera, full_res, sampler.samples_per_pixel()))
+        } else {
+            None
+        };
         let mut integrator = desc.integrator.clone();
         if let Some(name) = &opts.integrator {
             integrator.name = name.clone();
@@ -437,6 +470,8 @@ impl Scene {
                 filter,
                 sampler,
                 integrator,
+                alphas,
+                differentials,
             },
             warnings,
         ))
@@ -452,7 +487,10 @@ impl Scene {
     ) -> Option<SurfaceInteraction> {
         let mut best: Option<(u32, Hit)> = None;
         self.accel.closest_hit(ray, t_max, stats, |prim, t_max| {
-            if let Some(h) = self.intersect_prim(prim, ray, *t_max) {
+            if let Some(h) = self
+                .intersect_prim(prim, ray, *t_max)
+                .filter(|h| self.alpha_passes(prim, ray, *h))
+            {
                 *t_max = h.t();
                 best = Some((prim, h));
                 true
@@ -461,6 +499,16 @@ impl Scene {
             }
         });
         let (prim, hit) = best?;
+        let mut si = self.interaction(prim, ray, hit)?;
+        if let Some(d) = &self.differentials {
+            d.compute(&mut si);
+        }
+        Some(si)
+    }
+
+    /// The full interaction record of a primitive hit.
+    #[inline]
+    fn interaction(&self, prim: u32, ray: &Ray, hit: Hit) -> Option<SurfaceInteraction> {
         let p = &self.prims[prim as usize];
         let mut si = match (p.shape, hit) {
             (AreaShape::Triangle { mesh, tri }, Hit::Triangle(h)) => {
@@ -482,11 +530,44 @@ impl Scene {
         Some(si)
     }
 
+    /// pbrt-v4 `GeometricPrimitive` alpha test: alpha ≥ 1 keeps the hit, alpha ≤ 0 ignores
+    /// it, in between the hit is kept with probability alpha, decided by a hash of the ray
+    /// so that a ray and its shadow rays agree.
+    #[inline]
+    fn alpha_passes(&self, prim: u32, ray: &Ray, hit: Hit) -> bool {
+        let a_idx = self.prims[prim as usize].alpha;
+        if a_idx == u32::MAX {
+            return true;
+        }
+        let Some(si) = self.interaction(prim, ray, hit) else {
+            return true;
+        };
+        let ctx = TextureEvalContext::at(si.p, si.n, si.uv);
+        let a = self.alphas[a_idx as usize].evaluate(&ctx);
+        if a >= 1.0 {
+            return true;
+        }
+        if a <= 0.0 {
+            return false;
+        }
+        let b = |v: f32| v.to_bits() as u64;
+        let h = crate::sampler::hash::hash4(
+            (b(ray.o.x) << 32) | b(ray.o.y),
+            (b(ray.o.z) << 32) | b(ray.d.x),
+            (b(ray.d.y) << 32) | b(ray.d.z),
+            0x616c_7068_61,
+        );
+        crate::sampler::hash::to_unit_f32(h) <= a
+    }
+
     /// Whether anything blocks `ray` for t in (0, `t_max`).
     #[inline]
     pub fn intersect_p(&self, ray: &Ray, t_max: f32, stats: Option<&mut TraversalStats>) -> bool {
         self.accel.any_hit(ray, t_max, stats, |prim, t_max| {
-            self.intersect_prim(prim, ray, t_max).is_some()
+            match self.intersect_prim(prim, ray, t_max) {
+                Some(h) => self.alpha_passes(prim, ray, h),
+                None => false,
+            }
         })
     }
 

@@ -224,18 +224,11 @@ impl ParamList {
         }
     }
 
-    /// A float that pbrt-v4 also accepts as a float texture: a `"texture name"` gets a
-    /// warning and the default.
-    pub fn float_tex(&self, name: &'static str, default: f32, w: &mut Vec<Warning>) -> R<f32> {
+    /// A float that pbrt-v4 also accepts as a float texture: a `"texture name"` gives the
+    /// default here (the caller looks the texture up with [`ParamList::texture`]).
+    pub fn float_tex(&self, name: &'static str, default: f32, _w: &mut Vec<Warning>) -> R<f32> {
         if let Some(p) = self.find(name, &[PType::Float, PType::Texture]) {
             if p.ty == PType::Texture {
-                w.push(Warning::new(
-                    p.loc.clone(),
-                    format!(
-                        "{}: textures are not supported yet; using the constant {default}",
-                        p.decl()
-                    ),
-                ));
                 return Ok(default);
             }
             if let Values::Nums(v) = self.single(p)? {
@@ -434,16 +427,8 @@ impl ParamList {
                 };
                 Ok(Some(rgb))
             }
-            (PType::Texture, _) => {
-                w.push(Warning::new(
-                    loc.clone(),
-                    format!(
-                        "{}: textures are not supported yet; using the default",
-                        p.decl()
-                    ),
-                ));
-                Ok(None)
-            }
+            // The caller resolves textures with `texture()`.
+            (PType::Texture, _) => Ok(None),
             _ => Ok(None),
         }
     }
@@ -494,16 +479,30 @@ impl ParamList {
                 ));
                 Ok(eta)
             }
-            _ => {
-                w.push(Warning::new(
-                    p.loc.clone(),
-                    format!(
-                        "{}: textures are not supported yet; using {default}",
-                        p.decl()
-                    ),
-                ));
-                Ok(default)
-            }
+            // A float texture: the caller resolves it with `texture()`.
+            _ => Ok(default),
+        }
+    }
+
+    /// A `"texture name"` parameter: the texture's name and the parameter's location.
+    pub fn texture(&self, name: &'static str) -> R<Option<(String, SourceLoc)>> {
+        match self.find(name, &[PType::Texture]) {
+            Some(p) => match self.single(p)? {
+                Values::Strs(v) => Ok(Some((v[0].clone(), p.loc.clone()))),
+                _ => Ok(None),
+            },
+            None => Ok(None),
+        }
+    }
+
+    /// A `vector3` parameter.
+    pub fn vector3(&self, name: &'static str, default: Vec3) -> R<Vec3> {
+        match self.find(name, &[PType::Vector3]) {
+            Some(p) => match self.single(p)? {
+                Values::Nums(v) => Ok(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32)),
+                _ => Ok(default),
+            },
+            None => Ok(default),
         }
     }
 

@@ -91,6 +91,12 @@ pub struct Parser {
     option_seed: Option<i64>,
     sampler_seed: Option<i32>,
     warned_transform_begin: bool,
+    /// Named textures (pbrt-v4 keeps float and spectrum names apart): index into
+    /// `desc.textures`.
+    float_textures: HashMap<String, u32>,
+    spectrum_textures: HashMap<String, u32>,
+    /// Decoded texture images by (resolved path, encoding), shared between textures.
+    image_cache: HashMap<(PathBuf, String), Arc<TexImage>>,
 }
 
 fn describe(kind: TokKind, text: &[u8]) -> String {
@@ -132,6 +138,9 @@ impl Parser {
             option_seed: None,
             sampler_seed: None,
             warned_transform_begin: false,
+            float_textures: HashMap::new(),
+            spectrum_textures: HashMap::new(),
+            image_cache: HashMap::new(),
         }
     }
 
@@ -761,19 +770,7 @@ impl Parser {
                     None => MatRef::Named(n, loc),
                 };
             }
-            "Texture" => {
-                self.verify_world(name, &loc)?;
-                let (n, _) = self.expect_string("a texture name", name)?;
-                self.expect_string("a texture type (\"float\" or \"spectrum\")", name)?;
-                let (class, _) = self.expect_string("a texture class", name)?;
-                self.param_list(name)?;
-                self.warn(
-                    loc,
-                    format!(
-                        "Texture \"{n}\" (\"{class}\"): textures are not supported yet; ignored"
-                    ),
-                );
-            }
+            "Texture" => self.texture(loc)?,
             "LightSource" => self.light(loc)?,
             "AreaLightSource" => self.area_light(loc)?,
             "Shape" => self.shape(loc)?,
@@ -1269,13 +1266,14 @@ impl Parser {
             None => format!("Material \"{ty}\""),
         };
         let kind = self.material_kind(ty, p, idx, &what, &loc)?;
-        for n in ["displacement", "normalmap"] {
-            if let Some(l) = p.take(n) {
-                self.warn(l, format!("{what}: \"{n}\" is not supported yet; ignored"));
-            }
-        }
+        let textures = self.material_textures(&kind, p, &what)?;
         p.report_unused(&what, &mut self.warnings)?;
-        self.desc.materials.push(MaterialDesc { name, kind, loc });
+        self.desc.materials.push(MaterialDesc {
+            name,
+            kind,
+            loc,
+            textures,
+        });
         Ok(idx as u32)
     }
 
@@ -1440,12 +1438,425 @@ impl Parser {
                         name: None,
                         kind: MaterialKind::default(),
                         loc: SourceLoc::default(),
+                        textures: Default::default(),
                     });
                     self.default_material = Some(i);
                     i
                 }
             },
         }
+    }
+
+    // -----------------------------------------------------------------------------------
+    // Textures
+
+    /// The index of a named texture of the given kind; an error names the reference.
+    fn find_texture(&self, name: &str, spectrum: bool, loc: &SourceLoc) -> R<u32> {
+        let (map, kind, other, other_kind) = if spectrum {
+            (&self.spectrum_textures, "spectrum", &self.float_textures, "float")
+        } else {
+            (&self.float_textures, "float", &self.spectrum_textures, "spectrum")
+        };
+        match map.get(name) {
+            Some(&i) => Ok(i),
+            None => Err(SceneError::parse(
+                loc.clone(),
+                if other.contains_key(name) {
+                    format!(
+                        "\"{name}\" is a {other_kind} texture, but a {kind} texture is needed here"
+                    )
+                } else {
+                    format!("{kind} texture \"{name}\" is not defined")
+                },
+            )),
+        }
+    }
+
+    /// A texture parameter: `"texture name"` (a texture of the same kind) or a constant.
+    fn tex_input(
+        &mut self,
+        p: &ParamList,
+        name: &'static str,
+        spectrum: bool,
+        default: f32,
+    ) -> R<TexInput> {
+        if let Some((tex, tloc)) = p.texture(name)? {
+            return Ok(TexInput::Texture(self.find_texture(&tex, spectrum, &tloc)?));
+        }
+        if spectrum {
+            let w = &mut self.warnings;
+            Ok(TexInput::Value(
+                p.spectrum(name, SpecKind::Unbounded, false, w)?
+                    .unwrap_or(Rgb::splat(default)),
+            ))
+        } else {
+            Ok(TexInput::float(p.float(name, default)?))
+        }
+    }
+
+    /// A constant value of the texture's kind (bilerp corners).
+    fn tex_value(&mut self, p: &ParamList, name: &'static str, spectrum: bool, default: f32) -> R<Rgb> {
+        if spectrum {
+            let w = &mut self.warnings;
+            Ok(p.spectrum(name, SpecKind::Unbounded, false, w)?
+                .unwrap_or(Rgb::splat(default)))
+        } else {
+            Ok(Rgb::splat(p.float(name, default)?))
+        }
+    }
+
+    /// pbrt-v4 `TextureMapping2D::Create`.
+    fn mapping(&mut self, p: &ParamList, what: &str) -> R<MappingDesc> {
+        let ty = p.string("mapping")?.unwrap_or_else(|| "uv".into());
+        Ok(match ty.as_str() {
+            "uv" => MappingDesc::Uv {
+                su: p.float("uscale", 1.0)?,
+                sv: p.float("vscale", 1.0)?,
+                du: p.float("udelta", 0.0)?,
+                dv: p.float("vdelta", 0.0)?,
+            },
+            "spherical" => MappingDesc::Spherical,
+            "cylindrical" => MappingDesc::Cylindrical,
+            "planar" => MappingDesc::Planar {
+                v1: p.vector3("v1", Vec3::X)?,
+                v2: p.vector3("v2", Vec3::Y)?,
+                du: p.float("udelta", 0.0)?,
+                dv: p.float("vdelta", 0.0)?,
+            },
+            other => {
+                let l = p.take("mapping").unwrap_or_default();
+                return Err(SceneError::parse(
+                    l,
+                    format!(
+                        "{what}: unknown 2D texture mapping \"{other}\" (expected \"uv\", \"spherical\", \"cylindrical\" or \"planar\")"
+                    ),
+                ));
+            }
+        })
+    }
+
+    /// Reads (once per path and encoding) an image for a texture or normal map.
+    fn texture_image(
+        &mut self,
+        file: &str,
+        encoding: &str,
+        loc: &SourceLoc,
+        what: &str,
+    ) -> R<Arc<TexImage>> {
+        let path = self.resolve_path(file);
+        let key = (path.clone(), encoding.to_string());
+        if let Some(img) = self.image_cache.get(&key) {
+            return Ok(img.clone());
+        }
+        let Some(enc) = crate::image::ColorEncoding::parse(encoding) else {
+            return Err(SceneError::parse(
+                loc.clone(),
+                format!(
+                    "{what}: unknown encoding \"{encoding}\" (expected \"sRGB\", \"linear\" or \"gamma <value>\")"
+                ),
+            ));
+        };
+        let img = crate::image::read_texture_image(&path, enc).map_err(|e| {
+            let full = e.to_string();
+            let prefix = format!("{}: ", path.display());
+            let msg = full.strip_prefix(&prefix).unwrap_or(&full).to_string();
+            SceneError::parse(
+                loc.clone(),
+                format!("{what}: cannot read \"{}\": {msg}", path.display()),
+            )
+        })?;
+        let n = img.width as usize * img.height as usize;
+        if n == 0 || img.data.len() != 3 * n {
+            return Err(SceneError::parse(
+                loc.clone(),
+                format!("{what}: \"{}\" has no pixels", path.display()),
+            ));
+        }
+        let img = Arc::new(TexImage {
+            width: img.width,
+            height: img.height,
+            rgb: img.data,
+        });
+        self.image_cache.insert(key, img.clone());
+        Ok(img)
+    }
+
+    /// The `Texture` directive (pbrt-v4 textures.cpp `Create` functions: parameter names
+    /// and defaults).
+    fn texture(&mut self, loc: SourceLoc) -> R<()> {
+        let name = "Texture";
+        self.verify_world(name, &loc)?;
+        let (n, _) = self.expect_string("a texture name", name)?;
+        let (ty, ty_loc) =
+            self.expect_string("a texture type (\"float\" or \"spectrum\")", name)?;
+        let (class, _) = self.expect_string("a texture class", name)?;
+        let p = self.param_list(name)?.with_defaults(self.attrs(4));
+        let what = format!("Texture \"{n}\" (\"{class}\")");
+        let (tt, spectrum) = match ty.as_str() {
+            "float" => (TexType::Float, false),
+            "spectrum" => (TexType::Spectrum, true),
+            "color" | "rgb" => {
+                self.warn(
+                    ty_loc.clone(),
+                    format!("{what}: texture type \"{ty}\" is pbrt-v3 syntax; read as \"spectrum\""),
+                );
+                (TexType::Spectrum, true)
+            }
+            _ => {
+                return Err(SceneError::parse(
+                    ty_loc,
+                    format!("{what}: texture type \"{ty}\" unknown; must be \"float\" or \"spectrum\""),
+                ))
+            }
+        };
+        let names = if spectrum {
+            &self.spectrum_textures
+        } else {
+            &self.float_textures
+        };
+        if names.contains_key(&n) {
+            return Err(SceneError::parse(
+                loc,
+                format!("{what}: redefining {ty} texture \"{n}\""),
+            ));
+        }
+        let kind = match class.as_str() {
+            "constant" => TextureKind::Constant {
+                value: self.tex_value(&p, "value", spectrum, 1.0)?,
+            },
+            "scale" => TextureKind::Scale {
+                tex: self.tex_input(&p, "tex", spectrum, 1.0)?,
+                scale: self.tex_input(&p, "scale", false, 1.0)?,
+            },
+            "mix" => TextureKind::Mix {
+                tex1: self.tex_input(&p, "tex1", spectrum, 0.0)?,
+                tex2: self.tex_input(&p, "tex2", spectrum, 1.0)?,
+                amount: self.tex_input(&p, "amount", false, 0.5)?,
+            },
+            "directionmix" => TextureKind::DirectionMix {
+                tex1: self.tex_input(&p, "tex1", spectrum, 0.0)?,
+                tex2: self.tex_input(&p, "tex2", spectrum, 1.0)?,
+                dir: p.vector3("dir", Vec3::Y)?,
+            },
+            "checkerboard" => {
+                let dimension = p.int("dimension", 2)?;
+                if dimension != 2 && dimension != 3 {
+                    let l = p.take("dimension").unwrap_or(loc.clone());
+                    return Err(SceneError::parse(
+                        l,
+                        format!("{what}: {dimension}-dimensional checkerboard texture not supported (2 or 3)"),
+                    ));
+                }
+                let mapping = if dimension == 2 {
+                    self.mapping(&p, &what)?
+                } else {
+                    MappingDesc::default()
+                };
+                TextureKind::Checkerboard {
+                    mapping,
+                    dimension: dimension as u8,
+                    tex1: self.tex_input(&p, "tex1", spectrum, 1.0)?,
+                    tex2: self.tex_input(&p, "tex2", spectrum, 0.0)?,
+                }
+            }
+            "dots" => TextureKind::Dots {
+                mapping: self.mapping(&p, &what)?,
+                inside: self.tex_input(&p, "inside", spectrum, 1.0)?,
+                outside: self.tex_input(&p, "outside", spectrum, 0.0)?,
+            },
+            "bilerp" => TextureKind::Bilerp {
+                mapping: self.mapping(&p, &what)?,
+                v00: self.tex_value(&p, "v00", spectrum, 0.0)?,
+                v01: self.tex_value(&p, "v01", spectrum, 1.0)?,
+                v10: self.tex_value(&p, "v10", spectrum, 0.0)?,
+                v11: self.tex_value(&p, "v11", spectrum, 1.0)?,
+            },
+            "imagemap" => {
+                let mapping = self.mapping(&p, &what)?;
+                let max_anisotropy = p.float("maxanisotropy", 8.0)?;
+                let filter_s = p.string("filter")?.unwrap_or_else(|| "bilinear".into());
+                let Some(filter) = FilterFunction::parse(&filter_s) else {
+                    let l = p.take("filter").unwrap_or(loc.clone());
+                    return Err(SceneError::parse(
+                        l,
+                        format!("{what}: filter function \"{filter_s}\" unknown (expected \"point\", \"bilinear\", \"trilinear\" or \"ewa\")"),
+                    ));
+                };
+                let wrap_s = p.string("wrap")?.unwrap_or_else(|| "repeat".into());
+                let Some(wrap) = WrapMode::parse(&wrap_s) else {
+                    let l = p.take("wrap").unwrap_or(loc.clone());
+                    return Err(SceneError::parse(
+                        l,
+                        format!("{what}: wrap mode \"{wrap_s}\" unknown (expected \"repeat\", \"black\", \"clamp\" or \"octahedralsphere\")"),
+                    ));
+                };
+                let scale = p.float("scale", 1.0)?;
+                let invert = p.bool("invert", false)?;
+                let Some(filename) = p.string("filename")? else {
+                    return Err(SceneError::parse(
+                        loc,
+                        format!("{what}: no \"string filename\" parameter given"),
+                    ));
+                };
+                let default_enc = if filename.to_ascii_lowercase().ends_with(".png") {
+                    "sRGB"
+                } else {
+                    "linear"
+                };
+                let encoding = p.string("encoding")?.unwrap_or_else(|| default_enc.into());
+                let eloc = p.take("encoding").unwrap_or(loc.clone());
+                let image = self.texture_image(&filename, &encoding, &eloc, &what)?;
+                TextureKind::ImageMap {
+                    mapping,
+                    filename,
+                    image,
+                    filter,
+                    max_anisotropy,
+                    wrap,
+                    scale,
+                    invert,
+                }
+            }
+            "marble" | "fbm" | "wrinkled" | "windy" => {
+                if class == "marble" && !spectrum {
+                    return Err(SceneError::parse(
+                        ty_loc,
+                        format!("{what}: \"marble\" is a spectrum texture"),
+                    ));
+                }
+                if class != "marble" && spectrum {
+                    return Err(SceneError::parse(
+                        ty_loc,
+                        format!("{what}: \"{class}\" is a float texture"),
+                    ));
+                }
+                let octaves = p.int("octaves", 8)?;
+                let roughness = p.float("roughness", 0.5)?;
+                match class.as_str() {
+                    "marble" => TextureKind::Marble {
+                        octaves,
+                        roughness,
+                        scale: p.float("scale", 1.0)?,
+                        variation: p.float("variation", 0.2)?,
+                    },
+                    "fbm" => TextureKind::Fbm { octaves, roughness },
+                    "wrinkled" => TextureKind::Wrinkled { octaves, roughness },
+                    _ => {
+                        // windy takes no parameters besides the mapping.
+                        p.take("octaves");
+                        p.take("roughness");
+                        TextureKind::Windy
+                    }
+                }
+            }
+            "ptex" => {
+                p.take_all();
+                self.warn(
+                    loc.clone(),
+                    format!("{what}: ptex textures are not supported; using the constant 0.5"),
+                );
+                TextureKind::Constant {
+                    value: Rgb::splat(0.5),
+                }
+            }
+            _ => {
+                p.take_all();
+                self.warn(
+                    loc.clone(),
+                    format!("{what}: unknown texture class \"{class}\"; using the constant 1"),
+                );
+                TextureKind::Constant {
+                    value: Rgb::splat(1.0),
+                }
+            }
+        };
+        p.report_unused(&what, &mut self.warnings)?;
+        let idx = self.desc.textures.len() as u32;
+        self.desc.textures.push(TextureDesc {
+            name: n.clone(),
+            ty: tt,
+            kind,
+            world_from_texture: self.gs.ctm,
+            loc,
+        });
+        if spectrum {
+            self.spectrum_textures.insert(n, idx);
+        } else {
+            self.float_textures.insert(n, idx);
+        }
+        Ok(())
+    }
+
+    /// The textured parameters of a material, its "displacement" and "normalmap".
+    fn material_textures(
+        &mut self,
+        kind: &MaterialKind,
+        p: &ParamList,
+        what: &str,
+    ) -> R<MaterialTextures> {
+        let mut t = MaterialTextures::default();
+        const NAMES: [&str; 15] = [
+            "reflectance",
+            "transmittance",
+            "albedo",
+            "eta",
+            "k",
+            "uroughness",
+            "vroughness",
+            "g",
+            "thickness",
+            "interface.eta",
+            "interface.uroughness",
+            "interface.vroughness",
+            "conductor.eta",
+            "conductor.k",
+            "conductor.uroughness",
+        ];
+        let mut names: Vec<&'static str> = NAMES.to_vec();
+        names.push("conductor.vroughness");
+        for name in names {
+            let Some((tex, tloc)) = p.texture(name)? else {
+                continue;
+            };
+            let Some((_, spectrum)) = glint::material::textured::Param::of(name, kind) else {
+                self.warn(tloc, format!("{what}: \"{name}\" cannot be a texture here; ignored"));
+                continue;
+            };
+            let i = self.find_texture(&tex, spectrum, &tloc)?;
+            t.params.push((name.to_string(), i));
+        }
+        // "roughness" sets u and v where they are not given themselves (pbrt-v4).
+        for (r, u, v) in [
+            ("roughness", "uroughness", "vroughness"),
+            ("interface.roughness", "interface.uroughness", "interface.vroughness"),
+            ("conductor.roughness", "conductor.uroughness", "conductor.vroughness"),
+        ] {
+            let Some((tex, tloc)) = p.texture(r)? else {
+                continue;
+            };
+            let i = self.find_texture(&tex, false, &tloc)?;
+            for n in [u, v] {
+                if !p.has(n) {
+                    t.params.push((n.to_string(), i));
+                }
+            }
+        }
+        if let MaterialKind::Mix { .. } = kind {
+            if let Some((tex, tloc)) = p.texture("amount")? {
+                let i = self.find_texture(&tex, false, &tloc)?;
+                t.params.push(("amount".into(), i));
+            }
+        }
+        if let Some((tex, tloc)) = p.texture("displacement")? {
+            t.displacement = Some(self.find_texture(&tex, false, &tloc)?);
+        } else if p.float_opt("displacement")?.is_some() {
+            // A constant displacement does not tilt the normal.
+        }
+        if let Some(file) = p.string("normalmap")? {
+            let l = p.take("normalmap").unwrap_or_default();
+            t.normal_map = Some(self.texture_image(&file, "linear", &l, what)?);
+        }
+        Ok(t)
     }
 
     // -----------------------------------------------------------------------------------
@@ -1679,10 +2090,19 @@ impl Parser {
                 return Ok(());
             }
         };
-        for n in ["alpha", "emissionfilename"] {
-            if let Some(l) = p.take(n) {
-                self.warn(l, format!("{what}: \"{n}\" is not supported yet; ignored"));
+        // pbrt-v4 "alpha": a float texture or constant; 1 (the default) is opaque.
+        let alpha = match p.texture("alpha")? {
+            Some((tex, tloc)) => Some(TexInput::Texture(self.find_texture(&tex, false, &tloc)?)),
+            None => {
+                let a = p.float("alpha", 1.0)?;
+                (a < 1.0).then(|| TexInput::float(a))
             }
+        };
+        if let Some(l) = p.take("emissionfilename") {
+            self.warn(
+                l,
+                format!("{what}: \"emissionfilename\" is not supported yet; ignored"),
+            );
         }
         p.report_unused(&what, &mut self.warnings)?;
 
@@ -1708,6 +2128,7 @@ impl Parser {
             material,
             area_light,
             loc,
+            alpha,
         };
         match &mut self.current_object {
             Some((_, shapes)) => shapes.push(shape),

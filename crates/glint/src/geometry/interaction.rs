@@ -23,6 +23,20 @@ pub struct SurfaceInteraction {
     /// Index into the scene's lights, or `u32::MAX`.
     pub area_light: u32,
     pub time: f32,
+    /// ∂p/∂v of the parameterisation (shapes that do not compute it leave n × dpdu).
+    pub dpdv: Vec3,
+    /// ∂n/∂u, ∂n/∂v of the shading normal (zero for flat shapes).
+    pub dndu: Vec3,
+    pub dndv: Vec3,
+    /// Screen-space derivatives of p and (u, v): the texture filter footprint, filled in by
+    /// the scene (pbrt-v4 `SurfaceInteraction::ComputeDifferentials`); zero when no texture
+    /// needs them.
+    pub dpdx: Vec3,
+    pub dpdy: Vec3,
+    pub dudx: f32,
+    pub dvdx: f32,
+    pub dudy: f32,
+    pub dvdy: f32,
 }
 
 impl SurfaceInteraction {
@@ -51,7 +65,25 @@ impl SurfaceInteraction {
             material: 0,
             area_light: Self::NO_LIGHT,
             time: ray.time,
+            dpdv: n.cross(dpdu),
+            dndu: Vec3::ZERO,
+            dndv: Vec3::ZERO,
+            dpdx: Vec3::ZERO,
+            dpdy: Vec3::ZERO,
+            dudx: 0.0,
+            dvdx: 0.0,
+            dudy: 0.0,
+            dvdy: 0.0,
         }
+    }
+
+    /// Sets the parameterisation's remaining derivatives (for bump mapping).
+    #[inline]
+    pub fn with_derivatives(mut self, dpdv: Vec3, dndu: Vec3, dndv: Vec3) -> Self {
+        self.dpdv = dpdv;
+        self.dndu = dndu;
+        self.dndv = dndv;
+        self
     }
 
     /// Ray origin for leaving the surface towards `w`.

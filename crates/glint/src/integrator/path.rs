@@ -28,7 +28,7 @@ impl PathIntegrator {
         let mut prev_pdf = 0.0f32;
         let mut any_non_specular = false;
         loop {
-            let Some(si) = t.intersect(&ray, f32::INFINITY) else {
+            let Some(mut si) = t.intersect(&ray, f32::INFINITY) else {
                 for &li in &scene.infinite_lights {
                     let light = &scene.lights[li as usize];
                     let le = light.le(ray.d);
@@ -60,7 +60,7 @@ impl PathIntegrator {
                 &scene.materials,
                 &si,
             );
-            let Some(mut bsdf) = m.bsdf(&si) else {
+            let Some(mut bsdf) = m.bsdf(&mut si) else {
                 // Interface: continue through without counting a bounce.
                 ray = si.spawn_ray(ray.d);
                 continue;

@@ -43,7 +43,7 @@ impl RayCastIntegrator {
         let mut ray = *ray;
         // Interfaces are invisible: step through them (bounded, in case of stacked surfaces).
         for _ in 0..64 {
-            let Some(si) = t.intersect(&ray, f32::INFINITY) else {
+            let Some(mut si) = t.intersect(&ray, f32::INFINITY) else {
                 return if self.aov == RayCastAov::Shaded {
                     t.scene.escaped(ray.d)
                 } else {
@@ -59,6 +59,7 @@ impl RayCastIntegrator {
                 ray = si.spawn_ray(ray.d);
                 continue;
             }
+            m.shade(&mut si);
             return match self.aov {
                 RayCastAov::Normal => Rgb::new(
                     si.ns.x * 0.5 + 0.5,
@@ -66,9 +67,9 @@ impl RayCastIntegrator {
                     si.ns.z * 0.5 + 0.5,
                 ),
                 RayCastAov::Depth => Rgb::splat((si.p - ray.o).length()),
-                RayCastAov::Albedo => m.albedo(),
+                RayCastAov::Albedo => m.albedo_at(&si),
                 RayCastAov::Shaded => {
-                    let mut l = m.albedo() * si.ns.dot(si.wo).abs();
+                    let mut l = m.albedo_at(&si) * si.ns.dot(si.wo).abs();
                     if si.area_light != u32::MAX {
                         l += t.scene.lights[si.area_light as usize].l(si.n, si.wo);
                     }

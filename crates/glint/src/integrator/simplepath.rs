@@ -27,7 +27,7 @@ impl SimplePathIntegrator {
         // accounted for it (pbrt-v4's `specularBounce || !sampleLights`).
         let mut count_emission = true;
         loop {
-            let Some(si) = t.intersect(&ray, f32::INFINITY) else {
+            let Some(mut si) = t.intersect(&ray, f32::INFINITY) else {
                 if count_emission {
                     l += beta * scene.escaped(ray.d);
                 }
@@ -41,7 +41,7 @@ impl SimplePathIntegrator {
                 &scene.materials,
                 &si,
             );
-            let Some(bsdf) = m.bsdf(&si) else {
+            let Some(bsdf) = m.bsdf(&mut si) else {
                 ray = si.spawn_ray(ray.d);
                 continue;
             };

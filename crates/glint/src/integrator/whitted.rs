@@ -30,7 +30,7 @@ impl WhittedIntegrator {
     fn trace(&self, t: &mut Tracer, ray: &Ray, depth: u32, sampler: &mut Sampler) -> Rgb {
         let mut ray = *ray;
         // Interfaces do not count as a bounce.
-        let si = loop {
+        let mut si = loop {
             let Some(si) = t.intersect(&ray, f32::INFINITY) else {
                 return t.scene.escaped(ray.d);
             };
@@ -50,7 +50,7 @@ impl WhittedIntegrator {
             &scene.materials,
             &si,
         );
-        let Some(bsdf) = m.bsdf(&si) else { return l };
+        let Some(bsdf) = m.bsdf(&mut si) else { return l };
 
         if !bsdf.bxdf.is_specular() {
             l += self.direct(t, &si, &bsdf, sampler);

@@ -7,6 +7,7 @@ pub mod dielectric;
 pub mod diffuse;
 pub mod diffuse_transmission;
 pub mod mix;
+pub mod textured;
 pub mod thin_dielectric;
 
 pub use bsdf::{Bsdf, BsdfSample, Bxdf, BxdfFlags, LobeKind, TransportMode, TrowbridgeReitz};
@@ -16,6 +17,7 @@ pub use dielectric::DielectricMaterial;
 pub use diffuse::DiffuseMaterial;
 pub use diffuse_transmission::DiffuseTransmissionMaterial;
 pub use mix::MixMaterial;
+pub use textured::TexturedMaterial;
 pub use thin_dielectric::ThinDielectricMaterial;
 
 use crate::desc::{MaterialDesc, MaterialKind, Roughness};
@@ -36,6 +38,9 @@ pub enum Material {
     Mix(MixMaterial),
     /// A medium boundary with no surface: rays pass straight through.
     Interface,
+    /// Any of the above with textured parameters, a bump map or a normal map: the BxDF is
+    /// built per hit.
+    Textured(Box<TexturedMaterial>),
 }
 
 #[inline]
@@ -59,7 +64,90 @@ impl Material {
     /// builder turns them into located warnings); every pbrt-v4 parameter that reaches
     /// `MaterialKind` is currently honoured.
     pub fn from_desc(d: &MaterialDesc, _warnings: &mut Vec<String>) -> Material {
-        match &d.kind {
+        Material::from_kind(&d.kind)
+    }
+
+    /// A material with the textures of `d.textures` resolved against the scene's textures;
+    /// errors name the material.
+    pub fn from_desc_textured(
+        d: &MaterialDesc,
+        textures: &mut crate::texture::SceneTextures,
+        warnings: &mut Vec<String>,
+    ) -> Result<Material, String> {
+        let t = &d.textures;
+        if t.is_empty() {
+            return Ok(Material::from_kind(&d.kind));
+        }
+        if let MaterialKind::Mix { materials, amount } = &d.kind {
+            let mut amount_tex = None;
+            for (name, idx) in &t.params {
+                if name == "amount" {
+                    amount_tex = Some(
+                        textures
+                            .float
+                            .get(*idx as usize)
+                            .cloned()
+                            .flatten()
+                            .ok_or_else(|| format!("\"amount\": texture #{idx} is not a float texture"))?,
+                    );
+                } else {
+                    warnings.push(format!("mix material: parameter \"{name}\" cannot be textured; ignored"));
+                }
+            }
+            if t.displacement.is_some() || t.normal_map.is_some() {
+                warnings.push("mix material: \"displacement\"/\"normalmap\" apply to the mixed materials, not the mix; ignored".into());
+            }
+            return Ok(Material::Mix(MixMaterial {
+                materials: *materials,
+                amount: *amount,
+                amount_tex,
+            }));
+        }
+        let mut slots = Vec::new();
+        for (name, idx) in &t.params {
+            let Some((param, spectrum)) = textured::Param::of(name, &d.kind) else {
+                warnings.push(format!("parameter \"{name}\" cannot be textured for this material; ignored"));
+                continue;
+            };
+            let i = *idx as usize;
+            if spectrum {
+                let tex = textures.spectrum.get(i).cloned().flatten().ok_or_else(|| {
+                    format!("\"{name}\" needs a spectrum texture; texture #{i} is a float texture")
+                })?;
+                slots.push(textured::Slot::Spectrum(param, tex));
+            } else {
+                let tex = textures.float.get(i).cloned().flatten().ok_or_else(|| {
+                    format!("\"{name}\" needs a float texture; texture #{i} is a spectrum texture")
+                })?;
+                slots.push(textured::Slot::Float(param, tex));
+            }
+        }
+        let displacement = match t.displacement {
+            Some(i) => Some(textures.float.get(i as usize).cloned().flatten().ok_or_else(|| {
+                format!("\"displacement\": texture #{i} is not a float texture")
+            })?),
+            None => None,
+        };
+        let normal_map = t.normal_map.as_ref().map(|img| {
+            textures.mipmap(
+                img,
+                crate::desc::WrapMode::Repeat,
+                crate::desc::FilterFunction::Bilinear,
+                8.0,
+            )
+        });
+        Ok(Material::Textured(Box::new(TexturedMaterial {
+            kind: d.kind.clone(),
+            slots,
+            displacement,
+            normal_map,
+            loc: d.loc.clone(),
+        })))
+    }
+
+    /// Builds a material from constant parameters (pbrt-v4 semantics).
+    pub fn from_kind(kind: &MaterialKind) -> Material {
+        match kind {
             MaterialKind::Diffuse { reflectance } => Material::Diffuse(DiffuseMaterial {
                 reflectance: *reflectance,
             }),
@@ -88,6 +176,7 @@ impl Material {
             MaterialKind::Mix { materials, amount } => Material::Mix(MixMaterial {
                 materials: *materials,
                 amount: *amount,
+                amount_tex: None,
             }),
             MaterialKind::Interface => Material::Interface,
             MaterialKind::DiffuseTransmission {
@@ -157,9 +246,14 @@ impl Material {
     }
 
     /// The BSDF at a hit; `None` for interfaces. Mix materials are resolved to one of their
-    /// constituents first (see `resolve`).
+    /// constituents first (see `resolve`). Bump and normal maps update `si`'s shading
+    /// normal and tangent, which integrators then use for cosines.
     #[inline]
-    pub fn bsdf(&self, si: &SurfaceInteraction) -> Option<Bsdf> {
+    pub fn bsdf(&self, si: &mut SurfaceInteraction) -> Option<Bsdf> {
+        if let Material::Textured(t) = self {
+            t.shade(si);
+            return t.at(si).bsdf(si);
+        }
         let bxdf = match self {
             Material::Diffuse(m) => m.bxdf(),
             Material::Conductor(m) => m.bxdf(),
@@ -168,9 +262,26 @@ impl Material {
             Material::DiffuseTransmission(m) => m.bxdf(),
             Material::CoatedDiffuse(m) => m.bxdf(),
             Material::CoatedConductor(m) => m.bxdf(),
-            Material::Mix(_) | Material::Interface => return None,
+            Material::Mix(_) | Material::Interface | Material::Textured(_) => return None,
         };
         Some(Bsdf::new(si.ns, si.dpdu, si.n, bxdf))
+    }
+
+    /// Applies the bump or normal map, if any, to `si`'s shading frame.
+    #[inline]
+    pub fn shade(&self, si: &mut SurfaceInteraction) {
+        if let Material::Textured(t) = self {
+            t.shade(si);
+        }
+    }
+
+    /// Whether evaluating this material needs the hit's screen-space differentials.
+    pub fn uses_textures(&self) -> bool {
+        match self {
+            Material::Textured(_) => true,
+            Material::Mix(m) => m.amount_tex.is_some(),
+            _ => false,
+        }
     }
 
     /// Follows mix materials to the material that applies at this hit (pbrt-v4 chooses one
@@ -190,9 +301,18 @@ impl Material {
         m
     }
 
+    /// The albedo at a hit (textures evaluated there), for raycast shading and AOVs.
+    pub fn albedo_at(&self, si: &SurfaceInteraction) -> Rgb {
+        match self {
+            Material::Textured(t) => t.at(si).albedo(),
+            m => m.albedo(),
+        }
+    }
+
     /// A rough albedo for raycast shading and the albedo AOV.
     pub fn albedo(&self) -> Rgb {
         match self {
+            Material::Textured(t) => Material::from_kind(&t.kind).albedo(),
             Material::Diffuse(m) => m.reflectance,
             Material::Conductor(m) => m.bxdf().albedo(),
             Material::ThinDielectric(m) => m.bxdf().albedo(),

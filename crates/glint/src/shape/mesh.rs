@@ -166,10 +166,20 @@ impl Mesh {
         } else {
             (duv12.y * dp02 - duv02.y * dp12) / det
         };
+        let mut dpdv = if det.abs() < 1e-9 {
+            Vec3::ZERO
+        } else {
+            (duv02.x * dp12 - duv12.x * dp02) / det
+        };
         if dpdu.cross(n).length_squared() == 0.0 || !dpdu.is_finite() {
             dpdu = Frame::from_z(n).x;
+            dpdv = Vec3::ZERO;
+        }
+        if dpdv.cross(n).length_squared() == 0.0 || !dpdv.is_finite() {
+            dpdv = n.cross(dpdu);
         }
         SurfaceInteraction::new(ray, hit.t, (p_hit, p_error), (n, ns), uv_hit, dpdu)
+            .with_derivatives(dpdv, Vec3::ZERO, Vec3::ZERO)
     }
 
     /// Uniform sampling by area of one triangle (pdf per area).
