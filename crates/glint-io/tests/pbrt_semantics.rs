@@ -396,18 +396,24 @@ fn unused_parameters_are_warnings_with_locations() {
 }
 
 #[test]
-fn texture_parameters_warn_and_keep_defaults() {
+fn texture_parameters_refer_to_textures() {
     let s = parse(
         "WorldBegin\nTexture \"t\" \"spectrum\" \"checkerboard\"\nMaterial \"diffuse\" \"texture reflectance\" \"t\"\nShape \"sphere\"\n",
     );
+    // The constant stays the default; the texture overrides it per hit.
     assert_eq!(
         s.desc.materials[0].kind,
         MaterialKind::Diffuse {
             reflectance: Rgb::splat(0.5)
         }
     );
-    assert!(has_warning(&s, "2:1", "not supported"));
-    assert!(has_warning(&s, "3:20", "textures are not supported"));
+    assert_eq!(
+        s.desc.materials[0].textures.params,
+        vec![("reflectance".to_string(), 0)]
+    );
+    assert_eq!(s.desc.textures.len(), 1);
+    assert_eq!(s.desc.textures[0].ty, TexType::Spectrum);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
 }
 
 #[test]
@@ -577,10 +583,12 @@ fn unsupported_directives_are_consumed_and_warned() {
          Texture \"c\" \"float\" \"checkerboard\" \"float uscale\" 4\nShape \"sphere\" \"texture alpha\" \"c\"\nWorldEnd\n",
     );
     assert_eq!(s.desc.shapes.len(), 1);
+    // The texture and the alpha that uses it are supported now.
+    assert_eq!(s.desc.shapes[0].alpha, Some(TexInput::Texture(0)));
     // EndTime-only transforms do not change the (start-time) CTM.
     assert!(s.desc.shapes[0].world_from_object.is_identity());
     for at in [
-        "1:1", "2:1", "3:1", "4:1", "6:1", "7:1", "10:1", "11:16", "12:1",
+        "1:1", "2:1", "3:1", "4:1", "6:1", "7:1", "12:1",
     ] {
         assert!(
             s.warnings
