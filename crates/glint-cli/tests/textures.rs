@@ -4,8 +4,8 @@
 
 mod common;
 use common::*;
-use glint::glam::Vec3;
 use glint::geometry::Ray;
+use glint::glam::Vec3;
 use glint::integrator::RayCastAov;
 use glint::scene::Scene;
 use std::path::Path;
@@ -33,7 +33,10 @@ fn alpha_zero_plane_is_invisible_and_casts_no_shadow() {
     let bare = render_str(&format!("{HEAD}{light_above}{FLOOR}"), &Opts::default());
     // A plane between camera, light and floor, covering the whole view.
     let cut = render_str(
-        &format!("{HEAD}{light_above}{FLOOR}{}", occluder(1.0, -5.0, "\"float alpha\" 0")),
+        &format!(
+            "{HEAD}{light_above}{FLOOR}{}",
+            occluder(1.0, -5.0, "\"float alpha\" 0")
+        ),
         &Opts::default(),
     );
     assert_eq!(bare.rgb, cut.rgb, "an alpha-0 plane changed the image");
@@ -45,10 +48,14 @@ fn alpha_zero_plane_is_invisible_and_casts_no_shadow() {
 
     // Light at 45° from +x; a plane at z = 1 over x ≥ 1.2, outside the camera's view,
     // shadows the floor where x ≥ 0.2. With alpha 0 it must not.
-    let light_slant = "LightSource \"distant\" \"point3 from\" [1 0 1] \"point3 to\" [0 0 0] \"rgb L\" [3 3 3]\n";
+    let light_slant =
+        "LightSource \"distant\" \"point3 from\" [1 0 1] \"point3 to\" [0 0 0] \"rgb L\" [3 3 3]\n";
     let bare = render_str(&format!("{HEAD}{light_slant}{FLOOR}"), &Opts::default());
     let cut = render_str(
-        &format!("{HEAD}{light_slant}{FLOOR}{}", occluder(1.0, 1.2, "\"float alpha\" 0")),
+        &format!(
+            "{HEAD}{light_slant}{FLOOR}{}",
+            occluder(1.0, 1.2, "\"float alpha\" 0")
+        ),
         &Opts::default(),
     );
     let opaque = render_str(
@@ -88,12 +95,24 @@ fn fractional_alpha_blocks_with_its_probability() {
     let (mut blocked, mut hit_plane) = (0usize, 0usize);
     for a in 0..n {
         for b in 0..n {
-            let o = Vec3::new(-0.99 + 1.98 * a as f32 / n as f32, -0.99 + 1.98 * b as f32 / n as f32, 0.5);
-            let up = Ray { o, d: Vec3::Z, time: 0.0 };
+            let o = Vec3::new(
+                -0.99 + 1.98 * a as f32 / n as f32,
+                -0.99 + 1.98 * b as f32 / n as f32,
+                0.5,
+            );
+            let up = Ray {
+                o,
+                d: Vec3::Z,
+                time: 0.0,
+            };
             if scene.intersect_p(&up, 10.0, None) {
                 blocked += 1;
             }
-            let down = Ray { o: o + Vec3::Z * 2.0, d: -Vec3::Z, time: 0.0 };
+            let down = Ray {
+                o: o + Vec3::Z * 2.0,
+                d: -Vec3::Z,
+                time: 0.0,
+            };
             if let Some(si) = scene.intersect(&down, f32::INFINITY, None) {
                 if (si.p.z - 1.0).abs() < 1e-3 {
                     hit_plane += 1;
@@ -105,7 +124,10 @@ fn fractional_alpha_blocks_with_its_probability() {
     let bound = 4.0 * (0.3 * 0.7 / trials).sqrt();
     for (what, k) in [("shadow", blocked), ("camera", hit_plane)] {
         let f = k as f64 / trials;
-        assert!((f - 0.3).abs() < bound, "{what} rays: blocked fraction {f}, want 0.3 ± {bound}");
+        assert!(
+            (f - 0.3).abs() < bound,
+            "{what} rays: blocked fraction {f}, want 0.3 ± {bound}"
+        );
     }
 }
 
@@ -131,15 +153,22 @@ fn checkerboard_textured_floor_renders_the_pattern() {
             // Picture right is world −x (LookAt down −z, y up).
             let (x, y) = (1.0 - (i as f32 + 0.5) / 8.0, 1.0 - (j as f32 + 0.5) / 8.0);
             let (s, t) = (x + 1.0, y + 1.0); // 2u, 2v
-            // Only pixels well inside a square: jitter and the filter footprint stay inside.
+                                             // Only pixels well inside a square: jitter and the filter footprint stay inside.
             if (s.fract() - 0.5).abs() > 0.26 || (t.fract() - 0.5).abs() > 0.26 {
                 continue;
             }
             let even = (s.floor() as i32 + t.floor() as i32) % 2 == 0;
-            let want = if even { [0.8, 0.1, 0.1] } else { [0.1, 0.1, 0.8] };
+            let want = if even {
+                [0.8, 0.1, 0.1]
+            } else {
+                [0.1, 0.1, 0.8]
+            };
             let got = albedo.pixel(i, j);
             for c in 0..3 {
-                assert!((got[c] - want[c]).abs() < 1e-5, "pixel ({i}, {j}): {got:?} vs {want:?}");
+                assert!(
+                    (got[c] - want[c]).abs() < 1e-5,
+                    "pixel ({i}, {j}): {got:?} vs {want:?}"
+                );
             }
             checked += 1;
         }
@@ -196,7 +225,10 @@ fn image_texture_renders_the_decoded_texels() {
             let byte = glint_io::image::linear_to_srgb8(lin[k]);
             let want = srgb(byte as f64 / 255.0) as f32;
             let got = r.pixel(i, j)[0];
-            assert!((got - want).abs() < 1e-5, "pixel ({i}, {j}): {got} vs {want}");
+            assert!(
+                (got - want).abs() < 1e-5,
+                "pixel ({i}, {j}): {got} vs {want}"
+            );
         }
     }
 }

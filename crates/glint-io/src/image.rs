@@ -782,8 +782,7 @@ pub fn read_texture_image(path: &Path, encoding: ColorEncoding) -> Result<Image,
         }
     };
     let bytes = fs::read(path).map_err(|e| ImageError::io(path, e))?;
-    let decoded =
-        std::panic::catch_unwind(|| ::image::load_from_memory_with_format(&bytes, fmt));
+    let decoded = std::panic::catch_unwind(|| ::image::load_from_memory_with_format(&bytes, fmt));
     let img = match decoded {
         Ok(Ok(img)) => img,
         Ok(Err(source)) => {
@@ -792,7 +791,12 @@ pub fn read_texture_image(path: &Path, encoding: ColorEncoding) -> Result<Image,
                 source,
             })
         }
-        Err(_) => return Err(ImageError::malformed(path, "decoder failed (malformed file)")),
+        Err(_) => {
+            return Err(ImageError::malformed(
+                path,
+                "decoder failed (malformed file)",
+            ))
+        }
     };
     use ::image::DynamicImage as D;
     let (width, height) = (img.width(), img.height());

@@ -55,7 +55,10 @@ fn srgb_gamma_and_linear_decoding_follow_the_formulas() {
             }
         }
     }
-    assert_eq!(ColorEncoding::parse("gamma 2.2"), Some(ColorEncoding::Gamma(2.2)));
+    assert_eq!(
+        ColorEncoding::parse("gamma 2.2"),
+        Some(ColorEncoding::Gamma(2.2))
+    );
     assert_eq!(ColorEncoding::parse("sRGB"), Some(ColorEncoding::Srgb));
     assert_eq!(ColorEncoding::parse("gamma -1"), None);
     assert_eq!(ColorEncoding::parse("log"), None);
@@ -73,9 +76,14 @@ fn tga_and_hdr_textures_read() {
     assert_eq!((img.width, img.height), (2, 1));
     assert_eq!(&img.data[..], &[1.0, 0.0, 0.0, 0.0, 0.2, 1.0]);
     let hdr = dir.join("t.hdr");
-    let px = vec![image::Rgb([0.5f32, 2.0, 8.0]), image::Rgb([0.25f32, 0.25, 0.25])];
+    let px = vec![
+        image::Rgb([0.5f32, 2.0, 8.0]),
+        image::Rgb([0.25f32, 0.25, 0.25]),
+    ];
     let f = std::fs::File::create(&hdr).unwrap();
-    image::codecs::hdr::HdrEncoder::new(f).encode(&px, 2, 1).unwrap();
+    image::codecs::hdr::HdrEncoder::new(f)
+        .encode(&px, 2, 1)
+        .unwrap();
     // HDR is linear whatever the encoding says; RGBE keeps these powers of two exactly.
     let img = read_texture_image(&hdr, ColorEncoding::Srgb).unwrap();
     assert_eq!(&img.data[..], &[0.5, 2.0, 8.0, 0.25, 0.25, 0.25]);
@@ -148,10 +156,9 @@ fn texture_directive_parameters() {
     assert_eq!(m.displacement, Some(0));
     assert_eq!(s.desc.shapes[0].alpha, Some(TexInput::float(0.5)));
     // ptex is a located warning.
-    assert!(s
-        .warnings
-        .iter()
-        .any(|w| w.to_string().starts_with("t.pbrt:7:1: warning:") && w.to_string().contains("ptex")));
+    assert!(s.warnings.iter().any(
+        |w| w.to_string().starts_with("t.pbrt:7:1: warning:") && w.to_string().contains("ptex")
+    ));
     // And the scene builds.
     glint::scene::Scene::build(&s.desc, &Default::default()).unwrap();
 }

@@ -552,11 +552,21 @@ pub struct TextureDesc {
 #[derive(Clone, Debug, PartialEq)]
 pub enum MappingDesc {
     /// "uscale" 1, "vscale" 1, "udelta" 0, "vdelta" 0.
-    Uv { su: f32, sv: f32, du: f32, dv: f32 },
+    Uv {
+        su: f32,
+        sv: f32,
+        du: f32,
+        dv: f32,
+    },
     Spherical,
     Cylindrical,
     /// "v1" (1,0,0), "v2" (0,1,0), "udelta", "vdelta".
-    Planar { v1: Vec3, v2: Vec3, du: f32, dv: f32 },
+    Planar {
+        v1: Vec3,
+        v2: Vec3,
+        du: f32,
+        dv: f32,
+    },
 }
 
 impl Default for MappingDesc {
@@ -626,9 +636,14 @@ pub struct TexImage {
 #[derive(Clone, Debug, PartialEq)]
 pub enum TextureKind {
     /// "value" (1).
-    Constant { value: Rgb },
+    Constant {
+        value: Rgb,
+    },
     /// "tex" (1) × "scale" (1).
-    Scale { tex: TexInput, scale: TexInput },
+    Scale {
+        tex: TexInput,
+        scale: TexInput,
+    },
     /// "tex1" (0), "tex2" (1), "amount" (0.5).
     Mix {
         tex1: TexInput,
@@ -682,7 +697,13 @@ pub enum TextureKind {
         variation: f32,
     },
     /// "octaves" 8, "roughness" 0.5.
-    Fbm { octaves: i32, roughness: f32 },
-    Wrinkled { octaves: i32, roughness: f32 },
+    Fbm {
+        octaves: i32,
+        roughness: f32,
+    },
+    Wrinkled {
+        octaves: i32,
+        roughness: f32,
+    },
     Windy,
 }

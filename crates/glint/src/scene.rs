@@ -122,10 +122,12 @@ impl Scene {
         let mut materials = Vec::with_capacity(desc.materials.len().max(1));
         for m in &desc.materials {
             let mut msgs = Vec::new();
-            let mat = Material::from_desc_textured(m, &mut textures, &mut msgs)
-                .map_err(|message| BuildError::Invalid {
-                    loc: m.loc.clone(),
-                    message,
+            let mat =
+                Material::from_desc_textured(m, &mut textures, &mut msgs).map_err(|message| {
+                    BuildError::Invalid {
+                        loc: m.loc.clone(),
+                        message,
+                    }
                 })?;
             if let Material::Mix(mix) = &mat {
                 for &i in &mix.materials {
@@ -443,7 +445,11 @@ impl Scene {
             warn(&mut warnings, &desc.sampler.loc, m);
         }
         let differentials = if materials.iter().any(|m| m.uses_textures()) {
-            Some(CameraDifferentials::new(&camera, full_res, sampler.samples_per_pixel()))
+            Some(CameraDifferentials::new(
+                &camera,
+                full_res,
+                sampler.samples_per_pixel(),
+            ))
         } else {
             None
         };
@@ -555,7 +561,7 @@ impl Scene {
             (b(ray.o.x) << 32) | b(ray.o.y),
             (b(ray.o.z) << 32) | b(ray.d.x),
             (b(ray.d.y) << 32) | b(ray.d.z),
-            0x616c_7068_61,
+            0x0061_6c70_6861,
         );
         crate::sampler::hash::to_unit_f32(h) <= a
     }

@@ -1453,9 +1453,19 @@ impl Parser {
     /// The index of a named texture of the given kind; an error names the reference.
     fn find_texture(&self, name: &str, spectrum: bool, loc: &SourceLoc) -> R<u32> {
         let (map, kind, other, other_kind) = if spectrum {
-            (&self.spectrum_textures, "spectrum", &self.float_textures, "float")
+            (
+                &self.spectrum_textures,
+                "spectrum",
+                &self.float_textures,
+                "float",
+            )
         } else {
-            (&self.float_textures, "float", &self.spectrum_textures, "spectrum")
+            (
+                &self.float_textures,
+                "float",
+                &self.spectrum_textures,
+                "spectrum",
+            )
         };
         match map.get(name) {
             Some(&i) => Ok(i),
@@ -1495,7 +1505,13 @@ impl Parser {
     }
 
     /// A constant value of the texture's kind (bilerp corners).
-    fn tex_value(&mut self, p: &ParamList, name: &'static str, spectrum: bool, default: f32) -> R<Rgb> {
+    fn tex_value(
+        &mut self,
+        p: &ParamList,
+        name: &'static str,
+        spectrum: bool,
+        default: f32,
+    ) -> R<Rgb> {
         if spectrum {
             let w = &mut self.warnings;
             Ok(p.spectrum(name, SpecKind::Unbounded, false, w)?
@@ -1592,23 +1608,26 @@ impl Parser {
         let (class, _) = self.expect_string("a texture class", name)?;
         let p = self.param_list(name)?.with_defaults(self.attrs(4));
         let what = format!("Texture \"{n}\" (\"{class}\")");
-        let (tt, spectrum) = match ty.as_str() {
-            "float" => (TexType::Float, false),
-            "spectrum" => (TexType::Spectrum, true),
-            "color" | "rgb" => {
-                self.warn(
-                    ty_loc.clone(),
-                    format!("{what}: texture type \"{ty}\" is pbrt-v3 syntax; read as \"spectrum\""),
-                );
-                (TexType::Spectrum, true)
-            }
-            _ => {
-                return Err(SceneError::parse(
+        let (tt, spectrum) =
+            match ty.as_str() {
+                "float" => (TexType::Float, false),
+                "spectrum" => (TexType::Spectrum, true),
+                "color" | "rgb" => {
+                    self.warn(
+                        ty_loc.clone(),
+                        format!(
+                            "{what}: texture type \"{ty}\" is pbrt-v3 syntax; read as \"spectrum\""
+                        ),
+                    );
+                    (TexType::Spectrum, true)
+                }
+                _ => return Err(SceneError::parse(
                     ty_loc,
-                    format!("{what}: texture type \"{ty}\" unknown; must be \"float\" or \"spectrum\""),
-                ))
-            }
-        };
+                    format!(
+                        "{what}: texture type \"{ty}\" unknown; must be \"float\" or \"spectrum\""
+                    ),
+                )),
+            };
         let names = if spectrum {
             &self.spectrum_textures
         } else {
@@ -1819,7 +1838,10 @@ impl Parser {
                 continue;
             };
             let Some((_, spectrum)) = glint::material::textured::Param::of(name, kind) else {
-                self.warn(tloc, format!("{what}: \"{name}\" cannot be a texture here; ignored"));
+                self.warn(
+                    tloc,
+                    format!("{what}: \"{name}\" cannot be a texture here; ignored"),
+                );
                 continue;
             };
             let i = self.find_texture(&tex, spectrum, &tloc)?;
@@ -1828,8 +1850,16 @@ impl Parser {
         // "roughness" sets u and v where they are not given themselves (pbrt-v4).
         for (r, u, v) in [
             ("roughness", "uroughness", "vroughness"),
-            ("interface.roughness", "interface.uroughness", "interface.vroughness"),
-            ("conductor.roughness", "conductor.uroughness", "conductor.vroughness"),
+            (
+                "interface.roughness",
+                "interface.uroughness",
+                "interface.vroughness",
+            ),
+            (
+                "conductor.roughness",
+                "conductor.uroughness",
+                "conductor.vroughness",
+            ),
         ] {
             let Some((tex, tloc)) = p.texture(r)? else {
                 continue;

@@ -88,10 +88,14 @@ impl Material {
                             .get(*idx as usize)
                             .cloned()
                             .flatten()
-                            .ok_or_else(|| format!("\"amount\": texture #{idx} is not a float texture"))?,
+                            .ok_or_else(|| {
+                                format!("\"amount\": texture #{idx} is not a float texture")
+                            })?,
                     );
                 } else {
-                    warnings.push(format!("mix material: parameter \"{name}\" cannot be textured; ignored"));
+                    warnings.push(format!(
+                        "mix material: parameter \"{name}\" cannot be textured; ignored"
+                    ));
                 }
             }
             if t.displacement.is_some() || t.normal_map.is_some() {
@@ -106,7 +110,9 @@ impl Material {
         let mut slots = Vec::new();
         for (name, idx) in &t.params {
             let Some((param, spectrum)) = textured::Param::of(name, &d.kind) else {
-                warnings.push(format!("parameter \"{name}\" cannot be textured for this material; ignored"));
+                warnings.push(format!(
+                    "parameter \"{name}\" cannot be textured for this material; ignored"
+                ));
                 continue;
             };
             let i = *idx as usize;
@@ -123,9 +129,16 @@ impl Material {
             }
         }
         let displacement = match t.displacement {
-            Some(i) => Some(textures.float.get(i as usize).cloned().flatten().ok_or_else(|| {
-                format!("\"displacement\": texture #{i} is not a float texture")
-            })?),
+            Some(i) => Some(
+                textures
+                    .float
+                    .get(i as usize)
+                    .cloned()
+                    .flatten()
+                    .ok_or_else(|| {
+                        format!("\"displacement\": texture #{i} is not a float texture")
+                    })?,
+            ),
             None => None,
         };
         let normal_map = t.normal_map.as_ref().map(|img| {

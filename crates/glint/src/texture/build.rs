@@ -9,8 +9,8 @@ use super::{
     TexValue, Texture, TextureMapping2D, TextureMapping3D,
 };
 use crate::desc::{
-    FilterFunction, MappingDesc, SourceLoc, TexImage, TexInput, TexType, TextureDesc,
-    TextureKind, WrapMode,
+    FilterFunction, MappingDesc, SourceLoc, TexImage, TexInput, TexType, TextureDesc, TextureKind,
+    WrapMode,
 };
 use crate::math::{Rgb, Transform};
 use std::collections::HashMap;
@@ -72,7 +72,12 @@ impl SceneTextures {
                 .get(*i as usize)
                 .cloned()
                 .flatten()
-                .ok_or_else(|| (loc.clone(), format!("texture #{i} is not a spectrum texture"))),
+                .ok_or_else(|| {
+                    (
+                        loc.clone(),
+                        format!("texture #{i} is not a spectrum texture"),
+                    )
+                }),
         }
     }
 
@@ -110,13 +115,20 @@ impl SceneTextures {
             .clone()
     }
 
-    fn make<T: TexValue + Input>(&mut self, d: &TextureDesc, index: usize) -> BuildResult<Texture<T>> {
+    fn make<T: TexValue + Input>(
+        &mut self,
+        d: &TextureDesc,
+        index: usize,
+    ) -> BuildResult<Texture<T>> {
         let loc = &d.loc;
         let texture_from_render = d.world_from_texture.inverse();
         let inp = |st: &SceneTextures, x: &TexInput| -> BuildResult<Arc<Texture<T>>> {
             if let TexInput::Texture(j) = x {
                 if *j as usize >= index {
-                    return Err((loc.clone(), format!("texture #{j} is not defined before \"{}\"", d.name)));
+                    return Err((
+                        loc.clone(),
+                        format!("texture #{j} is not defined before \"{}\"", d.name),
+                    ));
                 }
             }
             T::input(st, x, loc)
@@ -124,7 +136,10 @@ impl SceneTextures {
         let finp = |st: &SceneTextures, x: &TexInput| -> BuildResult<Arc<FloatTexture>> {
             if let TexInput::Texture(j) = x {
                 if *j as usize >= index {
-                    return Err((loc.clone(), format!("texture #{j} is not defined before \"{}\"", d.name)));
+                    return Err((
+                        loc.clone(),
+                        format!("texture #{j} is not defined before \"{}\"", d.name),
+                    ));
                 }
             }
             st.float_input(x, loc)
@@ -200,7 +215,10 @@ impl SceneTextures {
                     || image.height == 0
                     || image.rgb.len() != 3 * image.width as usize * image.height as usize
                 {
-                    return Err((loc.clone(), format!("texture \"{}\": the image has no pixels", d.name)));
+                    return Err((
+                        loc.clone(),
+                        format!("texture \"{}\": the image has no pixels", d.name),
+                    ));
                 }
                 let mipmap = self.mipmap(image, *wrap, *filter, *max_anisotropy);
                 Texture::Image(Box::new(ImageTexture {

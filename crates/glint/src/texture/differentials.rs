@@ -127,7 +127,13 @@ impl CameraDifferentials {
         }
         let (atb0x, atb1x) = (dpdu.dot(dpdx), dpdv.dot(dpdx));
         let (atb0y, atb1y) = (dpdu.dot(dpdy), dpdv.dot(dpdy));
-        let c = |v: f32| if v.is_finite() { v.clamp(-1e8, 1e8) } else { 0.0 };
+        let c = |v: f32| {
+            if v.is_finite() {
+                v.clamp(-1e8, 1e8)
+            } else {
+                0.0
+            }
+        };
         si.dudx = c((ata11 * atb0x - ata01 * atb1x) * inv_det);
         si.dvdx = c((ata00 * atb1x - ata01 * atb0x) * inv_det);
         si.dudy = c((ata11 * atb0y - ata01 * atb1y) * inv_det);
@@ -151,7 +157,9 @@ pub fn rotate_from_to(from: Vec3, to: Vec3) -> Mat4 {
     let (ua, va) = (u.to_array(), v.to_array());
     for (i, row) in r.iter_mut().enumerate().take(3) {
         for (j, e) in row.iter_mut().enumerate().take(3) {
-            *e = if i == j { 1.0 } else { 0.0 } - 2.0 / uu * ua[i] * ua[j] - 2.0 / vv * va[i] * va[j]
+            *e = if i == j { 1.0 } else { 0.0 }
+                - 2.0 / uu * ua[i] * ua[j]
+                - 2.0 / vv * va[i] * va[j]
                 + 4.0 * uv / (uu * vv) * va[i] * ua[j];
         }
     }

@@ -22,11 +22,10 @@ impl ImageTexture {
         let mut c = self.mapping.map(ctx);
         // Images are stored top row first; t runs upwards.
         c.st.y = 1.0 - c.st.y;
-        let v = self.mipmap.filter(
-            c.st,
-            Vec2::new(c.dsdx, c.dtdx),
-            Vec2::new(c.dsdy, c.dtdy),
-        ) * self.scale;
+        let v = self
+            .mipmap
+            .filter(c.st, Vec2::new(c.dsdx, c.dtdx), Vec2::new(c.dsdy, c.dtdy))
+            * self.scale;
         let v = if self.invert { Rgb::WHITE - v } else { v };
         v.map(|x| x.max(0.0))
     }

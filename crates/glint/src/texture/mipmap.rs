@@ -77,7 +77,9 @@ impl Level {
         let (xf, yf) = (x.floor(), y.floor());
         let (dx, dy) = (x - xf, y - yf);
         let (xi, yi) = (clamp_i32(xf), clamp_i32(yf));
-        let t = |ox: i32, oy: i32| self.texel(IVec2::new(xi.wrapping_add(ox), yi.wrapping_add(oy)), wrap);
+        let t = |ox: i32, oy: i32| {
+            self.texel(IVec2::new(xi.wrapping_add(ox), yi.wrapping_add(oy)), wrap)
+        };
         t(0, 0) * ((1.0 - dx) * (1.0 - dy))
             + t(1, 0) * (dx * (1.0 - dy))
             + t(0, 1) * ((1.0 - dx) * dy)

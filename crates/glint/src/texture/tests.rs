@@ -33,7 +33,14 @@ fn checkerboard_2d_matches_the_pattern() {
         tex2: c(0.0),
     }));
     // Square (i, j) of the 4×4 board holds tex1 iff i + j is even.
-    for (u, v) in [(0.1, 0.1), (0.3, 0.1), (0.3, 0.3), (0.9, 0.6), (0.62, 0.13), (-0.1, 0.1)] {
+    for (u, v) in [
+        (0.1, 0.1),
+        (0.3, 0.1),
+        (0.3, 0.3),
+        (0.9, 0.6),
+        (0.62, 0.13),
+        (-0.1, 0.1),
+    ] {
         let (i, j) = ((4.0f32 * u).floor() as i32, (4.0f32 * v).floor() as i32);
         let want = if (i + j).rem_euclid(2) == 0 { 1.0 } else { 0.0 };
         assert_eq!(t.evaluate(&uv_ctx(u, v)), want, "at ({u}, {v})");
@@ -100,7 +107,10 @@ fn bilinear_lookups_equal_hand_interpolation() {
     assert!(close(m.bilerp(0, Vec2::new(0.25, 0.25)), a));
     assert!(close(m.bilerp(0, Vec2::new(0.75, 0.75)), d));
     assert!(close(m.bilerp(0, Vec2::new(0.5, 0.25)), (a + b) * 0.5));
-    assert!(close(m.bilerp(0, Vec2::new(0.5, 0.5)), (a + b + cc + d) * 0.25));
+    assert!(close(
+        m.bilerp(0, Vec2::new(0.5, 0.5)),
+        (a + b + cc + d) * 0.25
+    ));
     // (0.375, 0.625): x = 0.25, y = 0.75 from texel (0, 0).
     let want = a * (0.75 * 0.25) + b * (0.25 * 0.25) + cc * (0.75 * 0.75) + d * (0.25 * 0.75);
     assert!(close(m.bilerp(0, Vec2::new(0.375, 0.625)), want));
@@ -119,7 +129,10 @@ fn bilinear_lookups_equal_hand_interpolation() {
         invert: true,
         ..tex
     };
-    assert!(close(inv.evaluate(&uv_ctx(0.25, 0.75)), Rgb::new(0.0, 1.0, 1.0)));
+    assert!(close(
+        inv.evaluate(&uv_ctx(0.25, 0.75)),
+        Rgb::new(0.0, 1.0, 1.0)
+    ));
 }
 
 #[test]
@@ -136,7 +149,10 @@ fn wrap_modes_outside_the_unit_square() {
     // Repeat is periodic with period 1.
     let m = tiny(WrapMode::Repeat, FilterFunction::Bilinear);
     for st in [Vec2::new(0.1, 0.3), Vec2::new(0.8, 0.55)] {
-        assert!(close(m.bilerp(0, st), m.bilerp(0, st + Vec2::new(3.0, -2.0))));
+        assert!(close(
+            m.bilerp(0, st),
+            m.bilerp(0, st + Vec2::new(3.0, -2.0))
+        ));
     }
     // Octahedral sphere: x = −1 mirrors to x = 1 of the mirrored row (v ↦ h − 1 − v).
     let r = tiny(WrapMode::OctahedralSphere, FilterFunction::Bilinear).bilerp(0, st);
@@ -174,7 +190,14 @@ fn receding_plane_far_values(filter: FilterFunction, use_footprint: bool) -> Vec
     let texels = (0..n * n)
         .map(|i| Rgb::splat(((i % n + i / n) % 2) as f32))
         .collect();
-    let mip = Arc::new(MipMap::new(n as u32, n as u32, texels, WrapMode::Repeat, filter, 8.0));
+    let mip = Arc::new(MipMap::new(
+        n as u32,
+        n as u32,
+        texels,
+        WrapMode::Repeat,
+        filter,
+        8.0,
+    ));
     let tex = ImageTexture {
         mapping: TextureMapping2D::Uv {
             su: 16.0,
@@ -237,18 +260,26 @@ fn mip_filtering_removes_aliasing_on_a_receding_checkerboard() {
     // RMS error against the box-filtered value 1/2 is exactly 1/2 (aliasing).
     let raw = receding_plane_far_values(FilterFunction::Point, false);
     assert!(raw.len() > 200, "{} far pixels", raw.len());
-    let rms_raw = (raw.iter().map(|&x| (x as f64 - 0.5).powi(2)).sum::<f64>() / raw.len() as f64).sqrt();
+    let rms_raw =
+        (raw.iter().map(|&x| (x as f64 - 0.5).powi(2)).sum::<f64>() / raw.len() as f64).sqrt();
     assert!((rms_raw - 0.5).abs() < 1e-6, "rms {rms_raw}");
     for filter in [FilterFunction::Trilinear, FilterFunction::Ewa] {
         let v = receding_plane_far_values(filter, true);
         let (m, var) = mean_and_var(&v);
-        let rms = (v.iter().map(|&x| (x as f64 - 0.5).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+        let rms =
+            (v.iter().map(|&x| (x as f64 - 0.5).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
         // The mean agrees with 1/2 within 4 standard errors of the per-pixel spread, and
         // the per-pixel error is a small fraction of the aliased one.
         let se = (var / v.len() as f64).sqrt();
         eprintln!("{filter:?}: {} far pixels, mean {m:.4}, se {se:.4}, rms {rms:.4} (aliased rms {rms_raw:.4})", v.len());
-        assert!((m - 0.5).abs() <= 4.0 * se + 1e-3, "{filter:?}: mean {m}, se {se}");
-        assert!(rms < 0.1 * rms_raw, "{filter:?}: rms {rms} vs aliased {rms_raw}");
+        assert!(
+            (m - 0.5).abs() <= 4.0 * se + 1e-3,
+            "{filter:?}: mean {m}, se {se}"
+        );
+        assert!(
+            rms < 0.1 * rms_raw,
+            "{filter:?}: rms {rms} vs aliased {rms_raw}"
+        );
     }
 }
 
@@ -283,13 +314,21 @@ fn bump_map_tilts_the_normal_by_the_height_gradient() {
         let (dpdu, dpdv) = bump::bump_map(&disp, &si);
         bump::apply_shading(&mut si, dpdu, dpdv);
         let want = Vec3::new(-h * v, -h * u, 1.0).normalize();
-        assert!((si.ns - want).length() < 1e-4, "at ({u}, {v}): {} vs {want}", si.ns);
+        assert!(
+            (si.ns - want).length() < 1e-4,
+            "at ({u}, {v}): {} vs {want}",
+            si.ns
+        );
     }
 }
 
 #[test]
 fn noise_vanishes_on_the_lattice_and_is_bounded() {
-    for p in [Vec3::ZERO, Vec3::new(3.0, -7.0, 12.0), Vec3::new(255.0, 1.0, 2.0)] {
+    for p in [
+        Vec3::ZERO,
+        Vec3::new(3.0, -7.0, 12.0),
+        Vec3::new(255.0, 1.0, 2.0),
+    ] {
         assert_eq!(noise::noise3(p), 0.0);
     }
     let mut x = 0.1234f32;
