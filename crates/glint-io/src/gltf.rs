@@ -7,8 +7,9 @@ use crate::error::{SceneError, Warning};
 use crate::pbrt::LoadedScene;
 use glam::{Mat4, Vec2, Vec3};
 use glint::desc::{
-    AreaLightDesc, CameraDesc, CameraKind, LightDesc, LightKind, MaterialDesc, MaterialKind,
-    Roughness, SceneDesc, ShapeDesc, ShapeGeom, SourceLoc, TriangleMeshDesc,
+    AreaLightDesc, CameraDesc, CameraKind, FilterFunction, LightDesc, LightKind, MappingDesc,
+    MaterialDesc, MaterialKind, MaterialTextures, Roughness, SceneDesc, ShapeDesc, ShapeGeom,
+    SourceLoc, TexImage, TexType, TextureDesc, TextureKind, TriangleMeshDesc, WrapMode,
 };
 use glint::math::{Rgb, Transform};
 use std::path::Path;
@@ -25,8 +26,13 @@ struct Ctx<'a> {
     camera: Option<CameraDesc>,
 }
 
-/// Mean linear colour of an image (the fallback for textures until glint has them).
-fn mean_colour(img: &gltf::image::Data) -> Option<Rgb> {
+/// An 8-bit glTF image as `TexImage`, each pixel's (R, G, B, A) in [0, 1] (sRGB-decoded
+/// when `srgb`) mapped through `f`. `None` for other pixel formats.
+fn convert_image(
+    img: &gltf::image::Data,
+    srgb: bool,
+    f: impl Fn([f32; 4]) -> [f32; 3],
+) -> Option<TexImage> {
     use gltf::image::Format;
     let ch = match img.format {
         Format::R8 => 1,
@@ -35,22 +41,100 @@ fn mean_colour(img: &gltf::image::Data) -> Option<Rgb> {
         Format::R8G8B8A8 => 4,
         _ => return None,
     };
-    let n = (img.pixels.len() / ch).max(1);
-    let mut sum = [0.0f64; 3];
-    for px in img.pixels.chunks_exact(ch) {
-        for c in 0..3 {
-            let v = px[c.min(ch - 1)] as f32 / 255.0;
-            sum[c] += crate::image::srgb_decode(v) as f64;
-        }
+    let n = img.width as usize * img.height as usize;
+    if n == 0 || img.pixels.len() < n * ch {
+        return None;
     }
-    Some(Rgb::new(
-        (sum[0] / n as f64) as f32,
-        (sum[1] / n as f64) as f32,
-        (sum[2] / n as f64) as f32,
-    ))
+    let table: Vec<f32> = (0..256)
+        .map(|i| {
+            let v = i as f32 / 255.0;
+            if srgb {
+                crate::image::srgb_decode(v)
+            } else {
+                v
+            }
+        })
+        .collect();
+    let mut rgb = Vec::with_capacity(3 * n);
+    for px in img.pixels.chunks_exact(ch).take(n) {
+        let g = |c: usize| table[px[c.min(ch - 1)] as usize];
+        // Alpha is never sRGB-encoded.
+        let a = if ch == 4 { px[3] as f32 / 255.0 } else { 1.0 };
+        rgb.extend_from_slice(&f([g(0), g(1), g(2), a]));
+    }
+    Some(TexImage {
+        width: img.width,
+        height: img.height,
+        rgb,
+    })
 }
 
 impl Ctx<'_> {
+    /// An image texture over the primitive's uvs. glTF's v runs down the image and pbrt's
+    /// image lookup flips t, so the mapping is t = 1 − v (KHR_texture_transform's offset and
+    /// scale folded in; rotation is warned about).
+    fn image_texture(
+        &mut self,
+        info_tex: gltf::Texture,
+        tex_coord: u32,
+        transform: Option<gltf::texture::TextureTransform>,
+        image: TexImage,
+        ty: TexType,
+        what: &str,
+    ) -> u32 {
+        if tex_coord != 0 {
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!("{what}: TEXCOORD_{tex_coord} is not supported; TEXCOORD_0 is used"),
+            ));
+        }
+        let (mut off, mut sc) = ([0.0f32, 0.0], [1.0f32, 1.0]);
+        if let Some(t) = transform {
+            off = t.offset();
+            sc = t.scale();
+            if t.rotation() != 0.0 {
+                self.warnings.push(Warning::new(
+                    self.loc.clone(),
+                    format!("{what}: KHR_texture_transform rotation is not supported; ignored"),
+                ));
+            }
+        }
+        use gltf::texture::WrappingMode as W;
+        let wrap = match (info_tex.sampler().wrap_s(), info_tex.sampler().wrap_t()) {
+            (W::ClampToEdge, W::ClampToEdge) => WrapMode::Clamp,
+            (W::Repeat, W::Repeat) => WrapMode::Repeat,
+            _ => {
+                self.warnings.push(Warning::new(
+                    self.loc.clone(),
+                    format!("{what}: mirrored or mixed wrap modes are read as repeat"),
+                ));
+                WrapMode::Repeat
+            }
+        };
+        self.desc.textures.push(TextureDesc {
+            name: what.to_string(),
+            ty,
+            kind: TextureKind::ImageMap {
+                mapping: MappingDesc::Uv {
+                    su: sc[0],
+                    sv: -sc[1],
+                    du: off[0],
+                    dv: 1.0 - off[1],
+                },
+                filename: what.to_string(),
+                image: std::sync::Arc::new(image),
+                filter: FilterFunction::Bilinear,
+                max_anisotropy: 8.0,
+                wrap,
+                scale: 1.0,
+                invert: false,
+            },
+            world_from_texture: Transform::IDENTITY,
+            loc: self.loc.clone(),
+        });
+        self.desc.textures.len() as u32 - 1
+    }
+
     fn material(&mut self, m: gltf::Material) -> (u32, Option<Rgb>) {
         let Some(index) = m.index() else {
             let i = *self.default_material.get_or_insert_with(|| {
@@ -77,16 +161,25 @@ impl Ctx<'_> {
             .unwrap_or_else(|| format!("material {index}"));
         let pbr = m.pbr_metallic_roughness();
         let f = pbr.base_color_factor();
-        let mut base = Rgb::new(f[0], f[1], f[2]);
+        let base = Rgb::new(f[0], f[1], f[2]);
+        let mut base_tex = None;
         if let Some(info) = pbr.base_color_texture() {
             let img_index = info.texture().source().index();
-            match self.images.get(img_index).and_then(mean_colour) {
-                Some(c) => {
-                    base *= c;
-                    self.warnings.push(Warning::new(
-                        self.loc.clone(),
-                        format!("material \"{name}\": baseColorTexture is approximated by its mean colour (image textures are not supported yet)"),
-                    ));
+            // The factor multiplies the linear texel (glTF 2.0 §3.9.2).
+            let img = self
+                .images
+                .get(img_index)
+                .and_then(|d| convert_image(d, true, |p| [p[0] * f[0], p[1] * f[1], p[2] * f[2]]));
+            match img {
+                Some(img) => {
+                    base_tex = Some(self.image_texture(
+                        info.texture(),
+                        info.tex_coord(),
+                        info.texture_transform(),
+                        img,
+                        TexType::Spectrum,
+                        &format!("{name} baseColorTexture"),
+                    ))
                 }
                 None => self.warnings.push(Warning::new(
                     self.loc.clone(),
@@ -94,11 +187,43 @@ impl Ctx<'_> {
                 )),
             }
         }
+        // metallicRoughnessTexture: G is perceptual roughness, B metallic (linear), each
+        // times its factor; glint's α = roughness², so the roughness image stores α.
+        let (mut alpha_tex, mut metal_tex) = (None, None);
+        if let Some(info) = pbr.metallic_roughness_texture() {
+            let img_index = info.texture().source().index();
+            let (rf, mf) = (pbr.roughness_factor(), pbr.metallic_factor());
+            let data = self.images.get(img_index);
+            let rough = data.and_then(|d| {
+                convert_image(d, false, |p| [(rf * p[1]).clamp(0.0, 1.0).powi(2); 3])
+            });
+            let metal = data.and_then(|d| convert_image(d, false, |p| [(mf * p[2]).clamp(0.0, 1.0); 3]));
+            match (rough, metal) {
+                (Some(r), Some(m)) => {
+                    alpha_tex = Some(self.image_texture(
+                        info.texture(),
+                        info.tex_coord(),
+                        info.texture_transform(),
+                        r,
+                        TexType::Float,
+                        &format!("{name} roughness"),
+                    ));
+                    metal_tex = Some(self.image_texture(
+                        info.texture(),
+                        info.tex_coord(),
+                        info.texture_transform(),
+                        m,
+                        TexType::Float,
+                        &format!("{name} metallic"),
+                    ));
+                }
+                _ => self.warnings.push(Warning::new(
+                    self.loc.clone(),
+                    format!("material \"{name}\": metallicRoughnessTexture in an unsupported pixel format is ignored"),
+                )),
+            }
+        }
         for (what, present) in [
-            (
-                "metallicRoughnessTexture",
-                pbr.metallic_roughness_texture().is_some(),
-            ),
             ("normalTexture", m.normal_texture().is_some()),
             ("emissiveTexture", m.emissive_texture().is_some()),
             ("occlusionTexture", m.occlusion_texture().is_some()),
@@ -148,17 +273,29 @@ impl Ctx<'_> {
             roughness: rough,
         };
         let mut push = |kind: MaterialKind, suffix: &str| {
+            let mut textures = MaterialTextures::default();
+            let textured_base = !matches!(kind, MaterialKind::Dielectric { .. } | MaterialKind::Mix { .. });
+            if let (Some(t), true) = (base_tex, textured_base) {
+                textures.params.push(("reflectance".into(), t));
+            }
+            if let (Some(t), false) = (alpha_tex, matches!(kind, MaterialKind::Mix { .. })) {
+                textures.params.push(("uroughness".into(), t));
+                textures.params.push(("vroughness".into(), t));
+            }
+            if let (Some(t), true) = (metal_tex, matches!(kind, MaterialKind::Mix { .. })) {
+                textures.params.push(("amount".into(), t));
+            }
             self.desc.materials.push(MaterialDesc {
                 name: Some(format!("{name}{suffix}")),
                 kind,
                 loc: self.loc.clone(),
-                textures: Default::default(),
+                textures,
             });
             self.desc.materials.len() as u32 - 1
         };
-        let id = if metallic >= 1.0 {
+        let id = if metal_tex.is_none() && metallic >= 1.0 {
             push(metal, "")
-        } else if metallic <= 0.0 {
+        } else if metal_tex.is_none() && metallic <= 0.0 {
             push(dielectric_base, "")
         } else {
             let a = push(dielectric_base, " (dielectric part)");

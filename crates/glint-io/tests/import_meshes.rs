@@ -1,6 +1,6 @@
 //! glTF 2.0, OBJ and PLY inputs: geometry, materials and the defaults a bare file gets.
 
-use glint::desc::{CameraKind, LightKind, MaterialKind, ShapeGeom};
+use glint::desc::{CameraKind, LightKind, MappingDesc, MaterialKind, ShapeGeom, TextureKind};
 use glint_io::load_scene;
 use std::path::PathBuf;
 
@@ -66,15 +66,37 @@ fn gltf_textured_box_has_uvs_and_texture_colour() {
         _ => unreachable!(),
     }
     let m = &l.desc.materials[l.desc.shapes[0].material as usize];
-    let r = match &m.kind {
-        MaterialKind::Conductor {
-            reflectance: Some(r),
-            ..
-        } => *r,
-        other => panic!("unexpected material {other:?}"),
+    assert!(
+        matches!(m.kind, MaterialKind::Conductor { .. }),
+        "unexpected material {:?}",
+        m.kind
+    );
+    // The base colour is a real image texture over the uvs now.
+    let (_, t) = m
+        .textures
+        .params
+        .iter()
+        .find(|(n, _)| n == "reflectance")
+        .expect("a reflectance texture");
+    let TextureKind::ImageMap { image, mapping, .. } = &l.desc.textures[*t as usize].kind else {
+        panic!("not an image texture");
     };
+    // glTF's v runs down the image: t = 1 − v.
+    assert_eq!(
+        *mapping,
+        MappingDesc::Uv {
+            su: 1.0,
+            sv: -1.0,
+            du: 0.0,
+            dv: 1.0
+        }
+    );
+    let n = (image.width * image.height) as usize;
+    assert_eq!(image.rgb.len(), 3 * n);
+    let mean: f32 = image.rgb.iter().sum::<f32>() / (3 * n) as f32;
     // Not the white factor alone: the texture's colour came through.
-    assert!(r.max_component() < 0.99 && r.max_component() > 0.0, "{r:?}");
+    assert!(mean < 0.99 && mean > 0.0, "{mean}");
+    glint::scene::Scene::build(&l.desc, &Default::default()).unwrap();
 }
 
 #[test]
