@@ -70,9 +70,10 @@ fn convert_image(
 }
 
 impl Ctx<'_> {
-    /// An image texture over the primitive's uvs. glTF's v runs down the image and pbrt's
-    /// image lookup flips t, so the mapping is t = 1 − v (KHR_texture_transform's offset and
-    /// scale folded in; rotation is warned about).
+    /// An image texture over the primitive's uvs. The mesh reader already turned glTF's
+    /// v (down the image) into pbrt's (up), which pbrt's image lookup flips back; a
+    /// KHR_texture_transform (offset o, scale s, applied to glTF's uv) becomes
+    /// st = (o.x + s.x u, 1 − o.y − s.y + s.y v) (rotation is warned about).
     fn image_texture(
         &mut self,
         info_tex: gltf::Texture,
@@ -117,9 +118,9 @@ impl Ctx<'_> {
             kind: TextureKind::ImageMap {
                 mapping: MappingDesc::Uv {
                     su: sc[0],
-                    sv: -sc[1],
+                    sv: sc[1],
                     du: off[0],
-                    dv: 1.0 - off[1],
+                    dv: 1.0 - off[1] - sc[1],
                 },
                 filename: what.to_string(),
                 image: std::sync::Arc::new(image),

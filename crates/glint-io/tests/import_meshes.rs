@@ -81,16 +81,9 @@ fn gltf_textured_box_has_uvs_and_texture_colour() {
     let TextureKind::ImageMap { image, mapping, .. } = &l.desc.textures[*t as usize].kind else {
         panic!("not an image texture");
     };
-    // glTF's v runs down the image: t = 1 − v.
-    assert_eq!(
-        *mapping,
-        MappingDesc::Uv {
-            su: 1.0,
-            sv: -1.0,
-            du: 0.0,
-            dv: 1.0
-        }
-    );
+    // No KHR_texture_transform: the identity uv mapping (the mesh uvs are already in
+    // pbrt's v-up convention).
+    assert_eq!(*mapping, MappingDesc::default());
     let n = (image.width * image.height) as usize;
     assert_eq!(image.rgb.len(), 3 * n);
     let mean: f32 = image.rgb.iter().sum::<f32>() / (3 * n) as f32;
