@@ -198,7 +198,8 @@ impl Ctx<'_> {
             let rough = data.and_then(|d| {
                 convert_image(d, false, |p| [(rf * p[1]).clamp(0.0, 1.0).powi(2); 3])
             });
-            let metal = data.and_then(|d| convert_image(d, false, |p| [(mf * p[2]).clamp(0.0, 1.0); 3]));
+            let metal =
+                data.and_then(|d| convert_image(d, false, |p| [(mf * p[2]).clamp(0.0, 1.0); 3]));
             match (rough, metal) {
                 (Some(r), Some(m)) => {
                     alpha_tex = Some(self.image_texture(
@@ -275,7 +276,10 @@ impl Ctx<'_> {
         };
         let mut push = |kind: MaterialKind, suffix: &str| {
             let mut textures = MaterialTextures::default();
-            let textured_base = !matches!(kind, MaterialKind::Dielectric { .. } | MaterialKind::Mix { .. });
+            let textured_base = !matches!(
+                kind,
+                MaterialKind::Dielectric { .. } | MaterialKind::Mix { .. }
+            );
             if let (Some(t), true) = (base_tex, textured_base) {
                 textures.params.push(("reflectance".into(), t));
             }

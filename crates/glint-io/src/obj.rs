@@ -6,8 +6,9 @@ use crate::error::{SceneError, Warning};
 use crate::pbrt::LoadedScene;
 use glam::{Vec2, Vec3};
 use glint::desc::{
-    AreaLightDesc, MaterialDesc, MaterialKind, Roughness, SceneDesc, ShapeDesc, ShapeGeom,
-    SourceLoc, TriangleMeshDesc,
+    AreaLightDesc, FilterFunction, MappingDesc, MaterialDesc, MaterialKind, MaterialTextures,
+    Roughness, SceneDesc, ShapeDesc, ShapeGeom, SourceLoc, TexImage, TexType, TextureDesc,
+    TextureKind, TriangleMeshDesc, WrapMode,
 };
 use glint::math::{Rgb, Transform};
 use std::path::Path;
@@ -15,6 +16,76 @@ use std::path::Path;
 /// Maps an MTL material to glint's closest: emissive (Ke) surfaces get an area light,
 /// transparent ones (d < 1 or illum 4, 6, 7, 9) become dielectrics with index Ni, glossy ones
 /// (Ks > 0) a coated diffuse with Blinn–Phong exponent Ns turned into a GGX α, else diffuse Kd.
+/// MTL `map_Kd`: an sRGB image texture over the mesh uvs (OBJ's v already runs up, as
+/// pbrt's), multiplied by Kd; it drives the reflectance of diffuse and coated materials.
+/// A map that cannot be read is a warning, and Kd alone is used.
+fn diffuse_map(
+    m: &tobj::Material,
+    kind: &MaterialKind,
+    obj_path: &Path,
+    loc: &SourceLoc,
+    desc: &mut SceneDesc,
+    w: &mut Vec<Warning>,
+) -> MaterialTextures {
+    let mut t = MaterialTextures::default();
+    let Some(file) = &m.diffuse_texture else {
+        return t;
+    };
+    if !matches!(
+        kind,
+        MaterialKind::Diffuse { .. } | MaterialKind::CoatedDiffuse { .. }
+    ) {
+        w.push(Warning::new(
+            loc.clone(),
+            format!("material \"{}\": map_Kd \"{file}\" ignored (the material has no diffuse reflectance)", m.name),
+        ));
+        return t;
+    }
+    // MTL options ("-o", "-s", …) before the file name are not supported: the last word is
+    // the file.
+    let name = file.split_whitespace().last().unwrap_or(file);
+    let path = obj_path.parent().unwrap_or(Path::new(".")).join(name);
+    let img = match crate::image::read_texture_image(&path, crate::image::ColorEncoding::Srgb) {
+        Ok(img) => img,
+        Err(e) => {
+            w.push(Warning::new(
+                loc.clone(),
+                format!("material \"{}\": map_Kd not loaded ({e}); using Kd", m.name),
+            ));
+            return t;
+        }
+    };
+    let kd = m.diffuse.unwrap_or([1.0; 3]);
+    let rgb: Vec<f32> = img
+        .data
+        .chunks_exact(3)
+        .flat_map(|c| [c[0] * kd[0], c[1] * kd[1], c[2] * kd[2]])
+        .collect();
+    desc.textures.push(TextureDesc {
+        name: format!("{} map_Kd", m.name),
+        ty: TexType::Spectrum,
+        kind: TextureKind::ImageMap {
+            mapping: MappingDesc::default(),
+            filename: path.display().to_string(),
+            image: std::sync::Arc::new(TexImage {
+                width: img.width,
+                height: img.height,
+                rgb,
+            }),
+            filter: FilterFunction::Bilinear,
+            max_anisotropy: 8.0,
+            wrap: WrapMode::Repeat,
+            scale: 1.0,
+            invert: false,
+        },
+        world_from_texture: Transform::IDENTITY,
+        loc: loc.clone(),
+    });
+    t.params
+        .push(("reflectance".into(), desc.textures.len() as u32 - 1));
+    t
+}
+
 fn map_material(
     m: &tobj::Material,
     loc: &SourceLoc,
@@ -31,7 +102,6 @@ fn map_material(
         (v.len() == 3).then(|| Rgb::new(v[0], v[1], v[2]))
     });
     for (name, tex) in [
-        ("map_Kd", &m.diffuse_texture),
         ("map_Ks", &m.specular_texture),
         ("map_bump", &m.normal_texture),
     ] {
@@ -104,11 +174,12 @@ pub fn load_obj(path: &Path) -> Result<LoadedScene, SceneError> {
         Ok(ms) => {
             for m in &ms {
                 let (kind, ke) = map_material(m, &loc, &mut warnings);
+                let textures = diffuse_map(m, &kind, path, &loc, &mut desc, &mut warnings);
                 desc.materials.push(MaterialDesc {
                     name: Some(m.name.clone()),
                     kind,
                     loc: loc.clone(),
-                    textures: Default::default(),
+                    textures,
                 });
                 emitters.push(ke);
             }

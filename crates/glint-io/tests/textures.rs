@@ -228,3 +228,49 @@ fn bad_texture_references_are_located_errors() {
         w.starts_with("t.pbrt:2:1: warning:") && w.contains("unknown texture class \"hexagons\"")
     }));
 }
+
+#[test]
+fn obj_map_kd_becomes_an_image_texture_times_kd() {
+    let dir = temp_dir("obj");
+    grey_png(&dir);
+    std::fs::write(
+        dir.join("m.mtl"),
+        "newmtl a\nKd 0.5 1 0.25\nmap_Kd greys.png\nnewmtl b\nKd 1 1 1\nmap_Kd missing.png\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("q.obj"),
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nusemtl a\nf 1/1 2/2 3/3\nusemtl b\nf 1/1 3/3 2/2\n",
+    )
+    .unwrap();
+    let l = glint_io::load_scene(&dir.join("q.obj")).unwrap_or_else(|e| panic!("{e}"));
+    let a = l
+        .desc
+        .materials
+        .iter()
+        .find(|m| m.name.as_deref() == Some("a"))
+        .unwrap();
+    let (_, t) = &a.textures.params[0];
+    let TextureKind::ImageMap { image, .. } = &l.desc.textures[*t as usize].kind else {
+        panic!("not an image texture");
+    };
+    let srgb = |v: f32| ((v + 0.055) / 1.055).powf(2.4);
+    let g = srgb(128.0 / 255.0);
+    let px = &image.rgb[3 * 5..3 * 5 + 3];
+    for (c, kd) in [0.5f32, 1.0, 0.25].iter().enumerate() {
+        assert!((px[c] - kd * g).abs() < 1e-6, "{px:?}");
+    }
+    // The unreadable map is a warning; material b keeps Kd.
+    let b = l
+        .desc
+        .materials
+        .iter()
+        .find(|m| m.name.as_deref() == Some("b"))
+        .unwrap();
+    assert!(b.textures.params.is_empty());
+    assert!(l
+        .warnings
+        .iter()
+        .any(|w| w.to_string().contains("map_Kd not loaded")));
+    glint::scene::Scene::build(&l.desc, &Default::default()).unwrap();
+}
