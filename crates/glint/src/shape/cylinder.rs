@@ -100,7 +100,16 @@ impl Cylinder {
             self.phi_max * p_obj.x,
             0.0,
         ));
+        // pbrt-v4 Cylinder: ∂p/∂v = (0, 0, z_max − z_min), ∂n/∂u = ∂p/∂u / r, ∂n/∂v = 0.
+        let t = &self.world_from_object;
+        let dpdv = t.vector(Vec3::new(0.0, 0.0, self.z_max - self.z_min));
+        let dndu = t.normal(Vec3::new(
+            -self.phi_max * p_obj.y / self.radius,
+            self.phi_max * p_obj.x / self.radius,
+            0.0,
+        ));
         SurfaceInteraction::new(ray, hit.t, (p, p_error), (n, n), Vec2::new(u, v), dpdu)
+            .with_derivatives(dpdv, dndu, Vec3::ZERO)
     }
 
     pub fn sample_area(&self, u: Vec2) -> super::ShapeSample {

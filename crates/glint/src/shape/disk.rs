@@ -100,7 +100,16 @@ impl Disk {
         } else {
             self.world_from_object.vector(Vec3::X)
         };
+        // pbrt-v4 Disk: ∂p/∂v = (x, y, 0)(r_i − r)/ρ; the normal is constant.
+        let dpdv = if dist > 0.0 {
+            self.world_from_object.vector(
+                Vec3::new(p_obj.x, p_obj.y, 0.0) * ((self.inner_radius - self.radius) / dist),
+            )
+        } else {
+            n.cross(dpdu)
+        };
         SurfaceInteraction::new(ray, hit.t, (p, p_error), (n, n), Vec2::new(u, v), dpdu)
+            .with_derivatives(dpdv, Vec3::ZERO, Vec3::ZERO)
     }
 
     /// Uniform by area over the full (or annular, partial) disk.

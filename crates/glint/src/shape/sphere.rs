@@ -120,7 +120,23 @@ impl Sphere {
         if dpdu.length_squared() == 0.0 {
             dpdu = Frame::from_z(n).x;
         }
+        // pbrt-v4 Sphere: ∂p/∂v, and ∂n/∂u = ∂p/∂u / r, ∂n/∂v = ∂p/∂v / r (Weingarten).
+        let z_radius = (p_obj.x * p_obj.x + p_obj.y * p_obj.y).sqrt();
+        let (cos_phi, sin_phi) = if z_radius > 0.0 {
+            (p_obj.x / z_radius, p_obj.y / z_radius)
+        } else {
+            (1.0, 0.0)
+        };
+        let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+        let dpdv_obj = (self.theta_z_max - self.theta_z_min)
+            * Vec3::new(p_obj.z * cos_phi, p_obj.z * sin_phi, -r * sin_theta);
+        let t = &self.world_from_object;
         SurfaceInteraction::new(ray, hit.t, (p, p_error), (n, n), Vec2::new(u, v), dpdu)
+            .with_derivatives(
+                t.vector(dpdv_obj),
+                t.normal(dpdu_obj / r),
+                t.normal(dpdv_obj / r),
+            )
     }
 
     fn world_center_radius(&self) -> (Vec3, f32) {
