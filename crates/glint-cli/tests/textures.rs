@@ -124,6 +124,7 @@ fn fractional_alpha_blocks_with_its_probability() {
     let bound = 4.0 * (0.3 * 0.7 / trials).sqrt();
     for (what, k) in [("shadow", blocked), ("camera", hit_plane)] {
         let f = k as f64 / trials;
+        eprintln!("{what} rays: blocked fraction {f:.4} of {trials} (want 0.3 ± {bound:.4})");
         assert!(
             (f - 0.3).abs() < bound,
             "{what} rays: blocked fraction {f}, want 0.3 ± {bound}"

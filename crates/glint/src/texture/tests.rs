@@ -338,3 +338,64 @@ fn noise_vanishes_on_the_lattice_and_is_bounded() {
         assert!(v.abs() <= 1.0, "{v}");
     }
 }
+
+#[test]
+fn textured_material_parameters_override_the_constants() {
+    use crate::desc::{
+        MaterialDesc, MaterialKind, MaterialTextures, Roughness, TexType, TextureDesc, TextureKind,
+    };
+    use crate::material::Material;
+    let tex = |ty, v: Rgb| TextureDesc {
+        name: String::new(),
+        ty,
+        kind: TextureKind::Constant { value: v },
+        world_from_texture: Transform::IDENTITY,
+        loc: Default::default(),
+    };
+    let mut st = SceneTextures::build(&[
+        tex(TexType::Float, Rgb::splat(0.3)),
+        tex(TexType::Spectrum, Rgb::new(0.9, 0.5, 0.1)),
+    ])
+    .unwrap();
+    let d = MaterialDesc {
+        kind: MaterialKind::Conductor {
+            eta: Rgb::WHITE,
+            k: Rgb::BLACK,
+            reflectance: None,
+            roughness: Roughness::default(),
+        },
+        textures: MaterialTextures {
+            params: vec![("vroughness".into(), 0), ("reflectance".into(), 1)],
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let m = Material::from_desc_textured(&d, &mut st, &mut Vec::new()).unwrap();
+    let Material::Textured(t) = &m else {
+        panic!("not textured: {m:?}");
+    };
+    match t.kind_at(&TextureEvalContext::default()) {
+        MaterialKind::Conductor {
+            reflectance,
+            roughness,
+            ..
+        } => {
+            assert_eq!(reflectance, Some(Rgb::new(0.9, 0.5, 0.1)));
+            assert_eq!((roughness.u, roughness.v), (0.0, 0.3));
+        }
+        k => panic!("{k:?}"),
+    }
+    // A float texture where a spectrum is needed is an error naming the parameter.
+    let bad = MaterialDesc {
+        textures: MaterialTextures {
+            params: vec![("reflectance".into(), 0)],
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let e = Material::from_desc_textured(&bad, &mut st, &mut Vec::new()).unwrap_err();
+    assert!(
+        e.contains("\"reflectance\" needs a spectrum texture"),
+        "{e}"
+    );
+}
