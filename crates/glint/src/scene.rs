@@ -15,8 +15,10 @@ use crate::light::{
 use crate::material::Material;
 use crate::sampler::Sampler;
 use crate::shape::{BilinearMesh, Cylinder, Disk, Mesh, ShapeHit, Sphere};
+use crate::texture::{CameraDifferentials, FloatTexture, SceneTextures, TextureEvalContext};
 use glam::Vec3;
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// All geometry, in world space (meshes) or with their transforms (quadrics).
 #[derive(Clone, Debug, Default)]
@@ -35,6 +37,8 @@ pub struct Prim {
     pub material: u32,
     /// Index of this primitive's area light, or `u32::MAX`.
     pub light: u32,
+    /// Index into `Scene::alphas` of this primitive's alpha texture, or `u32::MAX`.
+    pub alpha: u32,
 }
 
 #[derive(Clone, Debug)]
@@ -89,6 +93,10 @@ pub struct Scene {
     pub objects: Vec<ObjectGeometry>,
     pub instances: Vec<Instance>,
     pub instance_accel: Accel,
+    /// Alpha (cut-out) textures of shapes (world and objects), by `Prim::alpha`.
+    pub alphas: Vec<Arc<FloatTexture>>,
+    /// Screen-space footprint estimation, present when some material has textures.
+    pub differentials: Option<CameraDifferentials>,
     pub materials: Vec<Material>,
     pub lights: Vec<Light>,
     /// Indices of lights that escaping rays see.
@@ -115,11 +123,19 @@ impl Scene {
             })
         };
 
-        // Materials.
+        // Textures, then materials (which refer to them).
+        let mut textures = SceneTextures::build(&desc.textures)
+            .map_err(|(loc, message)| BuildError::Invalid { loc, message })?;
         let mut materials = Vec::with_capacity(desc.materials.len().max(1));
         for m in &desc.materials {
             let mut msgs = Vec::new();
-            let mat = Material::from_desc(m, &mut msgs);
+            let mat =
+                Material::from_desc_textured(m, &mut textures, &mut msgs).map_err(|message| {
+                    BuildError::Invalid {
+                        loc: m.loc.clone(),
+                        message,
+                    }
+                })?;
             if let Material::Mix(mix) = &mat {
                 for &i in &mix.materials {
                     if i as usize >= desc.materials.len() {
@@ -141,11 +157,24 @@ impl Scene {
 
         // Shapes, transformed to world space in parallel.
         let mut lights = Vec::new();
-        let (shapes, prims) = build_shapes(&desc.shapes, materials.len(), Some(&mut lights))?;
+        let mut alphas: Vec<Arc<FloatTexture>> = Vec::new();
+        let (shapes, prims) = build_shapes(
+            &desc.shapes,
+            materials.len(),
+            Some(&mut lights),
+            &textures,
+            &mut alphas,
+        )?;
 
         // Objects used by instances: each built once in its own space with its own BVH.
-        let (objects, instances) =
-            build_instances(desc, materials.len(), opts.accel, &mut warnings)?;
+        let (objects, instances) = build_instances(
+            desc,
+            materials.len(),
+            opts.accel,
+            &textures,
+            &mut alphas,
+            &mut warnings,
+        )?;
         let instance_bounds: Vec<Aabb> = instances.iter().map(|i| i.bounds).collect();
         let instance_accel = Accel::build(opts.accel, &instance_bounds);
 
@@ -285,6 +314,15 @@ impl Scene {
         for m in sampler_msgs {
             warn(&mut warnings, &desc.sampler.loc, m);
         }
+        let differentials = if materials.iter().any(|m| m.uses_textures()) {
+            Some(CameraDifferentials::new(
+                &camera,
+                full_res,
+                sampler.samples_per_pixel(),
+            ))
+        } else {
+            None
+        };
         let mut integrator = desc.integrator.clone();
         if let Some(name) = &opts.integrator {
             integrator.name = name.clone();
@@ -301,6 +339,8 @@ impl Scene {
                 objects,
                 instances,
                 instance_accel,
+                alphas,
+                differentials,
                 materials,
                 lights,
                 infinite_lights,
@@ -327,6 +367,7 @@ impl Scene {
         let best = closest_in(
             &self.shapes,
             &self.prims,
+            &self.alphas,
             &self.accel,
             ray,
             t_max,
@@ -340,7 +381,7 @@ impl Scene {
         }
         let (prim, hit) = best?;
         let mut si = prim_interaction(&self.shapes, &self.prims, prim, hit, ray)?;
-        si.adapt_shading_normal();
+        self.finish_interaction(&mut si);
         Some(si)
     }
 
@@ -363,7 +404,15 @@ impl Scene {
                 let (r, dt) = inst.object_ray(ray);
                 let st = if count_inner { Some(&mut inner) } else { None };
                 let t_obj = (*t_max - dt).max(0.0);
-                match closest_in(&obj.shapes, &obj.prims, &obj.accel, &r, t_obj, st) {
+                match closest_in(
+                    &obj.shapes,
+                    &obj.prims,
+                    &self.alphas,
+                    &obj.accel,
+                    &r,
+                    t_obj,
+                    st,
+                ) {
                     Some((prim, h)) => {
                         *t_max = h.t() + dt;
                         best = Some((i, prim, h, r, dt));
@@ -380,8 +429,18 @@ impl Scene {
         let obj = &self.objects[inst.object as usize];
         let si = prim_interaction(&obj.shapes, &obj.prims, prim, hit, &r)?;
         let mut si = inst.interaction_to_world(&si, ray, dt);
-        si.adapt_shading_normal();
+        self.finish_interaction(&mut si);
         Some(si)
+    }
+
+    /// What every hit gets once in world space: the shading-normal adaptation and, when
+    /// textures need them, screen-space footprints.
+    #[inline]
+    fn finish_interaction(&self, si: &mut SurfaceInteraction) {
+        si.adapt_shading_normal();
+        if let Some(d) = &self.differentials {
+            d.compute(si);
+        }
     }
 
     /// Whether anything blocks `ray` for t in (0, `t_max`).
@@ -395,6 +454,7 @@ impl Scene {
         if any_in(
             &self.shapes,
             &self.prims,
+            &self.alphas,
             &self.accel,
             ray,
             t_max,
@@ -408,7 +468,16 @@ impl Scene {
                 let obj = &self.objects[inst.object as usize];
                 let (r, dt) = inst.object_ray(ray);
                 let t_obj = t_max - dt;
-                t_obj > 0.0 && any_in(&obj.shapes, &obj.prims, &obj.accel, &r, t_obj, None)
+                t_obj > 0.0
+                    && any_in(
+                        &obj.shapes,
+                        &obj.prims,
+                        &self.alphas,
+                        &obj.accel,
+                        &r,
+                        t_obj,
+                        None,
+                    )
             })
     }
 
@@ -431,17 +500,24 @@ impl Scene {
 /// The accelerator over `prims`; triangles are handed over so the wide BVH can test them
 /// inline, everything else goes through [`intersect_prim`].
 fn build_accel(kind: AccelKind, shapes: &Shapes, prims: &[Prim], bounds: &[Aabb]) -> Accel {
-    Accel::build_with_triangles(kind, bounds, |i| match prims[i as usize].shape {
-        AreaShape::Triangle { mesh, tri } => Some(shapes.meshes[mesh as usize].vertices(tri)),
+    // Alpha-tested triangles must go through the closure, which runs the alpha test.
+    Accel::build_with_triangles(kind, bounds, |i| match prims[i as usize] {
+        Prim {
+            shape: AreaShape::Triangle { mesh, tri },
+            alpha: u32::MAX,
+            ..
+        } => Some(shapes.meshes[mesh as usize].vertices(tri)),
         _ => None,
     })
 }
 
 /// Closest hit among `prims` (through `accel`) with t < `t_max`.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn closest_in(
     shapes: &Shapes,
     prims: &[Prim],
+    alphas: &[Arc<FloatTexture>],
     accel: &Accel,
     ray: &Ray,
     t_max: f32,
@@ -449,7 +525,9 @@ fn closest_in(
 ) -> Option<(u32, Hit)> {
     let mut other: Option<Hit> = None;
     let best = accel.closest_hit_triangles(ray, t_max, stats, |prim, t_max| {
-        if let Some(h) = intersect_prim(shapes, prims, prim, ray, *t_max) {
+        if let Some(h) = intersect_prim(shapes, prims, prim, ray, *t_max)
+            .filter(|h| alpha_passes(shapes, prims, alphas, prim, ray, *h))
+        {
             *t_max = h.t();
             other = Some(h);
             true
@@ -465,17 +543,57 @@ fn closest_in(
 
 /// Whether any of `prims` blocks `ray` for t in (0, `t_max`).
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn any_in(
     shapes: &Shapes,
     prims: &[Prim],
+    alphas: &[Arc<FloatTexture>],
     accel: &Accel,
     ray: &Ray,
     t_max: f32,
     stats: Option<&mut TraversalStats>,
 ) -> bool {
     accel.any_hit_triangles(ray, t_max, stats, |prim, t_max| {
-        intersect_prim(shapes, prims, prim, ray, t_max).is_some()
+        intersect_prim(shapes, prims, prim, ray, t_max)
+            .is_some_and(|h| alpha_passes(shapes, prims, alphas, prim, ray, h))
     })
+}
+
+/// pbrt-v4 `GeometricPrimitive` alpha test: alpha ≥ 1 keeps the hit, alpha ≤ 0 ignores it,
+/// in between the hit is kept with probability alpha, decided by a hash of the ray so that a
+/// ray and its shadow rays agree.
+#[inline]
+fn alpha_passes(
+    shapes: &Shapes,
+    prims: &[Prim],
+    alphas: &[Arc<FloatTexture>],
+    prim: u32,
+    ray: &Ray,
+    hit: Hit,
+) -> bool {
+    let a_idx = prims[prim as usize].alpha;
+    if a_idx == u32::MAX {
+        return true;
+    }
+    let Some(si) = prim_interaction(shapes, prims, prim, hit, ray) else {
+        return true;
+    };
+    let ctx = TextureEvalContext::at(si.p, si.n, si.uv);
+    let a = alphas[a_idx as usize].evaluate(&ctx);
+    if a >= 1.0 {
+        return true;
+    }
+    if a <= 0.0 {
+        return false;
+    }
+    let b = |v: f32| v.to_bits() as u64;
+    let h = crate::sampler::hash::hash4(
+        (b(ray.o.x) << 32) | b(ray.o.y),
+        (b(ray.o.z) << 32) | b(ray.d.x),
+        (b(ray.d.y) << 32) | b(ray.d.z),
+        0x0061_6c70_6861,
+    );
+    crate::sampler::hash::to_unit_f32(h) <= a
 }
 
 /// The closest hit of `ray` with primitive `prim`, if nearer than `t_max`.
@@ -542,6 +660,8 @@ fn build_instances(
     desc: &SceneDesc,
     material_count: usize,
     accel: AccelKind,
+    textures: &SceneTextures,
+    alphas: &mut Vec<Arc<FloatTexture>>,
     warnings: &mut Vec<BuildWarning>,
 ) -> Result<(Vec<ObjectGeometry>, Vec<Instance>), BuildError> {
     if desc.instances.is_empty() {
@@ -561,11 +681,13 @@ fn build_instances(
             order.push(inst.object as usize);
         }
     }
+    // One object at a time (each build is parallel inside) so alpha textures get stable
+    // indices.
     let objects: Vec<ObjectGeometry> = order
-        .par_iter()
+        .iter()
         .map(|&o| {
             let od = &desc.objects[o];
-            let (shapes, prims) = build_shapes(&od.shapes, material_count, None)?;
+            let (shapes, prims) = build_shapes(&od.shapes, material_count, None, textures, alphas)?;
             let bounds: Vec<Aabb> = prims
                 .iter()
                 .map(|p| prim_bounds(&shapes, p.shape))
@@ -615,6 +737,8 @@ fn build_shapes(
     descs: &[crate::desc::ShapeDesc],
     material_count: usize,
     mut lights: Option<&mut Vec<Light>>,
+    textures: &SceneTextures,
+    alphas: &mut Vec<Arc<FloatTexture>>,
 ) -> Result<(Shapes, Vec<Prim>), BuildError> {
     let built: Vec<Result<BuiltShape, BuildError>> = descs
         .par_iter()
@@ -684,6 +808,19 @@ fn build_shapes(
     let mut prims = Vec::new();
     for (s, b) in descs.iter().zip(built) {
         let b = b?;
+        // pbrt-v4: a constant alpha of 1 (or none) is opaque and costs nothing.
+        let alpha = match &s.alpha {
+            None => u32::MAX,
+            Some(crate::desc::TexInput::Value(v)) if v.r >= 1.0 => u32::MAX,
+            Some(a) => {
+                alphas.push(
+                    textures
+                        .float_input(a, &s.loc)
+                        .map_err(|(loc, message)| BuildError::Invalid { loc, message })?,
+                );
+                (alphas.len() - 1) as u32
+            }
+        };
         let material = if (s.material as usize) < material_count {
             s.material
         } else {
@@ -714,6 +851,7 @@ fn build_shapes(
                 shape,
                 material,
                 light,
+                alpha,
             });
         };
         match b {

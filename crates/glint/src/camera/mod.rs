@@ -96,6 +96,15 @@ impl Camera {
         }
     }
 
+    /// World from camera space, for every camera kind.
+    pub fn world_from_camera(&self) -> &Transform {
+        match self {
+            Camera::Perspective(c) => &c.proj.world_from_camera,
+            Camera::Orthographic(c) => &c.proj.world_from_camera,
+            Camera::Spherical(c) => &c.world_from_camera,
+        }
+    }
+
     /// The raster ↔ camera mapping of projective cameras (`None` for spherical).
     pub fn projective(&self) -> Option<&Projective> {
         match self {
