@@ -614,9 +614,7 @@ fn unsupported_directives_are_consumed_and_warned() {
     assert_eq!(s.desc.shapes[0].alpha, Some(TexInput::Texture(0)));
     // EndTime-only transforms do not change the (start-time) CTM.
     assert!(s.desc.shapes[0].world_from_object.is_identity());
-    for at in [
-        "1:1", "2:1", "3:1", "4:1", "6:1", "7:1", "12:1",
-    ] {
+    for at in ["1:1", "2:1", "3:1", "4:1", "6:1", "7:1", "12:1"] {
         assert!(
             s.warnings
                 .iter()

@@ -1676,26 +1676,27 @@ impl Parser {
         let (class, _) = self.expect_string("a texture class", name)?;
         let p = self.param_list(name)?.with_defaults(self.attrs(4));
         let what = format!("Texture \"{n}\" (\"{class}\")");
-        let (tt, spectrum) =
-            match ty.as_str() {
-                "float" => (TexType::Float, false),
-                "spectrum" => (TexType::Spectrum, true),
-                "color" | "rgb" => {
-                    self.warn(
-                        ty_loc.clone(),
-                        format!(
-                            "{what}: texture type \"{ty}\" is pbrt-v3 syntax; read as \"spectrum\""
-                        ),
-                    );
-                    (TexType::Spectrum, true)
-                }
-                _ => return Err(SceneError::parse(
+        let (tt, spectrum) = match ty.as_str() {
+            "float" => (TexType::Float, false),
+            "spectrum" => (TexType::Spectrum, true),
+            "color" | "rgb" => {
+                self.warn(
+                    ty_loc.clone(),
+                    format!(
+                        "{what}: texture type \"{ty}\" is pbrt-v3 syntax; read as \"spectrum\""
+                    ),
+                );
+                (TexType::Spectrum, true)
+            }
+            _ => {
+                return Err(SceneError::parse(
                     ty_loc,
                     format!(
                         "{what}: texture type \"{ty}\" unknown; must be \"float\" or \"spectrum\""
                     ),
-                )),
-            };
+                ))
+            }
+        };
         let names = if spectrum {
             &self.spectrum_textures
         } else {

@@ -50,7 +50,9 @@ impl WhittedIntegrator {
             &scene.materials,
             &si,
         );
-        let Some(bsdf) = m.bsdf(&mut si) else { return l };
+        let Some(bsdf) = m.bsdf(&mut si) else {
+            return l;
+        };
 
         if !bsdf.bxdf.is_specular() {
             l += self.direct(t, &si, &bsdf, sampler);
