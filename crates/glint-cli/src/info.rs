@@ -43,10 +43,17 @@ pub fn run(a: InfoArgs) -> Result<ExitCode> {
         d.integrator.name, d.integrator.max_depth
     );
     println!(
-        "shapes:      {} ({} meshes with {} triangles, {} spheres, {} disks, {} cylinders)",
+        "shapes:      {} ({} meshes with {} triangles, {} bilinear meshes with {} patches, {} spheres, {} disks, {} cylinders)",
         d.shapes.len(),
         scene.shapes.meshes.len(),
         scene.triangle_count(),
+        scene.shapes.bilinear_meshes.len(),
+        scene
+            .shapes
+            .bilinear_meshes
+            .iter()
+            .map(|m| m.num_patches())
+            .sum::<usize>(),
         scene.shapes.spheres.len(),
         scene.shapes.disks.len(),
         scene.shapes.cylinders.len()

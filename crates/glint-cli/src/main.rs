@@ -27,6 +27,13 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Like other Unix filters (and ripgrep), die quietly when the reader of our output goes
+    // away (`glint info x.pbrt | head`) instead of panicking on the failed write.
+    #[cfg(unix)]
+    // SAFETY: setting a signal disposition to the default before any threads exist.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(a) => render::run(a),
