@@ -359,3 +359,17 @@ fn instance_of_an_undefined_object_names_the_instance() {
         "no object named \"b\"",
     );
 }
+
+#[test]
+fn unknown_material_type_is_an_error_at_the_directive() {
+    assert_err_at(
+        "WorldBegin\n  Material \"difuse\"\n",
+        "2:3",
+        "unknown material type \"difuse\"",
+    );
+    assert_err_at(
+        "WorldBegin\nMakeNamedMaterial \"m\" \"string type\" \"plastic\"\n",
+        "2:1",
+        "unknown material type \"plastic\"",
+    );
+}

@@ -1473,7 +1473,8 @@ impl Parser {
                 }
             }
             "interface" | "" | "none" => MaterialKind::Interface,
-            _ => {
+            // pbrt-v4 material types glint does not implement yet: warn and keep rendering.
+            "hair" | "measured" | "subsurface" => {
                 p.take_all();
                 self.warn(
                     loc.clone(),
@@ -1482,6 +1483,17 @@ impl Parser {
                     ),
                 );
                 MaterialKind::default()
+            }
+            // Anything else is not a pbrt-v4 material (pbrt-v4: "material type unknown").
+            _ => {
+                return Err(SceneError::parse(
+                    loc.clone(),
+                    format!(
+                        "{what}: unknown material type \"{ty}\" (pbrt-v4 has coatedconductor, \
+                         coateddiffuse, conductor, dielectric, diffuse, diffusetransmission, hair, \
+                         interface, measured, mix, subsurface, thindielectric)"
+                    ),
+                ))
             }
         })
     }
