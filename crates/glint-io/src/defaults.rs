@@ -10,11 +10,22 @@ use glint::desc::{
 use glint::geometry::Aabb;
 use glint::math::{Rgb, Transform};
 
-/// World-space bounds of every shape in the description.
+/// World-space bounds of every shape in the description, instanced ones included.
 pub fn scene_bounds(desc: &SceneDesc) -> Aabb {
     let mut b = Aabb::EMPTY;
-    for s in &desc.shapes {
-        let t = &s.world_from_object;
+    let instanced = desc.instances.iter().flat_map(|i| {
+        desc.objects
+            .get(i.object as usize)
+            .into_iter()
+            .flat_map(move |o| o.shapes.iter().map(move |s| (i.world_from_instance, s)))
+    });
+    let shapes = desc
+        .shapes
+        .iter()
+        .map(|s| (Transform::IDENTITY, s))
+        .chain(instanced);
+    for (inst, s) in shapes {
+        let t = &(inst * s.world_from_object);
         match &s.geom {
             ShapeGeom::TriangleMesh(m) => {
                 for &p in &m.positions {

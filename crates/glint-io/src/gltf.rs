@@ -7,9 +7,10 @@ use crate::error::{SceneError, Warning};
 use crate::pbrt::LoadedScene;
 use glam::{Mat4, Vec2, Vec3};
 use glint::desc::{
-    AreaLightDesc, CameraDesc, CameraKind, FilterFunction, LightDesc, LightKind, MappingDesc,
-    MaterialDesc, MaterialKind, MaterialTextures, Roughness, SceneDesc, ShapeDesc, ShapeGeom,
-    SourceLoc, TexImage, TexType, TextureDesc, TextureKind, TriangleMeshDesc, WrapMode,
+    AreaLightDesc, CameraDesc, CameraKind, FilterFunction, InstanceDesc, LightDesc, LightKind,
+    MappingDesc, MaterialDesc, MaterialKind, MaterialTextures, ObjectDesc, Roughness, SceneDesc,
+    ShapeDesc, ShapeGeom, SourceLoc, TexImage, TexType, TextureDesc, TextureKind, TriangleMeshDesc,
+    WrapMode,
 };
 use glint::math::{Rgb, Transform};
 use std::path::Path;
@@ -24,6 +25,10 @@ struct Ctx<'a> {
     materials: Vec<Option<(u32, Option<Rgb>)>>,
     default_material: Option<u32>,
     camera: Option<CameraDesc>,
+    /// Nodes drawing each mesh (0 once a mesh is known not to be instanceable).
+    mesh_uses: Vec<usize>,
+    /// The object each shared mesh became.
+    mesh_objects: Vec<Option<u32>>,
 }
 
 /// An 8-bit glTF image as `TexImage`, each pixel's (R, G, B, A) in [0, 1] (sRGB-decoded
@@ -334,8 +339,42 @@ impl Ctx<'_> {
             return;
         };
         if let Some(mesh) = node.mesh() {
-            for prim in mesh.primitives() {
-                self.primitive(&mesh, prim, world_t);
+            let mi = mesh.index();
+            let shared = self.mesh_uses.get(mi).copied().unwrap_or(0) > 1;
+            // A mesh drawn by several nodes becomes one object with an instance per node
+            // (unless it emits light: pbrt-v4-style instances carry no area lights).
+            if shared && self.mesh_objects.get(mi).copied().flatten().is_none() {
+                let shapes: Vec<ShapeDesc> = mesh
+                    .primitives()
+                    .filter_map(|prim| self.primitive(&mesh, prim, Transform::IDENTITY))
+                    .collect();
+                if !shapes.is_empty() && shapes.iter().all(|s| s.area_light.is_none()) {
+                    self.mesh_objects[mi] = Some(self.desc.objects.len() as u32);
+                    self.desc.objects.push(ObjectDesc {
+                        name: mesh
+                            .name()
+                            .map(str::to_string)
+                            .unwrap_or_else(|| format!("mesh {mi}")),
+                        shapes,
+                        loc: self.loc.clone(),
+                    });
+                } else {
+                    self.mesh_uses[mi] = 0;
+                }
+            }
+            match self.mesh_objects.get(mi).copied().flatten() {
+                Some(object) => self.desc.instances.push(InstanceDesc {
+                    object,
+                    world_from_instance: world_t,
+                    loc: self.loc.clone(),
+                }),
+                None => {
+                    for prim in mesh.primitives() {
+                        if let Some(s) = self.primitive(&mesh, prim, world_t) {
+                            self.desc.shapes.push(s);
+                        }
+                    }
+                }
             }
         }
         if let Some(cam) = node.camera() {
@@ -351,7 +390,14 @@ impl Ctx<'_> {
         }
     }
 
-    fn primitive(&mut self, mesh: &gltf::Mesh, prim: gltf::Primitive, world: Transform) {
+    /// One triangle primitive as a shape under `world`, or `None` (with a warning) when it
+    /// cannot be used.
+    fn primitive(
+        &mut self,
+        mesh: &gltf::Mesh,
+        prim: gltf::Primitive,
+        world: Transform,
+    ) -> Option<ShapeDesc> {
         let mname = mesh
             .name()
             .map(str::to_string)
@@ -364,7 +410,7 @@ impl Ctx<'_> {
                     prim.mode()
                 ),
             ));
-            return;
+            return None;
         }
         let buffers = self.buffers;
         let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
@@ -373,7 +419,7 @@ impl Ctx<'_> {
                 self.loc.clone(),
                 format!("{mname}: primitive without positions; skipped"),
             ));
-            return;
+            return None;
         };
         let positions: Vec<Vec3> = positions.map(Vec3::from_array).collect();
         let nv = positions.len();
@@ -397,7 +443,7 @@ impl Ctx<'_> {
                 self.loc.clone(),
                 format!("{mname}: invalid indices or positions; primitive skipped"),
             ));
-            return;
+            return None;
         }
         let normals = if normals.len() == nv { normals } else { vec![] };
         let uvs = if uvs.len() == nv { uvs } else { vec![] };
@@ -409,7 +455,7 @@ impl Ctx<'_> {
             power: None,
             loc: self.loc.clone(),
         });
-        self.desc.shapes.push(ShapeDesc {
+        Some(ShapeDesc {
             geom: ShapeGeom::TriangleMesh(TriangleMeshDesc {
                 positions,
                 normals,
@@ -422,7 +468,7 @@ impl Ctx<'_> {
             area_light,
             loc: self.loc.clone(),
             alpha: None,
-        });
+        })
     }
 
     /// glTF cameras look down −z with +y up in a right-handed frame; pbrt-v4 camera space
@@ -526,14 +572,33 @@ pub fn load_gltf(path: &Path) -> Result<LoadedScene, SceneError> {
         materials: Vec::new(),
         default_material: None,
         camera: None,
+        mesh_uses: vec![0; doc.meshes().len()],
+        mesh_objects: vec![None; doc.meshes().len()],
     };
     let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {
         return Err(SceneError::file(path, "the glTF file has no scene"));
     };
+    // Count how many nodes draw each mesh: meshes drawn more than once are instanced.
+    fn count(node: gltf::Node, uses: &mut [usize], depth: usize) {
+        if depth > 256 {
+            return;
+        }
+        if let Some(m) = node.mesh() {
+            if let Some(u) = uses.get_mut(m.index()) {
+                *u += 1;
+            }
+        }
+        for c in node.children() {
+            count(c, uses, depth + 1);
+        }
+    }
+    for node in scene.nodes() {
+        count(node, &mut ctx.mesh_uses, 0);
+    }
     for node in scene.nodes() {
         ctx.node(node, Mat4::IDENTITY);
     }
-    if ctx.desc.shapes.is_empty() {
+    if ctx.desc.shapes.is_empty() && ctx.desc.instances.is_empty() {
         return Err(SceneError::file(
             path,
             "the glTF scene contains no triangle meshes",

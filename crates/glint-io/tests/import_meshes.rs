@@ -121,3 +121,49 @@ fn malformed_gltf_and_obj_are_errors_naming_the_file() {
         assert!(e.to_string().contains(name), "{name}: {e}");
     }
 }
+
+/// A glTF mesh drawn by three nodes becomes one object with three instances (glTF's own way
+/// of sharing geometry), and the default camera frames all three.
+#[test]
+fn gltf_mesh_shared_by_nodes_is_instanced() {
+    // One triangle: 3 positions (f32 × 9) and indices (u16 × 3, padded to 4 bytes).
+    let mut buf = Vec::new();
+    for v in [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+        buf.extend_from_slice(&v.to_le_bytes());
+    }
+    for i in [0u16, 1, 2, 0] {
+        buf.extend_from_slice(&i.to_le_bytes());
+    }
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0,1,2]}}],
+"nodes":[{{"mesh":0}},{{"mesh":0,"translation":[10,0,0]}},{{"mesh":0,"translation":[0,-20,0]}}],
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+ {{"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}}],
+"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":6}}],
+"buffers":[{{"byteLength":{},"uri":"shared.bin"}}]}}"#,
+        buf.len()
+    );
+    let dir = std::env::temp_dir().join(format!("glint-gltf-inst-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("shared.gltf");
+    std::fs::write(dir.join("shared.bin"), &buf).unwrap();
+    std::fs::write(&path, json).unwrap();
+    let s = load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.desc.shapes.is_empty());
+    assert_eq!(s.desc.objects.len(), 1);
+    assert_eq!(s.desc.instances.len(), 3);
+    let b = glint_io::defaults::scene_bounds(&s.desc);
+    assert!(b.min.y <= -20.0 + 1e-4 && b.max.x >= 11.0 - 1e-4, "{b:?}");
+    let (scene, _) = glint::scene::Scene::build(&s.desc, &Default::default()).unwrap();
+    // A ray down onto each copy's interior hits it.
+    for (x, y) in [(0.25f32, 0.25f32), (10.25, 0.25), (0.25, -19.75)] {
+        let ray = glint::geometry::Ray::new(
+            glint::glam::Vec3::new(x, y, 5.0),
+            glint::glam::Vec3::new(0.0, 0.0, -1.0),
+        );
+        let hit = scene.intersect(&ray, f32::INFINITY, None);
+        assert!(hit.is_some_and(|h| (h.t - 5.0).abs() < 1e-4), "({x}, {y})");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
