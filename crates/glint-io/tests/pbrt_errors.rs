@@ -373,3 +373,17 @@ fn unknown_material_type_is_an_error_at_the_directive() {
         "unknown material type \"plastic\"",
     );
 }
+
+#[test]
+fn non_positive_radii_are_errors_at_the_shape() {
+    assert_err_at(
+        "WorldBegin\n Shape \"sphere\" \"float radius\" -1\n",
+        "2:2",
+        "\"radius\" must be positive, got -1",
+    );
+    assert_err_at(
+        "WorldBegin\nShape \"cylinder\" \"float radius\" 0\n",
+        "2:1",
+        "\"radius\" must be positive",
+    );
+}

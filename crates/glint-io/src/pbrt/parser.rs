@@ -2143,6 +2143,12 @@ impl Parser {
         let geom = match ty.as_str() {
             "sphere" => {
                 let radius = p.float("radius", 1.0)?;
+                if !(radius > 0.0) {
+                    return Err(SceneError::parse(
+                        loc,
+                        format!("{what}: \"radius\" must be positive, got {radius}"),
+                    ));
+                }
                 ShapeGeom::Sphere {
                     radius,
                     z_min: p.float("zmin", -radius)?,
@@ -2157,7 +2163,15 @@ impl Parser {
                 phi_max: p.float("phimax", 360.0)?,
             },
             "cylinder" => ShapeGeom::Cylinder {
-                radius: p.float("radius", 1.0)?,
+                radius: match p.float("radius", 1.0)? {
+                    r if r > 0.0 => r,
+                    r => {
+                        return Err(SceneError::parse(
+                            loc,
+                            format!("{what}: \"radius\" must be positive, got {r}"),
+                        ))
+                    }
+                },
                 z_min: p.float("zmin", -1.0)?,
                 z_max: p.float("zmax", 1.0)?,
                 phi_max: p.float("phimax", 360.0)?,

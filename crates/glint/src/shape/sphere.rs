@@ -27,6 +27,12 @@ impl Sphere {
         phi_max_deg: f32,
         reverse: bool,
     ) -> Sphere {
+        // The readers reject non-positive radii; stay panic-free for any caller anyway.
+        let radius = if radius > 0.0 && radius.is_finite() {
+            radius
+        } else {
+            radius.abs().max(f32::MIN_POSITIVE).min(f32::MAX)
+        };
         let z0 = z_min.min(z_max).clamp(-radius, radius);
         let z1 = z_min.max(z_max).clamp(-radius, radius);
         Sphere {
