@@ -30,8 +30,10 @@ impl Sphere {
         // The readers reject non-positive radii; stay panic-free for any caller anyway.
         let radius = if radius > 0.0 && radius.is_finite() {
             radius
+        } else if radius.is_nan() {
+            1.0
         } else {
-            radius.abs().max(f32::MIN_POSITIVE).min(f32::MAX)
+            radius.abs().clamp(f32::MIN_POSITIVE, f32::MAX)
         };
         let z0 = z_min.min(z_max).clamp(-radius, radius);
         let z1 = z_min.max(z_max).clamp(-radius, radius);
