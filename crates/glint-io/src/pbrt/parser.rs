@@ -2143,7 +2143,7 @@ impl Parser {
         let geom = match ty.as_str() {
             "sphere" => {
                 let radius = p.float("radius", 1.0)?;
-                if !(radius > 0.0) {
+                if radius <= 0.0 || radius.is_nan() {
                     return Err(SceneError::parse(
                         loc,
                         format!("{what}: \"radius\" must be positive, got {radius}"),
