@@ -102,17 +102,7 @@ pub fn run(a: InfoArgs) -> Result<ExitCode> {
     );
     let tris = scene.triangle_count();
     if tris > 0 {
-        let mesh_bytes: usize = scene
-            .shapes
-            .meshes
-            .iter()
-            .map(|m| {
-                m.positions.len() * 12
-                    + m.normals.len() * 12
-                    + m.uvs.len() * 8
-                    + m.indices.len() * 4
-            })
-            .sum();
+        let mesh_bytes: usize = scene.shapes.meshes.iter().map(|m| m.memory_bytes()).sum();
         let prim_bytes = scene.prims.len() * std::mem::size_of::<glint::scene::Prim>();
         let total = mesh_bytes + prim_bytes + i.memory_bytes;
         println!(

@@ -25,10 +25,20 @@ struct Ctx<'a> {
     materials: Vec<Option<(u32, Option<Rgb>)>>,
     default_material: Option<u32>,
     camera: Option<CameraDesc>,
-    /// Nodes drawing each mesh (0 once a mesh is known not to be instanceable).
-    mesh_uses: Vec<usize>,
-    /// The object each shared mesh became.
-    mesh_objects: Vec<Option<u32>>,
+    /// How each mesh is drawn: set up front from the node count, settled at first use.
+    mesh_sharing: Vec<MeshSharing>,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum MeshSharing {
+    /// Drawn by one node: copied into the world.
+    Single,
+    /// Drawn by several nodes, not yet built.
+    Shared,
+    /// Built once as this object; every node instances it.
+    Object(u32),
+    /// Shared but emissive: copied per node (instances carry no area lights).
+    Copies,
 }
 
 /// An 8-bit glTF image as `TexImage`, each pixel's (R, G, B, A) in [0, 1] (sRGB-decoded
@@ -340,16 +350,15 @@ impl Ctx<'_> {
         };
         if let Some(mesh) = node.mesh() {
             let mi = mesh.index();
-            let shared = self.mesh_uses.get(mi).copied().unwrap_or(0) > 1;
             // A mesh drawn by several nodes becomes one object with an instance per node
             // (unless it emits light: pbrt-v4-style instances carry no area lights).
-            if shared && self.mesh_objects.get(mi).copied().flatten().is_none() {
+            if self.mesh_sharing.get(mi) == Some(&MeshSharing::Shared) {
                 let shapes: Vec<ShapeDesc> = mesh
                     .primitives()
                     .filter_map(|prim| self.primitive(&mesh, prim, Transform::IDENTITY))
                     .collect();
                 if !shapes.is_empty() && shapes.iter().all(|s| s.area_light.is_none()) {
-                    self.mesh_objects[mi] = Some(self.desc.objects.len() as u32);
+                    self.mesh_sharing[mi] = MeshSharing::Object(self.desc.objects.len() as u32);
                     self.desc.objects.push(ObjectDesc {
                         name: mesh
                             .name()
@@ -359,16 +368,16 @@ impl Ctx<'_> {
                         loc: self.loc.clone(),
                     });
                 } else {
-                    self.mesh_uses[mi] = 0;
+                    self.mesh_sharing[mi] = MeshSharing::Copies;
                 }
             }
-            match self.mesh_objects.get(mi).copied().flatten() {
-                Some(object) => self.desc.instances.push(InstanceDesc {
+            match self.mesh_sharing.get(mi) {
+                Some(&MeshSharing::Object(object)) => self.desc.instances.push(InstanceDesc {
                     object,
                     world_from_instance: world_t,
                     loc: self.loc.clone(),
                 }),
-                None => {
+                _ => {
                     for prim in mesh.primitives() {
                         if let Some(s) = self.primitive(&mesh, prim, world_t) {
                             self.desc.shapes.push(s);
@@ -572,8 +581,7 @@ pub fn load_gltf(path: &Path) -> Result<LoadedScene, SceneError> {
         materials: Vec::new(),
         default_material: None,
         camera: None,
-        mesh_uses: vec![0; doc.meshes().len()],
-        mesh_objects: vec![None; doc.meshes().len()],
+        mesh_sharing: Vec::new(),
     };
     let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {
         return Err(SceneError::file(path, "the glTF file has no scene"));
@@ -592,9 +600,20 @@ pub fn load_gltf(path: &Path) -> Result<LoadedScene, SceneError> {
             count(c, uses, depth + 1);
         }
     }
+    let mut uses = vec![0usize; doc.meshes().len()];
     for node in scene.nodes() {
-        count(node, &mut ctx.mesh_uses, 0);
+        count(node, &mut uses, 0);
     }
+    ctx.mesh_sharing = uses
+        .iter()
+        .map(|&n| {
+            if n > 1 {
+                MeshSharing::Shared
+            } else {
+                MeshSharing::Single
+            }
+        })
+        .collect();
     for node in scene.nodes() {
         ctx.node(node, Mat4::IDENTITY);
     }

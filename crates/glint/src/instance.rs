@@ -99,11 +99,3 @@ impl Instance {
         }
     }
 }
-
-/// World-space bounds of an object's bounds under `t` (the eight corners).
-pub fn transformed_bounds(b: &Aabb, t: &Transform) -> Aabb {
-    if b.is_empty() {
-        return *b;
-    }
-    b.transform(t)
-}

@@ -7,7 +7,7 @@ use crate::camera::Camera;
 use crate::desc::{FilmDesc, IntegratorDesc, LightKind, SceneDesc, ShapeGeom, SourceLoc};
 use crate::filter::Filter;
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
-use crate::instance::{transformed_bounds, Instance, ObjectGeometry};
+use crate::instance::{Instance, ObjectGeometry};
 use crate::light::{
     AreaShape, DiffuseAreaLight, DistantLight, Light, LightSampler, PointLight, SpotLight,
     UniformInfiniteLight,
@@ -723,7 +723,7 @@ fn build_instances(
         instances.push(Instance {
             object,
             world_from_instance: t,
-            bounds: transformed_bounds(&b, &t),
+            bounds: b.transform(&t),
         });
     }
     Ok((objects, instances))
@@ -829,10 +829,8 @@ fn build_shapes(
                 message: format!("material #{} does not exist", s.material),
             });
         };
-        let add = |shape: AreaShape,
-                   area_of_shape: f32,
-                   prims: &mut Vec<Prim>,
-                   lights: &mut Option<&mut Vec<Light>>| {
+        // One primitive (and, for emitters, one area light) per triangle, patch or quadric.
+        let mut add = |shape: AreaShape, area_of_shape: f32| {
             let light = match (&s.area_light, lights.as_deref_mut()) {
                 (Some(al), Some(lights)) => {
                     lights.push(Light::DiffuseArea(DiffuseAreaLight::new(
@@ -856,65 +854,33 @@ fn build_shapes(
         };
         match b {
             BuiltShape::Mesh(m) => {
-                let mesh = shapes.meshes.len() as u32;
-                let n = m.num_triangles() as u32;
                 // pbrt-v4 makes one area light per triangle and applies "power" to each
                 // triangle's own area; glint does the same so pbrt scenes match.
-                let areas: Vec<f32> = (0..n).map(|t| m.triangle_area(t)).collect();
-                shapes.meshes.push(m);
-                for tri in 0..n {
-                    add(
-                        AreaShape::Triangle { mesh, tri },
-                        areas[tri as usize],
-                        &mut prims,
-                        &mut lights,
-                    );
+                let mesh = shapes.meshes.len() as u32;
+                for tri in 0..m.num_triangles() as u32 {
+                    add(AreaShape::Triangle { mesh, tri }, m.triangle_area(tri));
                 }
+                shapes.meshes.push(m);
             }
             BuiltShape::Bilinear(m) => {
                 // One area light per patch, as pbrt-v4.
                 let mesh = shapes.bilinear_meshes.len() as u32;
-                let n = m.num_patches() as u32;
-                let areas: Vec<f32> = (0..n).map(|p| m.area(p)).collect();
-                shapes.bilinear_meshes.push(m);
-                for patch in 0..n {
-                    add(
-                        AreaShape::Bilinear { mesh, patch },
-                        areas[patch as usize],
-                        &mut prims,
-                        &mut lights,
-                    );
+                for patch in 0..m.num_patches() as u32 {
+                    add(AreaShape::Bilinear { mesh, patch }, m.area(patch));
                 }
+                shapes.bilinear_meshes.push(m);
             }
             BuiltShape::Sphere(sp) => {
-                let a = sp.area();
+                add(AreaShape::Sphere(shapes.spheres.len() as u32), sp.area());
                 shapes.spheres.push(sp);
-                add(
-                    AreaShape::Sphere(shapes.spheres.len() as u32 - 1),
-                    a,
-                    &mut prims,
-                    &mut lights,
-                );
             }
             BuiltShape::Disk(d) => {
-                let a = d.area();
+                add(AreaShape::Disk(shapes.disks.len() as u32), d.area());
                 shapes.disks.push(d);
-                add(
-                    AreaShape::Disk(shapes.disks.len() as u32 - 1),
-                    a,
-                    &mut prims,
-                    &mut lights,
-                );
             }
             BuiltShape::Cylinder(c) => {
-                let a = c.area();
+                add(AreaShape::Cylinder(shapes.cylinders.len() as u32), c.area());
                 shapes.cylinders.push(c);
-                add(
-                    AreaShape::Cylinder(shapes.cylinders.len() as u32 - 1),
-                    a,
-                    &mut prims,
-                    &mut lights,
-                );
             }
         }
     }

@@ -75,15 +75,15 @@ impl Mesh {
         })
     }
 
-    #[inline]
     /// Heap bytes of the vertex and index arrays.
     pub fn memory_bytes(&self) -> usize {
-        self.positions.capacity() * 12
-            + self.normals.capacity() * 12
-            + self.uvs.capacity() * 8
-            + self.indices.capacity() * 4
+        self.positions.len() * 12
+            + self.normals.len() * 12
+            + self.uvs.len() * 8
+            + self.indices.len() * 4
     }
 
+    #[inline]
     pub fn num_triangles(&self) -> usize {
         self.indices.len() / 3
     }

@@ -437,6 +437,33 @@ pub(crate) mod tests {
 
     /// A closed triangle mesh: an icosahedron subdivided `levels` times, projected onto the
     /// unit sphere, with shared vertices (so neighbouring triangles share exact edges).
+    /// The closed cube [−1, 1]³ as 12 consistently wound triangles.
+    pub(crate) fn cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let v: Vec<Vec3> = (0..8)
+            .map(|i| {
+                Vec3::new(
+                    if i & 1 == 0 { -1.0 } else { 1.0 },
+                    if i & 2 == 0 { -1.0 } else { 1.0 },
+                    if i & 4 == 0 { -1.0 } else { 1.0 },
+                )
+            })
+            .collect();
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let mut f = Vec::new();
+        for q in quads {
+            f.push([q[0], q[1], q[2]]);
+            f.push([q[0], q[2], q[3]]);
+        }
+        (v, f)
+    }
+
     pub(crate) fn icosphere(levels: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         let t = (1.0 + 5f32.sqrt()) / 2.0;
         let mut v: Vec<Vec3> = [
@@ -541,28 +568,7 @@ pub(crate) mod tests {
     fn watertight_closed_cube() {
         // A cube of 12 triangles; every ray from inside must hit, including rays through the
         // diagonals (shared edges) and corners (shared vertices).
-        let v: Vec<Vec3> = (0..8)
-            .map(|i| {
-                Vec3::new(
-                    if i & 1 == 0 { -1.0 } else { 1.0 },
-                    if i & 2 == 0 { -1.0 } else { 1.0 },
-                    if i & 4 == 0 { -1.0 } else { 1.0 },
-                )
-            })
-            .collect();
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        let mut f = Vec::new();
-        for q in quads {
-            f.push([q[0], q[1], q[2]]);
-            f.push([q[0], q[2], q[3]]);
-        }
+        let (v, f) = cube();
         let mut rng = Rng(7);
         let mut misses = 0;
         let n = 20_000;

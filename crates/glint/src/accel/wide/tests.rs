@@ -324,28 +324,7 @@ fn watertight_icosphere_through_the_bvh() {
 
 #[test]
 fn watertight_cube_through_the_bvh() {
-    let v: Vec<Vec3> = (0..8)
-        .map(|i| {
-            Vec3::new(
-                if i & 1 == 0 { -1.0 } else { 1.0 },
-                if i & 2 == 0 { -1.0 } else { 1.0 },
-                if i & 4 == 0 { -1.0 } else { 1.0 },
-            )
-        })
-        .collect();
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let mut f = Vec::new();
-    for q in quads {
-        f.push([q[0], q[1], q[2]]);
-        f.push([q[0], q[2], q[3]]);
-    }
+    let (v, f) = crate::shape::triangle::tests::cube();
     assert_watertight(&v, &f, 32, 20_000, 0.9);
 }
 
