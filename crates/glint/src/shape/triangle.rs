@@ -6,10 +6,12 @@
 //! that the ray becomes the +z axis. The hit is then decided by the signs of three 2D edge
 //! functions evaluated at the origin. Adjacent triangles evaluate the *same* edge function for
 //! a shared edge (up to sign), so a ray through an edge or a vertex can never slip between the
-//! triangles that share it. Edge functions that round to exactly zero are recomputed in f64
-//! (whose products of f32 values are exact), and the hit distance must be greater than a
-//! conservative bound on its own rounding error, so a ray leaving a surface cannot re-hit it at
-//! a tiny `t`.
+//! triangles that share it. Edge functions are evaluated in f32 as in Woop et al. (a shared
+//! edge evaluates the same products in both triangles, so their signs agree; pbrt-v4 uses an
+//! FMA-based difference of products, which is a library call without FMA enabled at compile
+//! time); where one rounds to exactly zero they are recomputed in f64 (whose products of f32
+//! values are exact). The hit distance must be greater than a conservative bound on its own
+//! rounding error, so a ray leaving a surface cannot re-hit it at a tiny `t`.
 //!
 //! [`intersect_triangle_moller_trumbore`] is the classic Möller–Trumbore (1997) test, kept for
 //! comparison in tests and benchmarks; it is not watertight.
@@ -27,25 +29,11 @@ pub struct TriangleHit {
     pub b2: f32,
 }
 
-/// `a·b − c·d` with (at most) one rounding of the exact result's f64 approximation.
-///
-/// pbrt-v4 uses Kahan's FMA-based `DifferenceOfProducts`; without hardware FMA enabled at
-/// compile time `f32::mul_add` is a library call, so there the products are formed in f64,
-/// where products of f32 values are exact: the result then has the exact sign and is zero only
-/// when the exact value is zero.
+/// `a·b − c·d` in f64, where products of f32 values are exact: the sign is exact, and the
+/// result is zero only when the exact value is (or underflows f32).
 #[inline(always)]
-fn difference_of_products(a: f32, b: f32, c: f32, d: f32) -> f32 {
-    #[cfg(target_feature = "fma")]
-    {
-        let cd = c * d;
-        let dop = a.mul_add(b, -cd);
-        let err = (-c).mul_add(d, cd);
-        dop + err
-    }
-    #[cfg(not(target_feature = "fma"))]
-    {
-        (a as f64 * b as f64 - c as f64 * d as f64) as f32
-    }
+pub(crate) fn difference_of_products_f64(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    (a as f64 * b as f64 - c as f64 * d as f64) as f32
 }
 
 #[inline(always)]
@@ -84,15 +72,15 @@ pub fn is_degenerate(p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
 /// [`intersect_triangle`] (which is built on it), so hits are bit-identical.
 #[derive(Clone, Copy, Debug)]
 pub struct WatertightRay {
-    o: Vec3,
-    kx: u8,
-    ky: u8,
-    kz: u8,
+    pub(crate) o: Vec3,
+    pub(crate) kx: u8,
+    pub(crate) ky: u8,
+    pub(crate) kz: u8,
     /// False for a zero (or NaN-dominant) direction: nothing can be hit.
-    valid: bool,
-    sx: f32,
-    sy: f32,
-    sz: f32,
+    pub(crate) valid: bool,
+    pub(crate) sx: f32,
+    pub(crate) sy: f32,
+    pub(crate) sz: f32,
 }
 
 impl WatertightRay {
@@ -148,16 +136,17 @@ impl WatertightRay {
         p2t.x += sx * p2t.z;
         p2t.y += sy * p2t.z;
 
-        // Edge functions.
-        let mut e0 = difference_of_products(p1t.x, p2t.y, p1t.y, p2t.x);
-        let mut e1 = difference_of_products(p2t.x, p0t.y, p2t.y, p0t.x);
-        let mut e2 = difference_of_products(p0t.x, p1t.y, p0t.y, p1t.x);
+        // Edge functions in f32 (Woop et al. 2013): an edge shared by two triangles evaluates
+        // the same products in both, so its sign is consistent even where it is inexact.
+        let mut e0 = p1t.x * p2t.y - p1t.y * p2t.x;
+        let mut e1 = p2t.x * p0t.y - p2t.y * p0t.x;
+        let mut e2 = p0t.x * p1t.y - p0t.y * p1t.x;
 
-        // Fall back to double precision at triangle edges.
+        // Exactly on an edge (or rounded to it): decide in f64, where the sign is exact.
         if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
-            e0 = (p1t.x as f64 * p2t.y as f64 - p1t.y as f64 * p2t.x as f64) as f32;
-            e1 = (p2t.x as f64 * p0t.y as f64 - p2t.y as f64 * p0t.x as f64) as f32;
-            e2 = (p0t.x as f64 * p1t.y as f64 - p0t.y as f64 * p1t.x as f64) as f32;
+            e0 = difference_of_products_f64(p1t.x, p2t.y, p1t.y, p2t.x);
+            e1 = difference_of_products_f64(p2t.x, p0t.y, p2t.y, p0t.x);
+            e2 = difference_of_products_f64(p0t.x, p1t.y, p0t.y, p1t.x);
         }
 
         // Edge and determinant tests.

@@ -67,7 +67,7 @@ impl Default for Bin {
 
 type Bins = [[Bin; BINS]; 3];
 
-pub(super) fn build(bounds: &[Aabb], traversal_cost: f32) -> Bvh {
+pub(super) fn build(bounds: &[Aabb], traversal_cost: f32, block: u32) -> Bvh {
     assert!(
         bounds.len() < u32::MAX as usize,
         "too many primitives for one BVH"
@@ -102,7 +102,11 @@ pub(super) fn build(bounds: &[Aabb], traversal_cost: f32) -> Bvh {
         };
     }
 
-    let (root, counts) = build_node(&mut prims, 0, 0, traversal_cost);
+    let cost = Cost {
+        traversal: traversal_cost,
+        block: block.max(1),
+    };
+    let (root, counts) = build_node(&mut prims, 0, 0, cost);
     let mut nodes = Vec::with_capacity(counts.nodes);
     flatten(&root, &mut nodes);
     debug_assert_eq!(nodes.len(), counts.nodes);
@@ -231,8 +235,25 @@ fn bin_prims(prims: &[Prim], map: &BinMap) -> Bins {
     }
 }
 
+/// SAH constants: the cost of a traversal step relative to one leaf test, and how many
+/// primitives one leaf test covers (1, or 4 for leaves tested four triangles at a time, where a
+/// leaf of 5 costs as much as one of 8: Embree's "blocks" SAH).
+#[derive(Clone, Copy)]
+struct Cost {
+    traversal: f32,
+    block: u32,
+}
+
+impl Cost {
+    /// Leaf tests for `n` primitives.
+    #[inline]
+    fn tests(self, n: u32) -> f32 {
+        n.div_ceil(self.block) as f32
+    }
+}
+
 /// The cheapest SAH split: (cost, axis, last bin on the left side).
-fn best_split(bins: &Bins, map: &BinMap, area: f32, ct: f32) -> Option<(f32, usize, usize)> {
+fn best_split(bins: &Bins, map: &BinMap, area: f32, c: Cost) -> Option<(f32, usize, usize)> {
     let mut best: Option<(f32, usize, usize)> = None;
     for (axis, bins) in bins.iter().enumerate() {
         if map.scale[axis] == 0.0 {
@@ -246,7 +267,7 @@ fn best_split(bins: &Bins, map: &BinMap, area: f32, ct: f32) -> Option<(f32, usi
             b.grow(&bins[i].bounds);
             n += bins[i].count;
             right[i - 1] = if n > 0 {
-                n as f32 * b.surface_area()
+                c.tests(n) * b.surface_area()
             } else {
                 f32::NAN
             };
@@ -259,7 +280,7 @@ fn best_split(bins: &Bins, map: &BinMap, area: f32, ct: f32) -> Option<(f32, usi
             if n == 0 || right[i].is_nan() {
                 continue;
             }
-            let cost = ct + (n as f32 * b.surface_area() + right[i]) / area;
+            let cost = c.traversal + (c.tests(n) * b.surface_area() + right[i]) / area;
             if !matches!(best, Some((c, _, _)) if c <= cost) {
                 best = Some((cost, axis, i));
             }
@@ -305,7 +326,7 @@ fn leaf(bounds: Aabb, first: usize, count: usize, depth: usize) -> (BuildNode, C
 }
 
 /// Builds the subtree over `prims`, which start at `first` in the whole primitive array.
-fn build_node(prims: &mut [Prim], first: usize, depth: usize, ct: f32) -> (BuildNode, Counts) {
+fn build_node(prims: &mut [Prim], first: usize, depth: usize, ct: Cost) -> (BuildNode, Counts) {
     let n = prims.len();
     let (bounds, cbounds) = node_bounds(prims);
     if n == 1 {
@@ -324,7 +345,7 @@ fn build_node(prims: &mut [Prim], first: usize, depth: usize, ct: f32) -> (Build
     if sah_allowed && area > 0.0 && area.is_finite() && map.scale != Vec3::ZERO {
         let bins = bin_prims(prims, &map);
         if let Some((cost, a, split)) = best_split(&bins, &map, area, ct) {
-            let leaf_cost = n as f32;
+            let leaf_cost = ct.tests(n as u32);
             if n <= MAX_LEAF_SIZE && leaf_cost <= cost {
                 return leaf(bounds, first, n, depth);
             }

@@ -68,13 +68,19 @@ impl Bvh {
     /// Builds a BVH over `bounds` (one box per primitive). Primitives with empty or NaN bounds
     /// can never be hit and are left out.
     pub fn build(bounds: &[Aabb]) -> Bvh {
-        build::build(bounds, TRAVERSAL_COST)
+        build::build(bounds, TRAVERSAL_COST, 1)
     }
 
     /// As [`Bvh::build`] with another SAH traversal cost (relative to one primitive test):
     /// a higher cost makes larger leaves.
     pub fn build_with_cost(bounds: &[Aabb], traversal_cost: f32) -> Bvh {
-        build::build(bounds, traversal_cost)
+        build::build(bounds, traversal_cost, 1)
+    }
+
+    /// As [`Bvh::build_with_cost`] for leaves that are tested `block` primitives at a time:
+    /// the SAH charges a leaf of `n` primitives `⌈n / block⌉` tests.
+    pub fn build_with_block_cost(bounds: &[Aabb], traversal_cost: f32, block: u32) -> Bvh {
+        build::build(bounds, traversal_cost, block)
     }
 
     /// The bounds of all primitives ([`Aabb::EMPTY`] when there are none).

@@ -9,10 +9,12 @@
 //! children nearest first from a small fixed stack, culls stack entries that are farther than
 //! the closest hit found so far, and stops at the first hit for shadow rays.
 //!
-//! For triangle meshes the structure also holds the triangles' vertices in leaf order
-//! ([`WideBvh::build_with_triangles`]), so the closest-hit loop tests them inline with the
-//! watertight test hoisted per ray ([`WatertightRay`]); other primitives (quadrics) are still
-//! handed to a closure. Hits are bit-identical to `intersect_triangle` on the same vertices.
+//! For triangle meshes the structure also holds the triangles' vertices in leaf order, four
+//! per SIMD packet ([`tri4`]; [`WideBvh::build_with_triangles`]), so the closest-hit loop
+//! tests a leaf's triangles four at a time with the watertight test hoisted per ray
+//! ([`WatertightRay`]); other primitives (quadrics) are still handed to a closure. Hits are
+//! bit-identical to `intersect_triangle` on the same vertices. The binary build's SAH charges
+//! a leaf one test per packet (`⌈n / 4⌉`), as Embree's does.
 //!
 //! Collapse: starting from a binary node's two children, the interior child with the largest
 //! surface area is repeatedly replaced by its own two children until there are four or only
@@ -23,6 +25,7 @@
 
 pub mod simd;
 mod traverse;
+pub(crate) mod tri4;
 
 #[cfg(test)]
 mod tests;
@@ -34,6 +37,7 @@ use super::AccelInfo;
 use crate::geometry::Aabb;
 use crate::shape::triangle::is_degenerate;
 use glam::Vec3;
+use tri4::{Tri4, LANES};
 
 /// Children per node (the SIMD width of the box test).
 pub const WIDTH: usize = 4;
@@ -100,32 +104,19 @@ impl Node4 {
     }
 }
 
-/// A leaf entry: the triangle's vertices next to its primitive index, so one leaf is one
-/// contiguous run of memory (40 bytes per triangle).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct TriRecord {
-    pub v: [Vec3; 3],
-    /// The original primitive index, with [`OTHER`] set for a primitive that is not a stored
-    /// triangle (its `v` are unused).
-    pub prim: u32,
-}
-
-const _: () = assert!(std::mem::size_of::<TriRecord>() == 40);
-
-/// SAH traversal cost (relative to one triangle test) of the binary build that is collapsed:
-/// higher than the binary BVH's 1 because a wide node fetches two cache lines and tests four
-/// boxes at once. Measured on the 82k and 1.31M icospheres (benches/README.md): costs 1, 2
-/// and 3 trace at the same speed within noise, and 3 makes leaves of ~4.5 triangles and a
-/// structure of 53 bytes per triangle (74 at cost 1).
-pub const WIDE_TRAVERSAL_COST: f32 = 3.0;
+/// SAH traversal cost of the binary build that is collapsed, relative to one leaf test of a
+/// packet of four triangles ([`tri4`]; the SAH charges a leaf `⌈n / 4⌉` tests). See
+/// benches/README.md for the values measured.
+pub const WIDE_TRAVERSAL_COST: f32 = 1.0;
 
 /// The 4-wide BVH.
 #[derive(Clone, Debug, Default)]
 pub struct WideBvh {
     /// Node 0 is the root (absent when there are no primitives).
     pub(crate) nodes: Vec<Node4>,
-    /// Leaf ranges index this array: one record per primitive, in leaf order.
-    pub(crate) prims: Vec<TriRecord>,
+    /// Leaf packets: a leaf of `count` primitives starting at packet `child` holds them in
+    /// lane order in packets `child..child + ⌈count / 4⌉`, the last one padded.
+    pub(crate) prims: Vec<Tri4>,
     /// Whether any record holds a triangle.
     has_tris: bool,
     pub(crate) kernel: Kernel,
@@ -173,35 +164,39 @@ impl WideBvh {
         } else {
             bounds
         };
-        let bin = Bvh::build_with_cost(bounds, WIDE_TRAVERSAL_COST);
+        let bin = Bvh::build_with_block_cost(bounds, WIDE_TRAVERSAL_COST, LANES as u32);
         let info = bin.info();
         let has_tris = tri_of.iter().any(|t| t.is_some());
-        let prims: Vec<TriRecord> = bin
-            .prim_indices
-            .iter()
-            .map(|&p| match tri_of[p as usize] {
-                Some(v) => TriRecord { v, prim: p },
-                None => TriRecord {
-                    v: [Vec3::NAN; 3],
-                    prim: p | OTHER,
-                },
-            })
-            .collect();
         let mut nodes = Vec::with_capacity(bin.nodes.len() / 3 + 1);
+        let mut packets = Vec::with_capacity(bin.prim_indices.len() / LANES + info.leaf_count);
+        let mut leaf = |first: u32, count: u32| {
+            let at = packets.len() as u32;
+            let ps = &bin.prim_indices[first as usize..(first + count) as usize];
+            for chunk in ps.chunks(LANES) {
+                let mut p = Tri4::EMPTY;
+                for (lane, &i) in chunk.iter().enumerate() {
+                    p.set(lane, i, tri_of[i as usize]);
+                }
+                packets.push(p);
+            }
+            at
+        };
         let mut bounds_all = Aabb::EMPTY;
         if let Some(root) = bin.nodes.first() {
             bounds_all = root.bounds();
             if root.is_leaf() {
                 let mut n = Node4::EMPTY_NODE;
                 n.set_bounds(0, &root.bounds());
-                n.child[0] = root.offset;
+                n.child[0] = leaf(root.offset, root.count as u32);
                 n.count[0] = root.count as u32;
                 nodes.push(n);
             } else {
-                collapse(&bin, 0, &mut nodes);
+                collapse(&bin, 0, &mut nodes, &mut leaf);
             }
         }
         nodes.shrink_to_fit();
+        packets.shrink_to_fit();
+        let prims = packets;
         let mut w = WideBvh {
             nodes,
             prims,
@@ -298,7 +293,7 @@ impl WideBvh {
             leaf_count: self.leaf_count,
             max_depth: self.max_depth,
             memory_bytes: self.nodes.capacity() * std::mem::size_of::<Node4>()
-                + self.prims.capacity() * std::mem::size_of::<TriRecord>(),
+                + self.prims.capacity() * std::mem::size_of::<Tri4>(),
             avg_leaf_size: if self.leaf_count > 0 {
                 leaf_prims as f32 / self.leaf_count as f32
             } else {
@@ -310,8 +305,14 @@ impl WideBvh {
 }
 
 /// Emits the wide node for binary interior node `idx` (and, recursively, its subtree);
-/// returns its index.
-fn collapse(bin: &Bvh, idx: usize, out: &mut Vec<Node4>) -> u32 {
+/// returns its index. `leaf(first, count)` stores a leaf's primitives and returns its first
+/// packet.
+fn collapse(
+    bin: &Bvh,
+    idx: usize,
+    out: &mut Vec<Node4>,
+    leaf: &mut impl FnMut(u32, u32) -> u32,
+) -> u32 {
     let slot = out.len();
     out.push(Node4::EMPTY_NODE);
     let nodes = &bin.nodes;
@@ -340,9 +341,9 @@ fn collapse(bin: &Bvh, idx: usize, out: &mut Vec<Node4>) -> u32 {
         let node = &nodes[c];
         let (child, count) = if node.is_leaf() {
             debug_assert!(node.count as usize <= MAX_LEAF_SIZE);
-            (node.offset, node.count as u32)
+            (leaf(node.offset, node.count as u32), node.count as u32)
         } else {
-            (collapse(bin, c, out), 0)
+            (collapse(bin, c, out, leaf), 0)
         };
         let w = &mut out[slot];
         w.set_bounds(i, &node.bounds());

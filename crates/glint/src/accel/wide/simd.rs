@@ -2,15 +2,20 @@
 //! trick), as SSE intrinsics and as a portable scalar loop that performs exactly the same
 //! IEEE operations in the same order, so both give bit-identical masks and distances.
 //!
-//! The far distance of each slab is enlarged by `1 + 2γ(3)` (pbrt-v4 §6.8.2) so rounding
-//! cannot make a grazing ray miss. A slab distance is NaN only for `0 · ∞` (a ray lying in a
+//! The far distance of each slab is enlarged (pbrt-v4 §6.8.2 multiplies it by `1 + 2γ(3)`) so
+//! rounding cannot make a grazing ray miss. Here the enlargement is folded into a second
+//! reciprocal direction, `inv_far = 1/d · (1 + 2γ(4))`, computed once per ray: rounding that
+//! product costs one more `u = 2⁻²⁴` of relative error, and the margin `2γ(4) ≈ 8u` still
+//! covers the `γ(3)` error of each of the near and far distances plus it (`6u + u`). A slab distance is NaN only for `0 · ∞` (a ray lying in a
 //! slab plane with a zero direction component); `max(tn, t0)` / `min(tf, t1)` are written so
 //! that a NaN leaves the interval unchanged, exactly as `maxps`/`minps` return their second
 //! operand when the first is NaN.
 
+use super::tri4::{intersect4_scalar, Tri4};
 use super::{Node4, WIDTH};
 use crate::geometry::Ray;
 use crate::math::gamma;
+use crate::shape::triangle::{TriangleHit, WatertightRay};
 
 /// Which box-test implementation traversal uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -55,16 +60,18 @@ impl Kernel {
 pub struct RayBox4 {
     pub o: [f32; 3],
     pub inv_d: [f32; 3],
+    /// `inv_d` times the far-distance enlargement.
+    pub inv_far: [f32; 3],
     pub near: [usize; 3],
     pub far: [usize; 3],
     /// Whether the direction is negative on each axis.
     pub neg: [bool; 3],
 }
 
-/// The far-distance enlargement `1 + 2γ(3)` (constant-folded).
+/// The far-distance enlargement `1 + 2γ(4)` (constant-folded).
 #[inline(always)]
 fn scale() -> f32 {
-    1.0 + 2.0 * gamma(3)
+    1.0 + 2.0 * gamma(4)
 }
 
 impl RayBox4 {
@@ -81,6 +88,7 @@ impl RayBox4 {
         RayBox4 {
             o: ray.o.to_array(),
             inv_d,
+            inv_far: inv_d.map(|i| i * scale()),
             near,
             far,
             neg,
@@ -100,7 +108,7 @@ pub fn test_scalar(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
         let mut t1 = t_max;
         for k in 0..3 {
             let tn = (n.b[r.near[k]][i] - r.o[k]) * r.inv_d[k];
-            let tf = (n.b[r.far[k]][i] - r.o[k]) * r.inv_d[k] * scale();
+            let tf = (n.b[r.far[k]][i] - r.o[k]) * r.inv_far[k];
             t0 = if tn > t0 { tn } else { t0 };
             t1 = if tf < t1 { tf } else { t1 };
         }
@@ -123,14 +131,14 @@ pub fn test_sse(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
     unsafe {
         let mut t0 = _mm_setzero_ps();
         let mut t1 = _mm_set1_ps(t_max);
-        let scale = _mm_set1_ps(scale());
         for k in 0..3 {
             let o = _mm_set1_ps(r.o[k]);
             let inv = _mm_set1_ps(r.inv_d[k]);
+            let inv_far = _mm_set1_ps(r.inv_far[k]);
             let near = _mm_load_ps(n.b[r.near[k]].as_ptr());
             let far = _mm_load_ps(n.b[r.far[k]].as_ptr());
             let tn = _mm_mul_ps(_mm_sub_ps(near, o), inv);
-            let tf = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(far, o), inv), scale);
+            let tf = _mm_mul_ps(_mm_sub_ps(far, o), inv_far);
             // maxps/minps return the second operand when the first is NaN, as the scalar
             // `if tn > t0 { tn } else { t0 }`.
             t0 = _mm_max_ps(tn, t0);
@@ -144,9 +152,15 @@ pub fn test_sse(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
 }
 
 /// A compile-time choice of kernel, so the traversal loop is monomorphised per kernel and the
-/// dispatch happens once per ray.
+/// dispatch happens once per ray: the box test and the leaf packets' triangle test.
 pub(crate) trait BoxTest {
     fn test(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]);
+    fn triangles(
+        r: &WatertightRay,
+        p: &Tri4,
+        t_max: &mut f32,
+        any: bool,
+    ) -> Option<(usize, TriangleHit)>;
 }
 
 pub(crate) struct ScalarTest;
@@ -154,6 +168,15 @@ impl BoxTest for ScalarTest {
     #[inline(always)]
     fn test(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
         test_scalar(r, n, t_max)
+    }
+    #[inline(always)]
+    fn triangles(
+        r: &WatertightRay,
+        p: &Tri4,
+        t_max: &mut f32,
+        any: bool,
+    ) -> Option<(usize, TriangleHit)> {
+        intersect4_scalar(r, p, t_max, any)
     }
 }
 
@@ -164,5 +187,14 @@ impl BoxTest for SseTest {
     #[inline(always)]
     fn test(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
         test_sse(r, n, t_max)
+    }
+    #[inline(always)]
+    fn triangles(
+        r: &WatertightRay,
+        p: &Tri4,
+        t_max: &mut f32,
+        any: bool,
+    ) -> Option<(usize, TriangleHit)> {
+        super::tri4::intersect4_sse(r, p, t_max, any)
     }
 }

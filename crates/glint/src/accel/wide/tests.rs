@@ -2,6 +2,7 @@
 //! kernel against the portable one, watertightness through the BVH, and structure checks.
 
 use super::simd::{test_scalar, RayBox4};
+use super::tri4::{LANES, PAD};
 use super::{Kernel, Node4, WideBvh, EMPTY, OTHER, WIDTH};
 use crate::accel::bvh::tests::{any, closest, compare, random_rays, soup, tri_bounds, Rng, Tri};
 use crate::accel::bvh::MAX_LEAF_SIZE;
@@ -42,8 +43,17 @@ fn validate(w: &WideBvh, bounds: &[Aabb]) {
             let c = node.child[i] as usize;
             if node.count[i] > 0 {
                 assert!(node.count[i] as usize <= MAX_LEAF_SIZE);
-                for r in &w.prims[c..c + node.count[i] as usize] {
-                    let p = (r.prim & !OTHER) as usize;
+                let n = node.count[i] as usize;
+                let lanes = w.prims[c..c + n.div_ceil(LANES)]
+                    .iter()
+                    .flat_map(|packet| packet.prim);
+                for (k, prim) in lanes.enumerate() {
+                    // Lanes past the leaf's count are padding, and only those.
+                    assert_eq!(prim == PAD, k >= n, "padding lanes: lane {k} of {n}");
+                    if prim == PAD {
+                        continue;
+                    }
+                    let p = (prim & !OTHER) as usize;
                     seen[p] += 1;
                     assert_eq!(b.union(&bounds[p]), b, "primitive outside its leaf box");
                 }
@@ -338,8 +348,9 @@ fn ordered_traversal_visits_fewer_nodes_than_binary() {
     let bin = Accel::build(AccelKind::Bvh2, &bounds);
     let w = Accel::build(AccelKind::Bvh, &bounds);
     let (bi, wi) = (bin.info(), w.info());
-    // The leaves are those of the binary tree built with the wide SAH cost.
-    let same_cost = crate::accel::Bvh::build_with_cost(&bounds, super::WIDE_TRAVERSAL_COST);
+    // The leaves are those of the binary tree built with the wide SAH cost (packets of 4).
+    let same_cost =
+        crate::accel::Bvh::build_with_block_cost(&bounds, super::WIDE_TRAVERSAL_COST, LANES as u32);
     assert_eq!(same_cost.info().leaf_count, wi.leaf_count);
     assert!(wi.avg_leaf_size > bi.avg_leaf_size);
     assert!(wi.node_count * 2 < bi.node_count, "{wi:?} vs {bi:?}");

@@ -6,6 +6,7 @@
 #[cfg(target_arch = "x86_64")]
 use super::simd::SseTest;
 use super::simd::{BoxTest, RayBox4, ScalarTest};
+use super::tri4::{Tri4, LANES, PAD};
 use super::{Kernel, WideBvh, EMPTY, OTHER, STACK, WIDTH};
 use crate::accel::TraversalStats;
 use crate::geometry::Ray;
@@ -20,27 +21,50 @@ struct Entry {
     t_near: f32,
 }
 
-/// What a leaf visit does with primitives `first..first + count`; returns whether one hit
-/// (and, for closest hit, has lowered `t_max`).
+/// What a leaf visit does with primitives `count` primitives from packet `first`; returns
+/// whether one hit (and, for closest hit, has lowered `t_max`). `K` is the traversal's kernel.
 trait Leaf {
-    fn visit(&mut self, bvh: &WideBvh, first: usize, count: usize, t_max: &mut f32) -> bool;
+    fn visit<K: BoxTest>(
+        &mut self,
+        bvh: &WideBvh,
+        first: usize,
+        count: usize,
+        t_max: &mut f32,
+    ) -> bool;
+}
+
+/// The packets of a leaf of `count` primitives starting at packet `first`.
+#[inline(always)]
+fn packets(bvh: &WideBvh, first: usize, count: usize) -> &[Tri4] {
+    &bvh.prims[first..first + count.div_ceil(LANES)]
 }
 
 /// Every primitive through the closure (the generic [`crate::accel::Accel`] interface).
 struct ClosureLeaf<F>(F);
 impl<F: FnMut(u32, &mut f32) -> bool> Leaf for ClosureLeaf<F> {
     #[inline(always)]
-    fn visit(&mut self, bvh: &WideBvh, first: usize, count: usize, t_max: &mut f32) -> bool {
+    fn visit<K: BoxTest>(
+        &mut self,
+        bvh: &WideBvh,
+        first: usize,
+        count: usize,
+        t_max: &mut f32,
+    ) -> bool {
         let mut hit = false;
-        for r in &bvh.prims[first..first + count] {
-            hit |= (self.0)(r.prim & !OTHER, t_max);
+        for p in packets(bvh, first, count) {
+            for &prim in &p.prim {
+                if prim != PAD {
+                    hit |= (self.0)(prim & !OTHER, t_max);
+                }
+            }
         }
         hit
     }
 }
 
-/// Stored triangles inline, other primitives through the closure. `best` holds the closest
-/// hit: `(prim, Some(hit))` for a triangle, `(prim, None)` for a primitive the closure hit.
+/// Stored triangles inline (four per SIMD test), other primitives through the closure.
+/// `best` holds the closest hit: `(prim, Some(hit))` for a triangle, `(prim, None)` for a
+/// primitive the closure hit.
 struct TriangleLeaf<F> {
     ray: WatertightRay,
     other: F,
@@ -49,22 +73,30 @@ struct TriangleLeaf<F> {
 }
 impl<F: FnMut(u32, &mut f32) -> bool> Leaf for TriangleLeaf<F> {
     #[inline(always)]
-    fn visit(&mut self, bvh: &WideBvh, first: usize, count: usize, t_max: &mut f32) -> bool {
+    fn visit<K: BoxTest>(
+        &mut self,
+        bvh: &WideBvh,
+        first: usize,
+        count: usize,
+        t_max: &mut f32,
+    ) -> bool {
         let mut hit = false;
-        for rec in &bvh.prims[first..first + count] {
-            let (p, t) = (rec.prim, &rec.v);
-            if p & OTHER != 0 {
-                if (self.other)(p & !OTHER, t_max) {
-                    self.best = Some((p & !OTHER, None));
-                    hit = true;
+        for p in packets(bvh, first, count) {
+            if let Some((lane, h)) = K::triangles(&self.ray, p, t_max, self.any) {
+                self.best = Some((p.prim[lane], Some(h)));
+                if self.any {
+                    return true;
                 }
-            } else if let Some(h) = self.ray.intersect(*t_max, t[0], t[1], t[2]) {
-                *t_max = h.t;
-                self.best = Some((p, Some(h)));
                 hit = true;
             }
-            if hit && self.any {
-                return true;
+            for &prim in &p.prim {
+                if prim != PAD && prim & OTHER != 0 && (self.other)(prim & !OTHER, t_max) {
+                    self.best = Some((prim & !OTHER, None));
+                    if self.any {
+                        return true;
+                    }
+                    hit = true;
+                }
             }
         }
         hit
@@ -189,6 +221,10 @@ impl WideBvh {
             unsafe {
                 _mm_prefetch::<_MM_HINT_T0>(p);
                 _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+                if e.count > 0 {
+                    // A packet is 160 bytes: its third line.
+                    _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(128));
+                }
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
@@ -196,7 +232,9 @@ impl WideBvh {
     }
 
     /// The traversal loop. `ANY`: unordered, return at the first hit; `STATS`: count (when
-    /// false the counters compile away).
+    /// false the counters compile away). The entry being visited is kept out of the stack:
+    /// a node with one hit child continues with it directly (the common case), one with more
+    /// pushes all but the nearest.
     #[inline(always)]
     fn traverse<const ANY: bool, const STATS: bool, K: BoxTest, L: Leaf>(
         &self,
@@ -213,86 +251,114 @@ impl WideBvh {
         // Not zeroed: initialising 2 KiB per ray costs more than a short traversal. Only
         // entries below `sp` are ever read, and each was written first.
         let mut stack = [const { MaybeUninit::<Entry>::uninit() }; STACK + WIDTH];
-        stack[0].write(Entry {
+        let mut sp = 0usize;
+        let mut cur = Entry {
             child: 0,
             count: 0,
             t_near: 0.0,
-        });
-        let mut sp = 1usize;
+        };
         let mut found = false;
-        while sp > 0 {
-            sp -= 1;
-            // SAFETY: every slot below `sp` was written (the root above, children below).
-            let e = unsafe { stack[sp].assume_init() };
-            // The box was entered beyond the closest hit found since it was pushed.
-            if !ANY && e.t_near > t_max {
-                continue;
-            }
-            if e.count > 0 {
+        'traversal: loop {
+            if cur.count > 0 {
                 if STATS {
-                    stats.prims_tested += e.count as u64;
+                    stats.prims_tested += cur.count as u64;
                 }
-                if leaf.visit(self, e.child as usize, e.count as usize, &mut t_max) {
+                if leaf.visit::<K>(self, cur.child as usize, cur.count as usize, &mut t_max) {
                     if ANY {
                         return true;
                     }
                     found = true;
                 }
-                continue;
-            }
-            let node = &nodes[e.child as usize];
-            if STATS {
-                stats.nodes_visited += 1;
-            }
-            let (mut mask, t_near) = K::test(&r, node, t_max);
-            if ANY {
-                while mask != 0 {
+            } else {
+                let node = &nodes[cur.child as usize];
+                if STATS {
+                    stats.nodes_visited += 1;
+                }
+                let (mut mask, t_near) = K::test(&r, node, t_max);
+                // Empty slots can pass the slab test only through NaN distances.
+                mask &= node_used_mask(node);
+                if mask != 0 {
                     let i = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
-                    if node.child[i] != EMPTY {
-                        stack[sp].write(Entry {
+                    let first = Entry {
+                        child: node.child[i],
+                        count: node.count[i],
+                        t_near: t_near[i],
+                    };
+                    if mask == 0 {
+                        cur = first;
+                        continue 'traversal;
+                    }
+                    if ANY {
+                        while mask != 0 {
+                            let i = mask.trailing_zeros() as usize;
+                            mask &= mask - 1;
+                            stack[sp].write(Entry {
+                                child: node.child[i],
+                                count: node.count[i],
+                                t_near: t_near[i],
+                            });
+                            sp += 1;
+                        }
+                        cur = first;
+                        continue 'traversal;
+                    }
+                    // Sort the hit children far to near (insertion sort of ≤ 4, stable, so
+                    // ties keep child order and traversal is deterministic); push all but the
+                    // nearest, which is visited next.
+                    let mut hits = [first; WIDTH];
+                    let mut n = 1;
+                    while mask != 0 {
+                        let i = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let e = Entry {
                             child: node.child[i],
                             count: node.count[i],
                             t_near: t_near[i],
-                        });
-                        sp += 1;
+                        };
+                        let mut j = n;
+                        while j > 0 && hits[j - 1].t_near < e.t_near {
+                            hits[j] = hits[j - 1];
+                            j -= 1;
+                        }
+                        hits[j] = e;
+                        n += 1;
                     }
+                    cur = hits[n - 1];
+                    self.prefetch(&cur);
+                    // A fixed-size copy (the slots past `n - 1` are scratch: the stack has
+                    // `WIDTH` spare).
+                    for (slot, h) in stack[sp..sp + WIDTH].iter_mut().zip(hits) {
+                        slot.write(h);
+                    }
+                    sp += n - 1;
+                    continue 'traversal;
                 }
-                continue;
             }
-            // Gather the hit children and sort them far to near (insertion sort of ≤ 4,
-            // stable, so ties keep child order and traversal is deterministic).
-            let mut hits = [Entry::default(); WIDTH];
-            let mut n = 0;
-            while mask != 0 {
-                let i = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                if node.child[i] == EMPTY {
-                    continue;
+            // Next: the nearest pending entry not entered beyond the closest hit so far.
+            loop {
+                if sp == 0 {
+                    break 'traversal;
                 }
-                let e = Entry {
-                    child: node.child[i],
-                    count: node.count[i],
-                    t_near: t_near[i],
-                };
-                let mut j = n;
-                while j > 0 && hits[j - 1].t_near < e.t_near {
-                    hits[j] = hits[j - 1];
-                    j -= 1;
+                sp -= 1;
+                // SAFETY: every slot below `sp` was written before `sp` passed it.
+                let e = unsafe { stack[sp].assume_init() };
+                if ANY || e.t_near <= t_max {
+                    cur = e;
+                    break;
                 }
-                hits[j] = e;
-                n += 1;
             }
-            // Start fetching what the nearest child needs; it is visited next.
-            if n > 0 {
-                self.prefetch(&hits[n - 1]);
-            }
-            // A fixed-size copy (the slots past `n` are scratch: the stack has `WIDTH` spare).
-            for (slot, h) in stack[sp..sp + WIDTH].iter_mut().zip(hits) {
-                slot.write(h);
-            }
-            sp += n;
         }
         found
     }
+}
+
+/// Bit `i` set for each used child slot of `n`.
+#[inline(always)]
+fn node_used_mask(n: &super::Node4) -> u32 {
+    let mut m = 0;
+    for (i, &c) in n.child.iter().enumerate() {
+        m |= ((c != EMPTY) as u32) << i;
+    }
+    m
 }

@@ -1,0 +1,339 @@
+//! Leaf packets of four triangles in structure-of-arrays layout, tested against one ray with
+//! one SIMD instruction sequence (Wald et al. 2008 §4; Embree's `Triangle4`).
+//!
+//! The test is pbrt-v4's watertight one ([`WatertightRay::intersect`]), lane by lane with the
+//! same IEEE operations in the same order, so every lane's decision, distance and barycentrics
+//! are bit-identical to the scalar test's. The per-ray axis permutation costs nothing here: it
+//! only chooses which rows of the packet are loaded as x, y and z. Edge functions are f32; the
+//! rare packet where one rounds to zero recomputes those lanes in f64, two lanes per SSE2
+//! register, as the scalar test does.
+//!
+//! Lanes are visited as consecutive scalar tests would visit them: a lane whose distance
+//! passed against the packet's starting `t_max` is re-checked against the `t_max` lowered by
+//! earlier lanes of the same packet (the only condition that depends on it), so the closest
+//! hit, and the lane chosen among equal distances, are exactly the scalar loop's.
+
+use super::OTHER;
+use crate::shape::triangle::{TriangleHit, WatertightRay};
+use glam::Vec3;
+
+/// Lanes per packet.
+pub const LANES: usize = 4;
+
+/// Marks an unused lane (the last packet of a leaf whose size is not a multiple of four).
+/// Its vertices are NaN, which no lane test accepts.
+pub(crate) const PAD: u32 = u32::MAX;
+
+/// Four triangles: `v[vertex][axis]` holds that coordinate of the four lanes' vertices, then
+/// each lane's primitive index ([`OTHER`] set for a primitive that is not a stored triangle,
+/// [`PAD`] for an unused lane). 160 bytes, 40 per lane.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+pub(crate) struct Tri4 {
+    pub v: [[[f32; LANES]; 3]; 3],
+    pub prim: [u32; LANES],
+}
+
+const _: () = assert!(std::mem::size_of::<Tri4>() == 160);
+
+impl Tri4 {
+    pub(crate) const EMPTY: Tri4 = Tri4 {
+        v: [[[f32::NAN; LANES]; 3]; 3],
+        prim: [PAD; LANES],
+    };
+
+    /// Stores `v` (a triangle's vertices, or `None` for another primitive) in lane `lane`.
+    pub(crate) fn set(&mut self, lane: usize, prim: u32, v: Option<[Vec3; 3]>) {
+        match v {
+            Some(v) => {
+                for (k, p) in v.iter().enumerate() {
+                    for a in 0..3 {
+                        self.v[k][a][lane] = p[a];
+                    }
+                }
+                self.prim[lane] = prim;
+            }
+            None => self.prim[lane] = prim | OTHER,
+        }
+    }
+
+    /// Lane `lane`'s vertices.
+    #[inline(always)]
+    pub(crate) fn vertices(&self, lane: usize) -> [Vec3; 3] {
+        let p = |k: usize| Vec3::new(self.v[k][0][lane], self.v[k][1][lane], self.v[k][2][lane]);
+        [p(0), p(1), p(2)]
+    }
+
+    /// Whether lane `lane` holds a stored triangle.
+    #[inline(always)]
+    pub(crate) fn is_triangle(&self, lane: usize) -> bool {
+        self.prim[lane] & OTHER == 0
+    }
+}
+
+/// The closest hit of the packet's triangles with `t < *t_max` as a scalar loop over the lanes
+/// would find it, lowering `*t_max` at each accepted lane: returns the last accepted lane (the
+/// closest) and its hit. With `any`, returns at the first accepted lane.
+#[inline(always)]
+pub(crate) fn intersect4_scalar(
+    r: &WatertightRay,
+    p: &Tri4,
+    t_max: &mut f32,
+    any: bool,
+) -> Option<(usize, TriangleHit)> {
+    let mut best = None;
+    for lane in 0..LANES {
+        if !p.is_triangle(lane) {
+            continue;
+        }
+        let [a, b, c] = p.vertices(lane);
+        if let Some(h) = r.intersect(*t_max, a, b, c) {
+            *t_max = h.t;
+            best = Some((lane, h));
+            if any {
+                break;
+            }
+        }
+    }
+    best
+}
+
+/// The SSE2 version of [`intersect4_scalar`] (same result, bit for bit).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn intersect4_sse(
+    r: &WatertightRay,
+    p: &Tri4,
+    t_max: &mut f32,
+    any: bool,
+) -> Option<(usize, TriangleHit)> {
+    use crate::math::gamma;
+    use std::arch::x86_64::*;
+    if !r.valid {
+        return None;
+    }
+    // SAFETY: SSE and SSE2 are part of the x86_64 baseline; the loads read 16-byte rows of a
+    // 32-byte-aligned `Tri4` at 16-byte offsets.
+    unsafe {
+        let (kx, ky, kz) = (r.kx as usize & 3, r.ky as usize & 3, r.kz as usize & 3);
+        let o = [r.o.x, r.o.y, r.o.z, 0.0];
+        let (ox, oy, oz) = (_mm_set1_ps(o[kx]), _mm_set1_ps(o[ky]), _mm_set1_ps(o[kz]));
+        let (sx, sy, sz) = (_mm_set1_ps(r.sx), _mm_set1_ps(r.sy), _mm_set1_ps(r.sz));
+        let row = |k: usize, a: usize| _mm_load_ps(p.v[k][a.min(2)].as_ptr());
+        // Translate to the ray origin, permute (row choice), shear x and y.
+        let vertex = |k: usize| {
+            let z = _mm_sub_ps(row(k, kz), oz);
+            let x = _mm_add_ps(_mm_sub_ps(row(k, kx), ox), _mm_mul_ps(sx, z));
+            let y = _mm_add_ps(_mm_sub_ps(row(k, ky), oy), _mm_mul_ps(sy, z));
+            (x, y, z)
+        };
+        let (p0x, p0y, p0z) = vertex(0);
+        let (p1x, p1y, p1z) = vertex(1);
+        let (p2x, p2y, p2z) = vertex(2);
+
+        let dop = |a: __m128, b: __m128, c: __m128, d: __m128| {
+            _mm_sub_ps(_mm_mul_ps(a, b), _mm_mul_ps(c, d))
+        };
+        let mut e0 = dop(p1x, p2y, p1y, p2x);
+        let mut e1 = dop(p2x, p0y, p2y, p0x);
+        let mut e2 = dop(p0x, p1y, p0y, p1x);
+        let zero = _mm_setzero_ps();
+        let on_edge = _mm_or_ps(
+            _mm_or_ps(_mm_cmpeq_ps(e0, zero), _mm_cmpeq_ps(e1, zero)),
+            _mm_cmpeq_ps(e2, zero),
+        );
+        if _mm_movemask_ps(on_edge) != 0 {
+            // a·b − c·d in f64, two lanes at a time, for the lanes with an edge function of 0.
+            let dop64 = |a: __m128, b: __m128, c: __m128, d: __m128| {
+                let lo = |v: __m128| _mm_cvtps_pd(v);
+                let hi = |v: __m128| _mm_cvtps_pd(_mm_movehl_ps(v, v));
+                let l = _mm_sub_pd(_mm_mul_pd(lo(a), lo(b)), _mm_mul_pd(lo(c), lo(d)));
+                let h = _mm_sub_pd(_mm_mul_pd(hi(a), hi(b)), _mm_mul_pd(hi(c), hi(d)));
+                _mm_movelh_ps(_mm_cvtpd_ps(l), _mm_cvtpd_ps(h))
+            };
+            let blend = |f64v: __m128, f32v: __m128| {
+                _mm_or_ps(_mm_and_ps(on_edge, f64v), _mm_andnot_ps(on_edge, f32v))
+            };
+            e0 = blend(dop64(p1x, p2y, p1y, p2x), e0);
+            e1 = blend(dop64(p2x, p0y, p2y, p0x), e1);
+            e2 = blend(dop64(p0x, p1y, p0y, p1x), e2);
+        }
+
+        let any_neg = _mm_or_ps(
+            _mm_or_ps(_mm_cmplt_ps(e0, zero), _mm_cmplt_ps(e1, zero)),
+            _mm_cmplt_ps(e2, zero),
+        );
+        let any_pos = _mm_or_ps(
+            _mm_or_ps(_mm_cmpgt_ps(e0, zero), _mm_cmpgt_ps(e1, zero)),
+            _mm_cmpgt_ps(e2, zero),
+        );
+        let det = _mm_add_ps(_mm_add_ps(e0, e1), e2);
+        let det_neg = _mm_cmplt_ps(det, zero);
+        let det_pos = _mm_cmpgt_ps(det, zero);
+        // Edge signs agree, and det is neither 0 nor NaN.
+        let mut ok = _mm_andnot_ps(_mm_and_ps(any_neg, any_pos), _mm_or_ps(det_neg, det_pos));
+        if _mm_movemask_ps(ok) == 0 {
+            return None;
+        }
+
+        let (z0, z1, z2) = (
+            _mm_mul_ps(p0z, sz),
+            _mm_mul_ps(p1z, sz),
+            _mm_mul_ps(p2z, sz),
+        );
+        let ts = _mm_add_ps(
+            _mm_add_ps(_mm_mul_ps(e0, z0), _mm_mul_ps(e1, z1)),
+            _mm_mul_ps(e2, z2),
+        );
+        let tmax = _mm_set1_ps(*t_max);
+        let tmd = _mm_mul_ps(tmax, det);
+        let reject_neg = _mm_and_ps(
+            det_neg,
+            _mm_or_ps(_mm_cmpge_ps(ts, zero), _mm_cmplt_ps(ts, tmd)),
+        );
+        let reject_pos = _mm_and_ps(
+            det_pos,
+            _mm_or_ps(_mm_cmple_ps(ts, zero), _mm_cmpgt_ps(ts, tmd)),
+        );
+        ok = _mm_andnot_ps(_mm_or_ps(reject_neg, reject_pos), ok);
+        let inv_det = _mm_div_ps(_mm_set1_ps(1.0), det);
+        let t = _mm_mul_ps(ts, inv_det);
+        // t is not NaN and t < t_max.
+        ok = _mm_and_ps(ok, _mm_cmplt_ps(t, tmax));
+        if _mm_movemask_ps(ok) == 0 {
+            return None;
+        }
+
+        // t must exceed a conservative bound on its rounding error (pbrt-v4 §6.8.4).
+        let abs = |v: __m128| _mm_andnot_ps(_mm_set1_ps(-0.0), v);
+        let max3 = |a: __m128, b: __m128, c: __m128| _mm_max_ps(_mm_max_ps(abs(a), abs(b)), abs(c));
+        let max_zt = max3(z0, z1, z2);
+        let max_xt = max3(p0x, p1x, p2x);
+        let max_yt = max3(p0y, p1y, p2y);
+        let g = |n: i32| _mm_set1_ps(gamma(n));
+        let delta_z = _mm_mul_ps(g(3), max_zt);
+        let delta_x = _mm_mul_ps(g(5), _mm_add_ps(max_xt, max_zt));
+        let delta_y = _mm_mul_ps(g(5), _mm_add_ps(max_yt, max_zt));
+        let delta_e = _mm_mul_ps(
+            _mm_set1_ps(2.0),
+            _mm_add_ps(
+                _mm_add_ps(
+                    _mm_mul_ps(_mm_mul_ps(g(2), max_xt), max_yt),
+                    _mm_mul_ps(delta_y, max_xt),
+                ),
+                _mm_mul_ps(delta_x, max_yt),
+            ),
+        );
+        let max_e = max3(e0, e1, e2);
+        let delta_t = _mm_mul_ps(
+            _mm_mul_ps(
+                _mm_set1_ps(3.0),
+                _mm_add_ps(
+                    _mm_add_ps(
+                        _mm_mul_ps(_mm_mul_ps(g(3), max_e), max_zt),
+                        _mm_mul_ps(delta_e, max_zt),
+                    ),
+                    _mm_mul_ps(delta_z, max_e),
+                ),
+            ),
+            abs(inv_det),
+        );
+        ok = _mm_and_ps(ok, _mm_cmpgt_ps(t, delta_t));
+        let mut mask = _mm_movemask_ps(ok) as u32;
+        if mask == 0 {
+            return None;
+        }
+
+        let store = |v: __m128| {
+            let mut a = [0.0f32; LANES];
+            _mm_storeu_ps(a.as_mut_ptr(), v);
+            a
+        };
+        let (t, ts, det, inv) = (store(t), store(ts), store(det), store(inv_det));
+        let (e0, e1, e2) = (store(e0), store(e1), store(e2));
+        let mut best = None;
+        while mask != 0 {
+            let i = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            // Re-check what depends on t_max against the t_max lowered by earlier lanes.
+            let tmd = *t_max * det[i];
+            if (det[i] < 0.0 && ts[i] < tmd) || (det[i] > 0.0 && ts[i] > tmd) || t[i] >= *t_max {
+                continue;
+            }
+            *t_max = t[i];
+            best = Some((
+                i,
+                TriangleHit {
+                    t: t[i],
+                    b0: e0[i] * inv[i],
+                    b1: e1[i] * inv[i],
+                    b2: e2[i] * inv[i],
+                },
+            ));
+            if any {
+                break;
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::bvh::tests::Rng;
+
+    /// Packets of triangles that share vertices and edges (a fan), some lanes padded or
+    /// marked as other primitives, against rays aimed at vertices, edge midpoints and random
+    /// points, with `t_max` values around the hits: the SSE packet test must agree with the
+    /// lane-by-lane scalar test bit for bit (lane, t, barycentrics, lowered t_max).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn sse_packet_test_matches_the_scalar_lane_loop() {
+        let mut rng = Rng(7);
+        let mut v3 = |s: f32| Vec3::new(rng.range(-s, s), rng.range(-s, s), rng.range(-s, s));
+        let mut checked = 0;
+        let mut hits = 0;
+        for case in 0..4000 {
+            let centre = v3(1.0);
+            let ring: Vec<Vec3> = (0..5).map(|_| centre + v3(1.0)).collect();
+            let mut p = Tri4::EMPTY;
+            let mut tris = Vec::new();
+            for lane in 0..LANES {
+                let t = [centre, ring[lane], ring[lane + 1]];
+                match (case + lane) % 7 {
+                    0 => p.set(lane, lane as u32, None),
+                    1 if lane > 0 => {} // padding
+                    _ => {
+                        p.set(lane, lane as u32, Some(t));
+                        tris.push(t);
+                    }
+                }
+            }
+            let o = v3(3.0);
+            for target in 0..6 {
+                let aim = match target {
+                    0 => centre,
+                    1 => ring[1],
+                    2 => (centre + ring[2]) * 0.5,
+                    3 => (ring[1] + ring[2]) * 0.5,
+                    _ => centre + v3(0.5),
+                };
+                let r = WatertightRay::new(o, aim - o);
+                for t_max in [f32::INFINITY, 1.0, 0.999_999, 1.000_001, 0.5, 2.0] {
+                    for any in [false, true] {
+                        let (mut ts, mut tv) = (t_max, t_max);
+                        let s = intersect4_scalar(&r, &p, &mut ts, any);
+                        let v = intersect4_sse(&r, &p, &mut tv, any);
+                        assert_eq!(s, v, "case {case} target {target} t_max {t_max}");
+                        assert_eq!(ts.to_bits(), tv.to_bits());
+                        checked += 1;
+                        hits += s.is_some() as u32;
+                    }
+                }
+            }
+        }
+        // The cases must exercise both outcomes.
+        assert!(hits > checked / 10 && hits < checked, "{hits} of {checked}");
+    }
+}
