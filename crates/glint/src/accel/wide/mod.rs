@@ -119,6 +119,8 @@ pub struct WideBvh {
     pub(crate) prims: Vec<Tri4>,
     /// Whether any record holds a triangle.
     has_tris: bool,
+    /// Whether any record holds another primitive (tested by the closure).
+    has_others: bool,
     pub(crate) kernel: Kernel,
     bounds: Aabb,
     prim_count: usize,
@@ -167,6 +169,7 @@ impl WideBvh {
         let bin = Bvh::build_with_block_cost(bounds, WIDE_TRAVERSAL_COST, LANES as u32);
         let info = bin.info();
         let has_tris = tri_of.iter().any(|t| t.is_some());
+        let has_others = tri_of.iter().any(|t| t.is_none());
         let mut nodes = Vec::with_capacity(bin.nodes.len() / 3 + 1);
         let mut packets = Vec::with_capacity(bin.prim_indices.len() / LANES + info.leaf_count);
         let mut leaf = |first: u32, count: u32| {
@@ -201,6 +204,7 @@ impl WideBvh {
             nodes,
             prims,
             has_tris,
+            has_others,
             kernel: Kernel::detect(),
             bounds: bounds_all,
             prim_count: bounds.len(),

@@ -89,6 +89,9 @@ impl<F: FnMut(u32, &mut f32) -> bool> Leaf for TriangleLeaf<F> {
                 }
                 hit = true;
             }
+            if !bvh.has_others {
+                continue;
+            }
             for &prim in &p.prim {
                 if prim != PAD && prim & OTHER != 0 && (self.other)(prim & !OTHER, t_max) {
                     self.best = Some((prim & !OTHER, None));
@@ -244,7 +247,15 @@ impl WideBvh {
         leaf: &mut L,
     ) -> bool {
         let nodes = &self.nodes[..];
-        if nodes.is_empty() || t_max.is_nan() || t_max <= 0.0 {
+        // A non-finite origin or direction hits nothing (every test would see NaN); excluding
+        // it here also means an empty child slot (min +∞, max −∞) can never pass the slab
+        // test, since no slab distance can then be NaN for it.
+        if nodes.is_empty()
+            || t_max.is_nan()
+            || t_max <= 0.0
+            || !ray.o.is_finite()
+            || !ray.d.is_finite()
+        {
             return false;
         }
         let r = RayBox4::new(ray);
@@ -275,8 +286,7 @@ impl WideBvh {
                     stats.nodes_visited += 1;
                 }
                 let (mut mask, t_near) = K::test(&r, node, t_max);
-                // Empty slots can pass the slab test only through NaN distances.
-                mask &= node_used_mask(node);
+                debug_assert_eq!(mask & !node_used_mask(node), 0, "an empty slot passed");
                 if mask != 0 {
                     let i = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
@@ -303,6 +313,27 @@ impl WideBvh {
                         cur = first;
                         continue 'traversal;
                     }
+                    let i = mask.trailing_zeros() as usize;
+                    let second = Entry {
+                        child: node.child[i],
+                        count: node.count[i],
+                        t_near: t_near[i],
+                    };
+                    if mask & (mask - 1) == 0 {
+                        // Two children (the common case after one): visit the nearer (the
+                        // first on a tie, as the sort below), push the other.
+                        let (near, far) = if second.t_near < first.t_near {
+                            (second, first)
+                        } else {
+                            (first, second)
+                        };
+                        // Start fetching the pushed child: it is usually visited soon.
+                        self.prefetch(&far);
+                        stack[sp].write(far);
+                        sp += 1;
+                        cur = near;
+                        continue 'traversal;
+                    }
                     // Sort the hit children far to near (insertion sort of ≤ 4, stable, so
                     // ties keep child order and traversal is deterministic); push all but the
                     // nearest, which is visited next.
@@ -325,7 +356,8 @@ impl WideBvh {
                         n += 1;
                     }
                     cur = hits[n - 1];
-                    self.prefetch(&cur);
+                    // Start fetching the next nearest, the first to be popped.
+                    self.prefetch(&hits[n - 2]);
                     // A fixed-size copy (the slots past `n - 1` are scratch: the stack has
                     // `WIDTH` spare).
                     for (slot, h) in stack[sp..sp + WIDTH].iter_mut().zip(hits) {
@@ -353,7 +385,7 @@ impl WideBvh {
     }
 }
 
-/// Bit `i` set for each used child slot of `n`.
+/// Bit `i` set for each used child slot of `n` (for the debug check in traversal).
 #[inline(always)]
 fn node_used_mask(n: &super::Node4) -> u32 {
     let mut m = 0;
