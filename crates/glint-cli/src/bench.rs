@@ -5,7 +5,7 @@
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use glint::accel::wide::Kernel;
-use glint::accel::{Accel, AccelKind, TraversalStats};
+use glint::accel::{Accel, AccelKind, TraversalStats, TriangleRef};
 use glint::geometry::{Aabb, Ray};
 use glint::glam::Vec3;
 use glint::integrator::Integrator;
@@ -148,6 +148,8 @@ fn render_bench(a: BenchRenderArgs) -> Result<ExitCode> {
 pub enum RaysAccel {
     /// The 4-wide SIMD BVH with triangles tested inline (the renderer's default).
     Bvh,
+    /// The same with shared vertices in the leaves (`--accel bvh-shared` of `glint render`).
+    BvhShared,
     /// The binary binned-SAH BVH, triangles tested through a closure (glint before the wide
     /// BVH, commit 9f69597).
     Bvh2,
@@ -361,6 +363,7 @@ fn rays_bench(a: BenchRaysArgs) -> Result<ExitCode> {
 
     let kind = match a.accel {
         RaysAccel::Bvh => AccelKind::Bvh,
+        RaysAccel::BvhShared => AccelKind::BvhShared,
         RaysAccel::Bvh2 => AccelKind::Bvh2,
         RaysAccel::Linear => AccelKind::None,
     };
@@ -380,7 +383,17 @@ fn rays_bench(a: BenchRaysArgs) -> Result<ExitCode> {
             Aabb::from_point(p0).union_point(p1).union_point(p2)
         })
         .collect();
-    let mut accel = Accel::build_with_triangles(kind, &bounds, |t| Some(tri(t)));
+    // With the vertex indices, so the BVH stores each shared vertex once (as for scenes).
+    let mut accel = Accel::build_with_triangles(kind, &bounds, |t| {
+        let i = 3 * t as usize;
+        Some(TriangleRef {
+            v: tri(t),
+            shared: Some((
+                0,
+                [mesh.indices[i], mesh.indices[i + 1], mesh.indices[i + 2]],
+            )),
+        })
+    });
     let build_s = t0.elapsed().as_secs_f64();
     drop(bounds);
     let mut kernel = String::from("-");

@@ -10,13 +10,19 @@ use std::process::ExitCode;
 pub struct InfoArgs {
     /// Scene file (pbrt-v4 format).
     pub scene: PathBuf,
+    /// Acceleration structure to build and describe.
+    #[arg(long, value_enum, default_value = "bvh")]
+    pub accel: crate::render::AccelArg,
 }
 
 pub fn run(a: InfoArgs) -> Result<ExitCode> {
     let loaded = crate::render::load(&a.scene, true)?;
     let d = &loaded.desc;
-    let (scene, warnings) =
-        Scene::build(d, &BuildOptions::default()).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let opts = BuildOptions {
+        accel: a.accel.kind(),
+        ..BuildOptions::default()
+    };
+    let (scene, warnings) = Scene::build(d, &opts).map_err(|e| anyhow::anyhow!("{e}"))?;
     for w in &warnings {
         eprintln!("{w}");
     }

@@ -2,7 +2,7 @@
 //! lights and the light sampler. Built once from a `SceneDesc`, then shared read-only by
 //! every render thread.
 
-use crate::accel::{Accel, AccelKind, TraversalStats};
+use crate::accel::{Accel, AccelKind, TraversalStats, TriangleRef};
 use crate::camera::Camera;
 use crate::desc::{FilmDesc, IntegratorDesc, LightKind, SceneDesc, ShapeGeom, SourceLoc};
 use crate::filter::Filter;
@@ -506,7 +506,14 @@ fn build_accel(kind: AccelKind, shapes: &Shapes, prims: &[Prim], bounds: &[Aabb]
             shape: AreaShape::Triangle { mesh, tri },
             alpha: u32::MAX,
             ..
-        } => Some(shapes.meshes[mesh as usize].vertices(tri)),
+        } => {
+            let m = &shapes.meshes[mesh as usize];
+            // With the vertex indices, so the BVH can store shared vertices once.
+            Some(TriangleRef {
+                v: m.vertices(tri),
+                shared: Some((mesh, m.triangle_indices(tri))),
+            })
+        }
         _ => None,
     })
 }

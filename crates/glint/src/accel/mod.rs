@@ -18,11 +18,10 @@ pub mod wide;
 
 pub use bvh::Bvh;
 pub use linear::Linear;
-pub use wide::WideBvh;
+pub use wide::{Layout, TriangleRef, WideBvh};
 
 use crate::geometry::{Aabb, Ray};
 use crate::shape::triangle::TriangleHit;
-use glam::Vec3;
 
 /// Counters gathered during traversal when a [`TraversalStats`] is passed in.
 #[derive(Clone, Copy, Default, Debug, PartialEq, Eq)]
@@ -47,6 +46,9 @@ pub enum AccelKind {
     /// The 4-wide SIMD BVH ([`WideBvh`]).
     #[default]
     Bvh,
+    /// The 4-wide BVH with shared vertices in its leaves ([`Layout::Shared`]): about 40 %
+    /// less memory, somewhat slower to trace.
+    BvhShared,
     /// The binary BVH it is collapsed from ([`Bvh`]), kept for comparison.
     Bvh2,
     None,
@@ -81,18 +83,21 @@ pub enum Accel {
 impl Accel {
     /// Builds the structure of the given kind over one bounding box per primitive.
     pub fn build(kind: AccelKind, bounds: &[Aabb]) -> Accel {
-        Self::build_with_triangles(kind, bounds, |_| None)
+        Self::build_with_triangles(kind, bounds, |_| None::<TriangleRef>)
     }
 
     /// As [`Accel::build`]; `triangle(i)` gives primitive `i`'s vertices when it is a
     /// triangle, which [`WideBvh`] stores to test inline (the other kinds ignore them).
-    pub fn build_with_triangles(
+    pub fn build_with_triangles<T: Into<TriangleRef> + Send>(
         kind: AccelKind,
         bounds: &[Aabb],
-        triangle: impl Fn(u32) -> Option<[Vec3; 3]> + Sync,
+        triangle: impl Fn(u32) -> Option<T> + Sync,
     ) -> Accel {
         match kind {
             AccelKind::Bvh => Accel::Wide(WideBvh::build_with_triangles(bounds, triangle)),
+            AccelKind::BvhShared => {
+                Accel::Wide(WideBvh::build_with_layout(bounds, triangle, Layout::Shared))
+            }
             AccelKind::Bvh2 => Accel::Bvh(Bvh::build(bounds)),
             AccelKind::None => Accel::Linear(Linear::build(bounds)),
         }

@@ -98,6 +98,13 @@ impl Mesh {
         ]
     }
 
+    /// The vertex indices of triangle `tri`.
+    #[inline]
+    pub fn triangle_indices(&self, tri: u32) -> [u32; 3] {
+        let i = 3 * tri as usize;
+        [self.indices[i], self.indices[i + 1], self.indices[i + 2]]
+    }
+
     pub fn triangle_bounds(&self, tri: u32) -> Aabb {
         let [a, b, c] = self.vertices(tri);
         Aabb::from_point(a).union_point(b).union_point(c)

@@ -37,7 +37,8 @@ use super::AccelInfo;
 use crate::geometry::Aabb;
 use crate::shape::triangle::is_degenerate;
 use glam::Vec3;
-use tri4::{Tri4, LANES};
+pub use tri4::{Layout, TriangleRef};
+use tri4::{Tri4, Tri4i, Vertices, LANES};
 
 /// Children per node (the SIMD width of the box test).
 pub const WIDTH: usize = 4;
@@ -109,6 +110,50 @@ impl Node4 {
 /// benches/README.md for the values measured.
 pub const WIDE_TRAVERSAL_COST: f32 = 1.0;
 
+/// The leaf packets, in one of the two [`Layout`]s.
+#[derive(Clone, Debug)]
+pub(crate) enum Packets {
+    Copies(Vec<Tri4>),
+    Shared {
+        packets: Vec<Tri4i>,
+        verts: Vertices,
+    },
+}
+
+impl Default for Packets {
+    fn default() -> Self {
+        Packets::Copies(Vec::new())
+    }
+}
+
+impl Packets {
+    /// The primitive indices of packet `i`'s lanes.
+    #[inline(always)]
+    pub(crate) fn prims(&self, i: usize) -> &[u32; LANES] {
+        match self {
+            Packets::Copies(p) => &p[i].prim,
+            Packets::Shared { packets, .. } => &packets[i].prim,
+        }
+    }
+
+    #[cfg(test)]
+    pub(crate) fn len(&self) -> usize {
+        match self {
+            Packets::Copies(p) => p.len(),
+            Packets::Shared { packets, .. } => packets.len(),
+        }
+    }
+
+    fn memory_bytes(&self) -> usize {
+        match self {
+            Packets::Copies(p) => p.capacity() * std::mem::size_of::<Tri4>(),
+            Packets::Shared { packets, verts } => {
+                packets.capacity() * std::mem::size_of::<Tri4i>() + verts.memory_bytes()
+            }
+        }
+    }
+}
+
 /// The 4-wide BVH.
 #[derive(Clone, Debug, Default)]
 pub struct WideBvh {
@@ -116,7 +161,7 @@ pub struct WideBvh {
     pub(crate) nodes: Vec<Node4>,
     /// Leaf packets: a leaf of `count` primitives starting at packet `child` holds them in
     /// lane order in packets `child..child + ⌈count / 4⌉`, the last one padded.
-    pub(crate) prims: Vec<Tri4>,
+    pub(crate) prims: Packets,
     /// Whether any record holds a triangle.
     has_tris: bool,
     /// Whether any record holds another primitive (tested by the closure).
@@ -132,7 +177,7 @@ pub struct WideBvh {
 impl WideBvh {
     /// Builds over primitive bounds only; every primitive is tested by the closure.
     pub fn build(bounds: &[Aabb]) -> WideBvh {
-        Self::build_with_triangles(bounds, |_| None)
+        Self::build_with_triangles(bounds, |_| None::<TriangleRef>)
     }
 
     /// Builds over primitive bounds; `triangle(i)` gives primitive `i`'s vertices if it is a
@@ -140,21 +185,32 @@ impl WideBvh {
     /// [`WideBvh::closest_hit_triangles`] / [`WideBvh::any_hit_triangles`]. Degenerate
     /// triangles (which `intersect_triangle` never hits) and primitives with empty or NaN
     /// bounds are left out.
-    pub fn build_with_triangles(
+    ///
+    /// A triangle given with its vertex identities ([`TriangleRef::shared`]) shares stored
+    /// vertices with the other triangles of its mesh; one given by positions alone gets its own.
+    pub fn build_with_triangles<T: Into<TriangleRef> + Send>(
         bounds: &[Aabb],
-        triangle: impl Fn(u32) -> Option<[Vec3; 3]> + Sync,
+        triangle: impl Fn(u32) -> Option<T> + Sync,
+    ) -> WideBvh {
+        Self::build_with_layout(bounds, triangle, Layout::Copies)
+    }
+
+    /// As [`WideBvh::build_with_triangles`] with the given leaf [`Layout`].
+    pub fn build_with_layout<T: Into<TriangleRef> + Send>(
+        bounds: &[Aabb],
+        triangle: impl Fn(u32) -> Option<T> + Sync,
+        layout: Layout,
     ) -> WideBvh {
         assert!(
             bounds.len() < OTHER as usize,
             "too many primitives for one BVH"
         );
         use rayon::prelude::*;
-        let tri_of: Vec<Option<[Vec3; 3]>> = (0..bounds.len() as u32)
+        let tri_of: Vec<Option<TriangleRef>> = (0..bounds.len() as u32)
             .into_par_iter()
-            .map(&triangle)
+            .map(|i| triangle(i).map(Into::into))
             .collect();
-        let degenerate =
-            |t: &Option<[Vec3; 3]>| matches!(t, Some([a, b, c]) if is_degenerate(*a, *b, *c));
+        let degenerate = |t: &Option<TriangleRef>| matches!(t, Some(TriangleRef { v: [a, b, c], .. }) if is_degenerate(*a, *b, *c));
         let filtered: Vec<Aabb>;
         let bounds = if tri_of.iter().any(degenerate) {
             filtered = bounds
@@ -171,14 +227,63 @@ impl WideBvh {
         let has_tris = tri_of.iter().any(|t| t.is_some());
         let has_others = tri_of.iter().any(|t| t.is_none());
         let mut nodes = Vec::with_capacity(bin.nodes.len() / 3 + 1);
-        let mut packets = Vec::with_capacity(bin.prim_indices.len() / LANES + info.leaf_count);
+        let n_packets = bin.prim_indices.len() / LANES + info.leaf_count;
+        let mut copies = Vec::with_capacity(if layout == Layout::Copies {
+            n_packets
+        } else {
+            0
+        });
+        let mut packets = Vec::with_capacity(if layout == Layout::Shared {
+            n_packets
+        } else {
+            0
+        });
+        let mut verts = Vertices::default();
+        // Per mesh id: its vertex index → stored vertex index (u32::MAX: not stored yet).
+        let mut stored: Vec<Vec<u32>> = Vec::new();
         let mut leaf = |first: u32, count: u32| {
-            let at = packets.len() as u32;
             let ps = &bin.prim_indices[first as usize..(first + count) as usize];
+            if layout == Layout::Copies {
+                let at = copies.len() as u32;
+                for chunk in ps.chunks(LANES) {
+                    let mut p = Tri4::EMPTY;
+                    for (lane, &i) in chunk.iter().enumerate() {
+                        p.set(lane, i, tri_of[i as usize].map(|t| t.v));
+                    }
+                    copies.push(p);
+                }
+                return at;
+            }
+            let at = packets.len() as u32;
             for chunk in ps.chunks(LANES) {
-                let mut p = Tri4::EMPTY;
+                let mut p = Tri4i::EMPTY;
                 for (lane, &i) in chunk.iter().enumerate() {
-                    p.set(lane, i, tri_of[i as usize]);
+                    let Some(t) = tri_of[i as usize] else {
+                        p.prim[lane] = i | OTHER;
+                        continue;
+                    };
+                    p.prim[lane] = i;
+                    for k in 0..3 {
+                        p.v[k][lane] = match t.shared {
+                            None => verts.push(t.v[k]),
+                            Some((mesh, idx)) => {
+                                let m = mesh as usize;
+                                if m >= stored.len() {
+                                    stored.resize_with(m + 1, Vec::new);
+                                }
+                                let map = &mut stored[m];
+                                let j = idx[k] as usize;
+                                if j >= map.len() {
+                                    map.resize(j + 1, u32::MAX);
+                                }
+                                if map[j] == u32::MAX {
+                                    map[j] = verts.push(t.v[k]);
+                                }
+                                debug_assert_eq!(verts.get(map[j]), t.v[k]);
+                                map[j]
+                            }
+                        };
+                    }
                 }
                 packets.push(p);
             }
@@ -197,9 +302,19 @@ impl WideBvh {
                 collapse(&bin, 0, &mut nodes, &mut leaf);
             }
         }
+        drop(stored);
         nodes.shrink_to_fit();
-        packets.shrink_to_fit();
-        let prims = packets;
+        let prims = match layout {
+            Layout::Copies => {
+                copies.shrink_to_fit();
+                Packets::Copies(copies)
+            }
+            Layout::Shared => {
+                packets.shrink_to_fit();
+                verts.shrink_to_fit();
+                Packets::Shared { packets, verts }
+            }
+        };
         let mut w = WideBvh {
             nodes,
             prims,
@@ -297,7 +412,7 @@ impl WideBvh {
             leaf_count: self.leaf_count,
             max_depth: self.max_depth,
             memory_bytes: self.nodes.capacity() * std::mem::size_of::<Node4>()
-                + self.prims.capacity() * std::mem::size_of::<Tri4>(),
+                + self.prims.memory_bytes(),
             avg_leaf_size: if self.leaf_count > 0 {
                 leaf_prims as f32 / self.leaf_count as f32
             } else {

@@ -11,7 +11,7 @@
 //! that a NaN leaves the interval unchanged, exactly as `maxps`/`minps` return their second
 //! operand when the first is NaN.
 
-use super::tri4::{intersect4_scalar, Tri4};
+use super::tri4::{gather_scalar, intersect4_scalar, Tri4, Tri4i, Vertices};
 use super::{Node4, WIDTH};
 use crate::geometry::Ray;
 use crate::math::gamma;
@@ -155,9 +155,18 @@ pub fn test_sse(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]) {
 /// dispatch happens once per ray: the box test and the leaf packets' triangle test.
 pub(crate) trait BoxTest {
     fn test(r: &RayBox4, n: &Node4, t_max: f32) -> (u32, [f32; WIDTH]);
+    /// The closest (or, with `any`, the first) hit among a packet's triangles.
     fn triangles(
         r: &WatertightRay,
         p: &Tri4,
+        t_max: &mut f32,
+        any: bool,
+    ) -> Option<(usize, TriangleHit)>;
+    /// [`BoxTest::triangles`] for a packet of the shared-vertex layout.
+    fn triangles_shared(
+        r: &WatertightRay,
+        p: &Tri4i,
+        verts: &Vertices,
         t_max: &mut f32,
         any: bool,
     ) -> Option<(usize, TriangleHit)>;
@@ -178,6 +187,16 @@ impl BoxTest for ScalarTest {
     ) -> Option<(usize, TriangleHit)> {
         intersect4_scalar(r, p, t_max, any)
     }
+    #[inline(always)]
+    fn triangles_shared(
+        r: &WatertightRay,
+        p: &Tri4i,
+        verts: &Vertices,
+        t_max: &mut f32,
+        any: bool,
+    ) -> Option<(usize, TriangleHit)> {
+        intersect4_scalar(r, &gather_scalar(p, verts), t_max, any)
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -196,5 +215,15 @@ impl BoxTest for SseTest {
         any: bool,
     ) -> Option<(usize, TriangleHit)> {
         super::tri4::intersect4_sse(r, p, t_max, any)
+    }
+    #[inline(always)]
+    fn triangles_shared(
+        r: &WatertightRay,
+        p: &Tri4i,
+        verts: &Vertices,
+        t_max: &mut f32,
+        any: bool,
+    ) -> Option<(usize, TriangleHit)> {
+        super::tri4::intersect4i_sse(r, p, verts, t_max, any)
     }
 }

@@ -3,7 +3,7 @@
 
 use super::simd::{test_scalar, RayBox4};
 use super::tri4::{LANES, PAD};
-use super::{Kernel, Node4, WideBvh, EMPTY, OTHER, WIDTH};
+use super::{Kernel, Layout, Node4, Packets, TriangleRef, WideBvh, EMPTY, OTHER, WIDTH};
 use crate::accel::bvh::tests::{any, closest, compare, random_rays, soup, tri_bounds, Rng, Tri};
 use crate::accel::bvh::MAX_LEAF_SIZE;
 use crate::accel::{Accel, AccelKind, TraversalStats};
@@ -44,9 +44,7 @@ fn validate(w: &WideBvh, bounds: &[Aabb]) {
             if node.count[i] > 0 {
                 assert!(node.count[i] as usize <= MAX_LEAF_SIZE);
                 let n = node.count[i] as usize;
-                let lanes = w.prims[c..c + n.div_ceil(LANES)]
-                    .iter()
-                    .flat_map(|packet| packet.prim);
+                let lanes = (c..c + n.div_ceil(LANES)).flat_map(|i| *w.prims.prims(i));
                 for (k, prim) in lanes.enumerate() {
                     // Lanes past the leaf's count are padding, and only those.
                     assert_eq!(prim == PAD, k >= n, "padding lanes: lane {k} of {n}");
@@ -83,6 +81,20 @@ fn check_soup(seed: u64, n_tris: usize, n_rays: usize) {
     validate(&inline, &bounds);
     let mut scalar = inline.clone();
     assert!(scalar.set_kernel(Kernel::Scalar));
+    // The shared-vertex layout, each triangle naming its own three vertices.
+    let shared = WideBvh::build_with_layout(
+        &bounds,
+        |i| {
+            Some(TriangleRef {
+                v: tris[i as usize],
+                shared: Some((0, [3 * i, 3 * i + 1, 3 * i + 2])),
+            })
+        },
+        Layout::Shared,
+    );
+    validate(&shared, &bounds);
+    let mut shared_scalar = shared.clone();
+    assert!(shared_scalar.set_kernel(Kernel::Scalar));
     let rays = random_rays(&mut rng, &tris, wide.bounds(), n_rays);
     let mut hits = 0;
     for (r, t) in &rays {
@@ -108,6 +120,16 @@ fn check_soup(seed: u64, n_tris: usize, n_rays: usize) {
         let b = scalar.closest_hit_triangles(r, *t, Some(&mut s2), |_, _| false);
         assert_eq!(a, b, "SSE vs scalar kernel for {r:?}");
         assert_eq!(s1, s2);
+        // Both layouts, both kernels: the same answers and the same work.
+        for w in [&shared, &shared_scalar] {
+            let mut s3 = TraversalStats::default();
+            assert_eq!(
+                w.closest_hit_triangles(r, *t, Some(&mut s3), |_, _| false),
+                a
+            );
+            assert_eq!(s3, s1);
+            assert_eq!(w.any_hit_triangles(r, *t, None, |_, _| false), c.is_some());
+        }
         assert_eq!(
             scalar.any_hit_triangles(r, *t, None, |_, _| false),
             c.is_some()
@@ -233,7 +255,7 @@ fn mixed_triangles_and_other_primitives() {
 
 #[test]
 fn empty_one_triangle_and_degenerate() {
-    let empty = WideBvh::build_with_triangles(&[], |_| None);
+    let empty = WideBvh::build_with_triangles(&[], |_| None::<Tri>);
     let ray = Ray::new(Vec3::ZERO, Vec3::X);
     assert!(empty.bounds().is_empty());
     assert!(closest_inline(&empty, &ray, f32::INFINITY).is_none());
@@ -285,7 +307,31 @@ fn assert_watertight(v: &[Vec3], f: &[[u32; 3]], seed: u64, n: usize, spread: f3
         .iter()
         .map(|t| [v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]])
         .collect();
-    let w = build_tris(&tris);
+    let copies = build_tris(&tris);
+    let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
+    // The shared-vertex layout with the mesh's real sharing (each vertex stored once).
+    let shared = WideBvh::build_with_layout(
+        &bounds,
+        |i| {
+            Some(TriangleRef {
+                v: tris[i as usize],
+                shared: Some((7, f[i as usize])),
+            })
+        },
+        Layout::Shared,
+    );
+    let Packets::Shared { verts, .. } = &shared.prims else {
+        panic!("shared layout")
+    };
+    // Every vertex of the closed mesh once, plus the NaN vertex 0.
+    assert_eq!(verts.memory_bytes(), (3 * (v.len() + 1) + 1) * 4);
+    for w in [copies, shared] {
+        check_watertight(&w, &tris, seed, n, spread);
+    }
+}
+
+fn check_watertight(w: &WideBvh, tris: &[Tri], seed: u64, n: usize, spread: f32) {
+    let w = w.clone();
     let mut scalar = w.clone();
     scalar.set_kernel(Kernel::Scalar);
     let mut rng = Rng(seed);

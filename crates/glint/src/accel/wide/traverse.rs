@@ -6,7 +6,8 @@
 #[cfg(target_arch = "x86_64")]
 use super::simd::SseTest;
 use super::simd::{BoxTest, RayBox4, ScalarTest};
-use super::tri4::{Tri4, LANES, PAD};
+use super::tri4::{LANES, PAD};
+use super::Packets;
 use super::{Kernel, WideBvh, EMPTY, OTHER, STACK, WIDTH};
 use crate::accel::TraversalStats;
 use crate::geometry::Ray;
@@ -35,8 +36,8 @@ trait Leaf {
 
 /// The packets of a leaf of `count` primitives starting at packet `first`.
 #[inline(always)]
-fn packets(bvh: &WideBvh, first: usize, count: usize) -> &[Tri4] {
-    &bvh.prims[first..first + count.div_ceil(LANES)]
+fn packets(first: usize, count: usize) -> std::ops::Range<usize> {
+    first..first + count.div_ceil(LANES)
 }
 
 /// Every primitive through the closure (the generic [`crate::accel::Accel`] interface).
@@ -51,8 +52,8 @@ impl<F: FnMut(u32, &mut f32) -> bool> Leaf for ClosureLeaf<F> {
         t_max: &mut f32,
     ) -> bool {
         let mut hit = false;
-        for p in packets(bvh, first, count) {
-            for &prim in &p.prim {
+        for i in packets(first, count) {
+            for &prim in bvh.prims.prims(i) {
                 if prim != PAD {
                     hit |= (self.0)(prim & !OTHER, t_max);
                 }
@@ -81,9 +82,22 @@ impl<F: FnMut(u32, &mut f32) -> bool> Leaf for TriangleLeaf<F> {
         t_max: &mut f32,
     ) -> bool {
         let mut hit = false;
-        for p in packets(bvh, first, count) {
-            if let Some((lane, h)) = K::triangles(&self.ray, p, t_max, self.any) {
-                self.best = Some((p.prim[lane], Some(h)));
+        for i in packets(first, count) {
+            let (hit_lane, prims) = match &bvh.prims {
+                Packets::Copies(p) => {
+                    let p = &p[i];
+                    (K::triangles(&self.ray, p, t_max, self.any), &p.prim)
+                }
+                Packets::Shared { packets, verts } => {
+                    let p = &packets[i];
+                    (
+                        K::triangles_shared(&self.ray, p, verts, t_max, self.any),
+                        &p.prim,
+                    )
+                }
+            };
+            if let Some((lane, h)) = hit_lane {
+                self.best = Some((prims[lane], Some(h)));
                 if self.any {
                     return true;
                 }
@@ -92,7 +106,7 @@ impl<F: FnMut(u32, &mut f32) -> bool> Leaf for TriangleLeaf<F> {
             if !bvh.has_others {
                 continue;
             }
-            for &prim in &p.prim {
+            for &prim in prims {
                 if prim != PAD && prim & OTHER != 0 && (self.other)(prim & !OTHER, t_max) {
                     self.best = Some((prim & !OTHER, None));
                     if self.any {
@@ -215,17 +229,19 @@ impl WideBvh {
         #[cfg(target_arch = "x86_64")]
         {
             use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-            let p: *const i8 = if e.count == 0 {
-                self.nodes.as_ptr().wrapping_add(e.child as usize).cast()
-            } else {
-                self.prims.as_ptr().wrapping_add(e.child as usize).cast()
+            let i = e.child as usize;
+            // Nodes are two lines, a copied packet 160 bytes (three), a shared-vertex packet
+            // one (its vertices are found only once it is read).
+            let (p, lines): (*const i8, usize) = match &self.prims {
+                _ if e.count == 0 => (self.nodes.as_ptr().wrapping_add(i).cast(), 2),
+                Packets::Copies(p) => (p.as_ptr().wrapping_add(i).cast(), 3),
+                Packets::Shared { packets, .. } => (packets.as_ptr().wrapping_add(i).cast(), 2),
             };
             // SAFETY: prefetching is a hint; it never faults, even on an invalid address.
             unsafe {
                 _mm_prefetch::<_MM_HINT_T0>(p);
                 _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
-                if e.count > 0 {
-                    // A packet is 160 bytes: its third line.
+                if lines > 2 {
                     _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(128));
                 }
             }

@@ -24,9 +24,84 @@ pub const LANES: usize = 4;
 /// Its vertices are NaN, which no lane test accepts.
 pub(crate) const PAD: u32 = u32::MAX;
 
-/// Four triangles: `v[vertex][axis]` holds that coordinate of the four lanes' vertices, then
-/// each lane's primitive index ([`OTHER`] set for a primitive that is not a stored triangle,
-/// [`PAD`] for an unused lane). 160 bytes, 40 per lane.
+/// A triangle handed to the BVH build: its vertices and, when it belongs to an indexed mesh,
+/// `(mesh, vertex indices)`, so that its vertices are stored once for all triangles sharing
+/// them (`mesh` is a small dense id, such as the mesh's index in the scene; equal ids and
+/// indices must mean equal positions).
+#[derive(Clone, Copy, Debug)]
+pub struct TriangleRef {
+    pub v: [Vec3; 3],
+    pub shared: Option<(u32, [u32; 3])>,
+}
+
+impl From<[Vec3; 3]> for TriangleRef {
+    fn from(v: [Vec3; 3]) -> Self {
+        TriangleRef { v, shared: None }
+    }
+}
+
+/// A packet of four triangles in the [`Layout::Shared`] layout: `v[vertex][lane]` is the index of that vertex in the
+/// BVH's [`Vertices`], then each lane's primitive index ([`OTHER`] set for a primitive that is
+/// not a stored triangle, [`PAD`] for an unused lane; both point at the NaN vertex 0). 64
+/// bytes, one cache line: 16 per lane, where a copy of the vertices would take 36.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub(crate) struct Tri4i {
+    pub v: [[u32; LANES]; 3],
+    pub prim: [u32; LANES],
+}
+
+const _: () = assert!(std::mem::size_of::<Tri4i>() == 64);
+
+impl Tri4i {
+    pub(crate) const EMPTY: Tri4i = Tri4i {
+        v: [[0; LANES]; 3],
+        prim: [PAD; LANES],
+    };
+}
+
+/// The vertex positions a BVH's packets index: three floats per vertex; vertex 0 is NaN (no
+/// lane test accepts it), and one float of padding at the end lets a 16-byte load read the
+/// last vertex. Vertices shared by triangles of one mesh are stored once, in the order the
+/// leaves first use them, so a leaf's vertices sit close together.
+#[derive(Clone, Debug)]
+pub(crate) struct Vertices(Vec<f32>);
+
+impl Default for Vertices {
+    fn default() -> Self {
+        Vertices(vec![f32::NAN, f32::NAN, f32::NAN, 0.0])
+    }
+}
+
+impl Vertices {
+    /// Appends a vertex; returns its index.
+    pub(crate) fn push(&mut self, p: Vec3) -> u32 {
+        let pad = self.0.pop();
+        debug_assert_eq!(pad, Some(0.0));
+        let i = self.0.len() / 3;
+        self.0.extend_from_slice(&[p.x, p.y, p.z, 0.0]);
+        i as u32
+    }
+
+    pub(crate) fn shrink_to_fit(&mut self) {
+        self.0.shrink_to_fit();
+    }
+
+    pub(crate) fn memory_bytes(&self) -> usize {
+        self.0.capacity() * std::mem::size_of::<f32>()
+    }
+
+    #[inline(always)]
+    pub(crate) fn get(&self, i: u32) -> Vec3 {
+        let i = 3 * i as usize;
+        Vec3::new(self.0[i], self.0[i + 1], self.0[i + 2])
+    }
+}
+
+/// Four triangles' vertices, stored (the [`Layout::Copies`] packets) or gathered for one test:
+/// `v[vertex][axis]` holds that coordinate of the four lanes' vertices (structure of arrays),
+/// then each lane's primitive index ([`OTHER`] set for a primitive that is not a stored
+/// triangle, [`PAD`] for an unused lane; their vertices are NaN). 160 bytes, 40 per lane.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(32))]
 pub(crate) struct Tri4 {
@@ -35,6 +110,20 @@ pub(crate) struct Tri4 {
 }
 
 const _: () = assert!(std::mem::size_of::<Tri4>() == 160);
+
+/// How a wide BVH stores its leaves' triangles.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Layout {
+    /// Each packet holds copies of its four triangles' vertices ([`Tri4`], 40 bytes per
+    /// triangle): one contiguous read per packet, the fastest to trace.
+    #[default]
+    Copies,
+    /// Each packet holds vertex indices into one array of the BVH's vertices, shared vertices
+    /// stored once ([`Tri4i`], 16 bytes per triangle plus 12 per vertex: about 22 per
+    /// triangle for a closed mesh): a gather and a second memory access per packet, for about
+    /// 40 % less memory (Embree's compact `Triangle4i` layout is the same trade).
+    Shared,
+}
 
 impl Tri4 {
     pub(crate) const EMPTY: Tri4 = Tri4 {
@@ -69,6 +158,24 @@ impl Tri4 {
     pub(crate) fn is_triangle(&self, lane: usize) -> bool {
         self.prim[lane] & OTHER == 0
     }
+}
+
+/// The packet's vertices, lane by lane.
+#[inline(always)]
+pub(crate) fn gather_scalar(p: &Tri4i, verts: &Vertices) -> Tri4 {
+    let mut out = Tri4 {
+        v: [[[0.0; LANES]; 3]; 3],
+        prim: p.prim,
+    };
+    for k in 0..3 {
+        for lane in 0..LANES {
+            let v = verts.get(p.v[k][lane]);
+            for a in 0..3 {
+                out.v[k][a][lane] = v[a];
+            }
+        }
+    }
+    out
 }
 
 /// The closest hit of the packet's triangles with `t < *t_max` as a scalar loop over the lanes
@@ -107,24 +214,97 @@ pub(crate) fn intersect4_sse(
     t_max: &mut f32,
     any: bool,
 ) -> Option<(usize, TriangleHit)> {
-    use crate::math::gamma;
     use std::arch::x86_64::*;
+    // SAFETY: SSE is part of the x86_64 baseline; the loads read 16-byte rows of a
+    // 16-byte-aligned `Tri4` at 16-byte offsets.
+    let rows = unsafe { p.v.map(|k| k.map(|a| _mm_load_ps(a.as_ptr()))) };
+    intersect_rows_sse(r, &rows, t_max, any)
+}
+
+/// [`intersect4_sse`] of a [`Tri4i`] packet: its vertices are gathered into registers (four
+/// 16-byte loads and a 4×4 transpose per vertex slot) and tested without a round trip through
+/// memory.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn intersect4i_sse(
+    r: &WatertightRay,
+    p: &Tri4i,
+    verts: &Vertices,
+    t_max: &mut f32,
+    any: bool,
+) -> Option<(usize, TriangleHit)> {
+    use std::arch::x86_64::*;
+    let base = verts.0.as_ptr();
+    let n = verts.0.len();
+    let slot = |k: usize| {
+        // SAFETY: every index in a packet was returned by `Vertices::push` (or is 0), so
+        // floats `3i..3i + 4` exist (the array keeps one float of padding after the last
+        // vertex); SSE is part of the x86_64 baseline.
+        unsafe {
+            let load = |lane: usize| {
+                let i = 3 * p.v[k][lane] as usize;
+                debug_assert!(i + 4 <= n);
+                _mm_loadu_ps(base.add(i))
+            };
+            let (a0, a1, a2, a3) = (load(0), load(1), load(2), load(3));
+            let t0 = _mm_unpacklo_ps(a0, a1); // x0 x1 y0 y1
+            let t1 = _mm_unpacklo_ps(a2, a3); // x2 x3 y2 y3
+            let t2 = _mm_unpackhi_ps(a0, a1); // z0 z1 . .
+            let t3 = _mm_unpackhi_ps(a2, a3); // z2 z3 . .
+            [
+                _mm_movelh_ps(t0, t1),
+                _mm_movehl_ps(t1, t0),
+                _mm_movelh_ps(t2, t3),
+            ]
+        }
+    };
+    let _ = n;
+    intersect_rows_sse(r, &[slot(0), slot(1), slot(2)], t_max, any)
+}
+
+/// The packet test on vertex rows in registers (`rows[vertex][axis]`): dispatches once on the
+/// ray's dominant axis so that the permutation is a choice of registers at compile time.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn intersect_rows_sse(
+    r: &WatertightRay,
+    rows: &[[std::arch::x86_64::__m128; 3]; 3],
+    t_max: &mut f32,
+    any: bool,
+) -> Option<(usize, TriangleHit)> {
     if !r.valid {
         return None;
     }
-    // SAFETY: SSE and SSE2 are part of the x86_64 baseline; the loads read 16-byte rows of a
-    // 32-byte-aligned `Tri4` at 16-byte offsets.
+    // kx, ky follow kz cyclically (`WatertightRay::new`).
+    match r.kz {
+        0 => intersect_perm_sse::<1, 2, 0>(r, rows, t_max, any),
+        1 => intersect_perm_sse::<2, 0, 1>(r, rows, t_max, any),
+        _ => intersect_perm_sse::<0, 1, 2>(r, rows, t_max, any),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn intersect_perm_sse<const KX: usize, const KY: usize, const KZ: usize>(
+    r: &WatertightRay,
+    rows: &[[std::arch::x86_64::__m128; 3]; 3],
+    t_max: &mut f32,
+    any: bool,
+) -> Option<(usize, TriangleHit)> {
+    use crate::math::gamma;
+    use std::arch::x86_64::*;
+    debug_assert_eq!((r.kx as usize, r.ky as usize, r.kz as usize), (KX, KY, KZ));
+    // SAFETY: SSE and SSE2 are part of the x86_64 baseline (register-only arithmetic and
+    // stores to local arrays).
     unsafe {
-        let (kx, ky, kz) = (r.kx as usize & 3, r.ky as usize & 3, r.kz as usize & 3);
-        let o = [r.o.x, r.o.y, r.o.z, 0.0];
-        let (ox, oy, oz) = (_mm_set1_ps(o[kx]), _mm_set1_ps(o[ky]), _mm_set1_ps(o[kz]));
+        let o = [r.o.x, r.o.y, r.o.z];
+        let (ox, oy, oz) = (_mm_set1_ps(o[KX]), _mm_set1_ps(o[KY]), _mm_set1_ps(o[KZ]));
         let (sx, sy, sz) = (_mm_set1_ps(r.sx), _mm_set1_ps(r.sy), _mm_set1_ps(r.sz));
-        let row = |k: usize, a: usize| _mm_load_ps(p.v[k][a.min(2)].as_ptr());
-        // Translate to the ray origin, permute (row choice), shear x and y.
+        // Translate to the ray origin, permute (register choice), shear x and y.
         let vertex = |k: usize| {
-            let z = _mm_sub_ps(row(k, kz), oz);
-            let x = _mm_add_ps(_mm_sub_ps(row(k, kx), ox), _mm_mul_ps(sx, z));
-            let y = _mm_add_ps(_mm_sub_ps(row(k, ky), oy), _mm_mul_ps(sy, z));
+            let z = _mm_sub_ps(rows[k][KZ], oz);
+            let x = _mm_add_ps(_mm_sub_ps(rows[k][KX], ox), _mm_mul_ps(sx, z));
+            let y = _mm_add_ps(_mm_sub_ps(rows[k][KY], oy), _mm_mul_ps(sy, z));
             (x, y, z)
         };
         let (p0x, p0y, p0z) = vertex(0);
