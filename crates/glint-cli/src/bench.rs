@@ -146,7 +146,7 @@ fn render_bench(a: BenchRenderArgs) -> Result<ExitCode> {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum RaysAccel {
-    /// The 4-wide SIMD BVH with triangles tested inline (the renderer's default).
+    /// The 8-wide SIMD BVH with triangles tested four at a time (the renderer's default).
     Bvh,
     /// The same with shared vertices in the leaves (`--accel bvh-shared` of `glint render`).
     BvhShared,
@@ -159,8 +159,9 @@ pub enum RaysAccel {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum RaysKernel {
-    /// The fastest the CPU supports (SSE on x86_64).
+    /// The fastest the CPU supports (AVX, else SSE on x86_64).
     Auto,
+    Avx,
     Sse,
     /// The portable scalar box test.
     Scalar,
@@ -400,6 +401,7 @@ fn rays_bench(a: BenchRaysArgs) -> Result<ExitCode> {
     if let Accel::Wide(w) = &mut accel {
         let k = match a.kernel {
             RaysKernel::Auto => Kernel::detect(),
+            RaysKernel::Avx => Kernel::Avx,
             RaysKernel::Sse => Kernel::Sse,
             RaysKernel::Scalar => Kernel::Scalar,
         };

@@ -17,7 +17,7 @@ use std::time::Instant;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum AccelArg {
-    /// Bounding volume hierarchy (binned SAH, 4-wide): O(log n) per ray.
+    /// Bounding volume hierarchy (binned SAH, 8-wide): O(log n) per ray.
     Bvh,
     /// The same BVH storing each shared mesh vertex once: about 40 % less memory, a little
     /// slower.

@@ -1,13 +1,13 @@
 //! Acceleration-structure benchmarks: the slab test (one box, and four boxes with the wide
 //! BVH's scalar and SSE kernels), ray–triangle tests (watertight, watertight with the per-ray
 //! part hoisted, Möller–Trumbore), BVH build and traversal on a random triangle soup for the
-//! binary BVH and the 4-wide BVH (closure path, inline triangles, both kernels).
+//! binary BVH and the 8-wide BVH (closure path, inline triangles, every kernel).
 //!
 //! `cargo bench -p glint --bench accel`
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use glint::accel::bvh::RayBoxTest;
-use glint::accel::wide::{simd, Kernel, Node4};
+use glint::accel::wide::{simd, Kernel, WideNode};
 use glint::accel::{Accel, AccelKind};
 use glint::geometry::{Aabb, Ray};
 use glint::glam::Vec3;
@@ -81,12 +81,12 @@ fn bench_primitives(c: &mut Criterion) {
             n
         })
     });
-    // Four boxes per node, one ray per node: the wide BVH's kernels.
-    let nodes: Vec<Node4> = boxes.chunks(4).map(Node4::from_boxes).collect();
-    let rs4: Vec<simd::RayBox4> = (0..nodes.len())
-        .map(|_| simd::RayBox4::new(&Ray::new(rng.vec(-3.0, 3.0), rng.dir())))
+    // Eight boxes per node, one ray per node: the wide BVH's kernels.
+    let nodes: Vec<WideNode> = boxes.chunks(8).map(WideNode::from_boxes).collect();
+    let rs4: Vec<simd::RayBoxes> = (0..nodes.len())
+        .map(|_| simd::RayBoxes::new(&Ray::new(rng.vec(-3.0, 3.0), rng.dir())))
         .collect();
-    g.bench_function("ray_box4_scalar", |b| {
+    g.bench_function("ray_box8_scalar", |b| {
         b.iter(|| {
             let mut n = 0u32;
             for (r, nd) in rs4.iter().zip(&nodes) {
@@ -99,11 +99,26 @@ fn bench_primitives(c: &mut Criterion) {
     });
     #[cfg(target_arch = "x86_64")]
     if Kernel::Sse.available() {
-        g.bench_function("ray_box4_sse", |b| {
+        g.bench_function("ray_box8_sse", |b| {
             b.iter(|| {
                 let mut n = 0u32;
                 for (r, nd) in rs4.iter().zip(&nodes) {
                     n += simd::test_sse(r, black_box(nd), f32::INFINITY)
+                        .0
+                        .count_ones();
+                }
+                n
+            })
+        });
+    }
+    #[cfg(target_arch = "x86_64")]
+    if Kernel::Avx.available() {
+        g.bench_function("ray_box8_avx", |b| {
+            b.iter(|| {
+                let mut n = 0u32;
+                for (r, nd) in rs4.iter().zip(&nodes) {
+                    // SAFETY: AVX is available.
+                    n += unsafe { simd::test_avx(r, black_box(nd), f32::INFINITY) }
                         .0
                         .count_ones();
                 }
@@ -223,7 +238,7 @@ fn bench_bvh(c: &mut Criterion) {
         });
     }
     let mut wide = Accel::build_with_triangles(AccelKind::Bvh, &bounds, |i| Some(tris[i as usize]));
-    for k in [Kernel::Sse, Kernel::Scalar] {
+    for k in [Kernel::Avx, Kernel::Sse, Kernel::Scalar] {
         let Accel::Wide(w) = &mut wide else {
             unreachable!()
         };

@@ -5,7 +5,7 @@
 //! (an index into the `bounds` slice given to [`Accel::build`]). The closure performs the
 //! actual intersection test. Traversal allocates nothing and dispatches statically.
 //!
-//! - [`WideBvh`] (the default): the binary BVH collapsed to 4 children per node, tested with
+//! - [`WideBvh`] (the default): the binary BVH collapsed to 8 children per node, tested with
 //!   one SIMD box test per node; it can also store triangle vertices and test them inline
 //!   ([`Accel::closest_hit_triangles`]).
 //! - [`Bvh`]: binned-SAH bounding volume hierarchy, built in parallel, flattened into a
@@ -43,10 +43,10 @@ impl std::ops::AddAssign for TraversalStats {
 /// baseline, useful for testing and for tiny scenes).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum AccelKind {
-    /// The 4-wide SIMD BVH ([`WideBvh`]).
+    /// The 8-wide SIMD BVH ([`WideBvh`]) with four-triangle leaf packets.
     #[default]
     Bvh,
-    /// The 4-wide BVH with shared vertices in its leaves ([`Layout::Shared`]): about 40 %
+    /// The wide BVH with shared vertices in its leaves ([`Layout::Shared`]): about 40 %
     /// less memory, somewhat slower to trace.
     BvhShared,
     /// The binary BVH it is collapsed from ([`Bvh`]), kept for comparison.

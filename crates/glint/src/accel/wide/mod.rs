@@ -1,11 +1,13 @@
-//! A 4-wide BVH collapsed from the binned-SAH binary [`Bvh`] (Wald, Benthin and Boulos 2008,
+//! An 8-wide BVH collapsed from the binned-SAH binary [`Bvh`] (Wald, Benthin and Boulos 2008,
 //! "Getting rid of packets"; Dammertz et al. 2008, "Shallow bounding volume hierarchies for
-//! fast SIMD ray tracing of incoherent rays").
+//! fast SIMD ray tracing of incoherent rays"; Embree's BVH8).
 //!
-//! Each [`Node4`] stores the boxes of its (up to) four children as structure-of-arrays lanes,
-//! so one SIMD sequence ([`simd`]) slab-tests all four against a ray. Leaves are not nodes:
-//! a child slot is either an interior node or a leaf range of primitives, which keeps the
-//! node count at about a third of the binary tree's. Traversal ([`traverse`]) visits hit
+//! Each [`WideNode`] stores the boxes of its (up to) [`WIDTH`] = 8 children as
+//! structure-of-arrays lanes, so one SIMD sequence ([`simd`]: one AVX pass, or two SSE ones)
+//! slab-tests all of them against a ray. Leaves are not nodes: a child slot is either an
+//! interior node or a leaf range of primitives, which keeps the node count at about a
+//! seventh of the binary tree's. Eight children instead of four (measured in
+//! benches/README.md): 30 % fewer node visits per ray and 5–15 % more rays per second. Traversal ([`traverse`]) visits hit
 //! children nearest first from a small fixed stack, culls stack entries that are farther than
 //! the closest hit found so far, and stops at the first hit for shadow rays.
 //!
@@ -17,8 +19,8 @@
 //! a leaf one test per packet (`⌈n / 4⌉`), as Embree's does.
 //!
 //! Collapse: starting from a binary node's two children, the interior child with the largest
-//! surface area is repeatedly replaced by its own two children until there are four or only
-//! leaves remain (the greedy rule of Wald et al. 2008 §3). The binary builder's SAH decides
+//! surface area is repeatedly replaced by its own two children until there are [`WIDTH`] or
+//! only leaves remain (the greedy rule of Wald et al. 2008 §3). The binary builder's SAH decides
 //! leaf sizes (at most [`MAX_LEAF_SIZE`]).
 //!
 //! [`WatertightRay`]: crate::shape::triangle::WatertightRay
@@ -41,7 +43,7 @@ pub use tri4::{Layout, TriangleRef};
 use tri4::{Tri4, Tri4i, Vertices, LANES};
 
 /// Children per node (the SIMD width of the box test).
-pub const WIDTH: usize = 4;
+pub const WIDTH: usize = 8;
 /// Marks an empty child slot.
 pub(crate) const EMPTY: u32 = u32::MAX;
 /// Set in `prims` for a primitive that is not a stored triangle (tested by the closure).
@@ -50,22 +52,22 @@ pub(crate) const OTHER: u32 = 1 << 31;
 /// deeper than the binary tree ([`MAX_DEPTH`]), plus the root.
 pub(crate) const STACK: usize = (WIDTH - 1) * MAX_DEPTH + 1;
 
-/// Four child boxes as SoA lanes (`b[axis]` = min, `b[3 + axis]` = max), then per child
-/// either an interior node index (`count == 0`) or a leaf's first primitive and count.
-/// 128 bytes: two cache lines, aligned.
+/// [`WIDTH`] child boxes as SoA lanes (`b[axis]` = min, `b[3 + axis]` = max), then per child
+/// either an interior node index (`count == 0`) or a leaf's first packet and primitive
+/// count. 256 bytes: four cache lines, aligned (the rows are 32-byte aligned for AVX).
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
-pub struct Node4 {
+pub struct WideNode {
     pub b: [[f32; WIDTH]; 6],
     pub child: [u32; WIDTH],
     pub count: [u32; WIDTH],
 }
 
-const _: () = assert!(std::mem::size_of::<Node4>() == 128);
+const _: () = assert!(std::mem::size_of::<WideNode>() == 64 * WIDTH / 2);
 
-impl Node4 {
+impl WideNode {
     /// No children: empty boxes (min = +∞, max = −∞) never pass the slab test.
-    const EMPTY_NODE: Node4 = Node4 {
+    const EMPTY_NODE: WideNode = WideNode {
         b: [
             [f32::INFINITY; WIDTH],
             [f32::INFINITY; WIDTH],
@@ -80,8 +82,8 @@ impl Node4 {
 
     /// A node whose children have the given boxes (at most [`WIDTH`]) and no subtrees: for
     /// benchmarks and tests of the box test.
-    pub fn from_boxes(boxes: &[Aabb]) -> Node4 {
-        let mut n = Node4::EMPTY_NODE;
+    pub fn from_boxes(boxes: &[Aabb]) -> WideNode {
+        let mut n = WideNode::EMPTY_NODE;
         for (i, b) in boxes.iter().take(WIDTH).enumerate() {
             n.set_bounds(i, b);
             n.child[i] = 0;
@@ -154,11 +156,11 @@ impl Packets {
     }
 }
 
-/// The 4-wide BVH.
+/// The 8-wide BVH.
 #[derive(Clone, Debug, Default)]
 pub struct WideBvh {
     /// Node 0 is the root (absent when there are no primitives).
-    pub(crate) nodes: Vec<Node4>,
+    pub(crate) nodes: Vec<WideNode>,
     /// Leaf packets: a leaf of `count` primitives starting at packet `child` holds them in
     /// lane order in packets `child..child + ⌈count / 4⌉`, the last one padded.
     pub(crate) prims: Packets,
@@ -293,7 +295,7 @@ impl WideBvh {
         if let Some(root) = bin.nodes.first() {
             bounds_all = root.bounds();
             if root.is_leaf() {
-                let mut n = Node4::EMPTY_NODE;
+                let mut n = WideNode::EMPTY_NODE;
                 n.set_bounds(0, &root.bounds());
                 n.child[0] = leaf(root.offset, root.count as u32);
                 n.count[0] = root.count as u32;
@@ -411,7 +413,7 @@ impl WideBvh {
             node_count: self.nodes.len(),
             leaf_count: self.leaf_count,
             max_depth: self.max_depth,
-            memory_bytes: self.nodes.capacity() * std::mem::size_of::<Node4>()
+            memory_bytes: self.nodes.capacity() * std::mem::size_of::<WideNode>()
                 + self.prims.memory_bytes(),
             avg_leaf_size: if self.leaf_count > 0 {
                 leaf_prims as f32 / self.leaf_count as f32
@@ -429,15 +431,16 @@ impl WideBvh {
 fn collapse(
     bin: &Bvh,
     idx: usize,
-    out: &mut Vec<Node4>,
+    out: &mut Vec<WideNode>,
     leaf: &mut impl FnMut(u32, u32) -> u32,
 ) -> u32 {
     let slot = out.len();
-    out.push(Node4::EMPTY_NODE);
+    out.push(WideNode::EMPTY_NODE);
     let nodes = &bin.nodes;
     let kids = |i: usize| (i + 1, nodes[i].offset as usize);
     let (a, b) = kids(idx);
-    let mut children = [a, b, 0, 0];
+    let mut children = [0; WIDTH];
+    (children[0], children[1]) = (a, b);
     let mut n = 2;
     while n < WIDTH {
         // The interior child with the largest surface area.

@@ -1,9 +1,9 @@
 //! The wide BVH against the linear baseline (closure and inline-triangle paths), the SSE
 //! kernel against the portable one, watertightness through the BVH, and structure checks.
 
-use super::simd::{test_scalar, RayBox4};
+use super::simd::{test_scalar, RayBoxes};
 use super::tri4::{LANES, PAD};
-use super::{Kernel, Layout, Node4, Packets, TriangleRef, WideBvh, EMPTY, OTHER, WIDTH};
+use super::{Kernel, Layout, Packets, TriangleRef, WideBvh, WideNode, EMPTY, OTHER, WIDTH};
 use crate::accel::bvh::tests::{any, closest, compare, random_rays, soup, tri_bounds, Rng, Tri};
 use crate::accel::bvh::MAX_LEAF_SIZE;
 use crate::accel::{Accel, AccelKind, TraversalStats};
@@ -81,6 +81,9 @@ fn check_soup(seed: u64, n_tris: usize, n_rays: usize) {
     validate(&inline, &bounds);
     let mut scalar = inline.clone();
     assert!(scalar.set_kernel(Kernel::Scalar));
+    // `inline` has the best kernel (AVX where available); SSE is always there on x86_64.
+    let mut sse = inline.clone();
+    sse.set_kernel(Kernel::Sse);
     // The shared-vertex layout, each triangle naming its own three vertices.
     let shared = WideBvh::build_with_layout(
         &bounds,
@@ -118,8 +121,14 @@ fn check_soup(seed: u64, n_tris: usize, n_rays: usize) {
         let (mut s1, mut s2) = (TraversalStats::default(), TraversalStats::default());
         let a = inline.closest_hit_triangles(r, *t, Some(&mut s1), |_, _| false);
         let b = scalar.closest_hit_triangles(r, *t, Some(&mut s2), |_, _| false);
-        assert_eq!(a, b, "SSE vs scalar kernel for {r:?}");
+        assert_eq!(a, b, "SIMD vs scalar kernel for {r:?}");
         assert_eq!(s1, s2);
+        let mut s4 = TraversalStats::default();
+        assert_eq!(
+            sse.closest_hit_triangles(r, *t, Some(&mut s4), |_, _| false),
+            a
+        );
+        assert_eq!(s4, s1);
         // Both layouts, both kernels: the same answers and the same work.
         for w in [&shared, &shared_scalar] {
             let mut s3 = TraversalStats::default();
@@ -154,7 +163,7 @@ fn wide_matches_linear_large_soup_parallel_build() {
 }
 
 #[test]
-fn sse_and_scalar_box_tests_are_bit_identical() {
+fn simd_and_scalar_box_tests_are_bit_identical() {
     if !Kernel::Sse.available() {
         return;
     }
@@ -163,7 +172,7 @@ fn sse_and_scalar_box_tests_are_bit_identical() {
         let mut rng = Rng(11);
         let specials = [0.0, -0.0, 1.0, -1.0, f32::INFINITY, f32::NEG_INFINITY];
         for i in 0..200_000 {
-            let mut n = Node4::EMPTY_NODE;
+            let mut n = WideNode::EMPTY_NODE;
             for c in 0..WIDTH {
                 if i % 13 == 0 && c == 3 {
                     continue; // an empty slot
@@ -180,18 +189,24 @@ fn sse_and_scalar_box_tests_are_bit_identical() {
                 d[k] = specials[rng.below(2)];
                 o[k] = n.b[rng.below(6)][rng.below(WIDTH)];
             }
-            let r = RayBox4::new(&Ray::new(o, d));
+            let r = RayBoxes::new(&Ray::new(o, d));
             let t_max = if i % 2 == 0 {
                 f32::INFINITY
             } else {
                 rng.range(0.0, 4.0)
             };
             let (ms, ts) = test_scalar(&r, &n, t_max);
-            let (mv, tv) = super::simd::test_sse(&r, &n, t_max);
-            assert_eq!(ms, mv);
-            for c in 0..WIDTH {
-                if ms & (1 << c) != 0 {
-                    assert_eq!(ts[c].to_bits(), tv[c].to_bits());
+            let mut kernels = vec![super::simd::test_sse(&r, &n, t_max)];
+            if Kernel::Avx.available() {
+                // SAFETY: AVX is available.
+                kernels.push(unsafe { super::simd::test_avx(&r, &n, t_max) });
+            }
+            for (mv, tv) in kernels {
+                assert_eq!(ms, mv);
+                for c in 0..WIDTH {
+                    if ms & (1 << c) != 0 {
+                        assert_eq!(ts[c].to_bits(), tv[c].to_bits());
+                    }
                 }
             }
         }

@@ -1,14 +1,14 @@
-//! Ordered traversal of the 4-wide BVH: the children a node's SIMD box test hits are sorted
+//! Ordered traversal of the wide BVH: the children a node's SIMD box test hits are sorted
 //! by entry distance and pushed far to near on a fixed stack with their distances; popped
 //! entries farther than the closest hit so far are skipped without touching memory. Shadow
 //! rays (any hit) skip the sort and return at the first hit.
 
 #[cfg(target_arch = "x86_64")]
-use super::simd::SseTest;
-use super::simd::{BoxTest, RayBox4, ScalarTest};
+use super::simd::{AvxTest, SseTest};
+use super::simd::{BoxTest, RayBoxes, ScalarTest};
 use super::tri4::{LANES, PAD};
 use super::Packets;
-use super::{Kernel, WideBvh, EMPTY, OTHER, STACK, WIDTH};
+use super::{Kernel, WideBvh, WideNode, EMPTY, OTHER, STACK, WIDTH};
 use crate::accel::TraversalStats;
 use crate::geometry::Ray;
 use crate::shape::triangle::{TriangleHit, WatertightRay};
@@ -218,9 +218,35 @@ impl WideBvh {
             (Kernel::Sse, None) => {
                 self.traverse::<ANY, false, SseTest, L>(ray, t_max, &mut dummy, leaf)
             }
+            // SAFETY: the kernel is only set to Avx where the CPU has AVX (`set_kernel`,
+            // `Kernel::detect`).
+            #[cfg(target_arch = "x86_64")]
+            (Kernel::Avx, Some(s)) => unsafe {
+                self.traverse_avx::<ANY, true, L>(ray, t_max, s, leaf)
+            },
+            #[cfg(target_arch = "x86_64")]
+            (Kernel::Avx, None) => unsafe {
+                self.traverse_avx::<ANY, false, L>(ray, t_max, &mut dummy, leaf)
+            },
             (_, Some(s)) => self.traverse::<ANY, true, ScalarTest, L>(ray, t_max, s, leaf),
             (_, None) => self.traverse::<ANY, false, ScalarTest, L>(ray, t_max, &mut dummy, leaf),
         }
+    }
+
+    /// The traversal loop compiled with AVX enabled, so the AVX box test inlines into it.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn traverse_avx<const ANY: bool, const STATS: bool, L: Leaf>(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        stats: &mut TraversalStats,
+        leaf: &mut L,
+    ) -> bool {
+        self.traverse::<ANY, STATS, AvxTest, L>(ray, t_max, stats, leaf)
     }
 
     /// Hints the cache to load a stack entry's node (both lines) or leaf records.
@@ -230,20 +256,18 @@ impl WideBvh {
         {
             use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
             let i = e.child as usize;
-            // Nodes are two lines, a copied packet 160 bytes (three), a shared-vertex packet
-            // one (its vertices are found only once it is read).
+            // A node is four lines, a copied packet 160 bytes (three), a shared-vertex packet
+            // one (its vertices are found only once it is read; the next packet of the leaf
+            // is the second line).
+            const NODE_LINES: usize = std::mem::size_of::<WideNode>() / 64;
             let (p, lines): (*const i8, usize) = match &self.prims {
-                _ if e.count == 0 => (self.nodes.as_ptr().wrapping_add(i).cast(), 2),
+                _ if e.count == 0 => (self.nodes.as_ptr().wrapping_add(i).cast(), NODE_LINES),
                 Packets::Copies(p) => (p.as_ptr().wrapping_add(i).cast(), 3),
                 Packets::Shared { packets, .. } => (packets.as_ptr().wrapping_add(i).cast(), 2),
             };
-            // SAFETY: prefetching is a hint; it never faults, even on an invalid address.
-            unsafe {
-                _mm_prefetch::<_MM_HINT_T0>(p);
-                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
-                if lines > 2 {
-                    _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(128));
-                }
+            for l in 0..lines {
+                // SAFETY: prefetching is a hint; it never faults, even on an invalid address.
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * l)) };
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
@@ -274,7 +298,7 @@ impl WideBvh {
         {
             return false;
         }
-        let r = RayBox4::new(ray);
+        let r = RayBoxes::new(ray);
         // Not zeroed: initialising 2 KiB per ray costs more than a short traversal. Only
         // entries below `sp` are ever read, and each was written first.
         let mut stack = [const { MaybeUninit::<Entry>::uninit() }; STACK + WIDTH];
@@ -403,7 +427,7 @@ impl WideBvh {
 
 /// Bit `i` set for each used child slot of `n` (for the debug check in traversal).
 #[inline(always)]
-fn node_used_mask(n: &super::Node4) -> u32 {
+fn node_used_mask(n: &super::WideNode) -> u32 {
     let mut m = 0;
     for (i, &c) in n.child.iter().enumerate() {
         m |= ((c != EMPTY) as u32) << i;
