@@ -11,6 +11,9 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+#[path = "import.rs"]
+mod import;
+
 type R<T> = Result<T, SceneError>;
 
 /// Deepest `Include` nesting accepted (catches include cycles).
@@ -109,6 +112,22 @@ pub struct Parser {
     spectrum_textures: HashMap<String, u32>,
     /// Decoded texture images by (resolved path, encoding), shared between textures.
     image_cache: HashMap<(PathBuf, String), Arc<TexImage>>,
+    /// Where this parser's own materials, textures and objects start in the importing
+    /// file's index space (all zero for the main file; see `import.rs`).
+    base: import::Base,
+    /// `Import`s started by this file, in file order, merged when the file ends.
+    imports: Vec<import::Started>,
+    /// Texture names not defined when referenced while an earlier `Import` (or, inside an
+    /// imported file, an earlier sibling) may still define them: (name, spectrum, where).
+    /// References hold `import::DEFERRED + position` until the merge resolves them.
+    deferred_textures: Vec<(String, bool, SourceLoc)>,
+    /// How many `Import`s deep this parser is (0: the main file).
+    import_depth: usize,
+    /// The current object definition was begun by the importing file (pbrt-v4 lets an
+    /// imported file add shapes to it, but not end it).
+    inherited_object: bool,
+    /// Free slots for import threads, shared by every parser of the scene.
+    threads: Arc<std::sync::atomic::AtomicUsize>,
 }
 
 fn describe(kind: TokKind, text: &[u8]) -> String {
@@ -154,13 +173,21 @@ impl Parser {
             float_textures: HashMap::new(),
             spectrum_textures: HashMap::new(),
             image_cache: HashMap::new(),
+            base: import::Base::default(),
+            imports: Vec::new(),
+            deferred_textures: Vec::new(),
+            import_depth: 0,
+            inherited_object: false,
+            threads: Arc::new(std::sync::atomic::AtomicUsize::new(import::thread_slots())),
         }
     }
 
     /// Parses a whole source (and what it includes), then finishes the scene.
     pub fn parse_source(&mut self, name: &str, text: Vec<u8>) -> R<()> {
         self.push_source(name, text);
-        self.run()?;
+        let parsed = self.run();
+        // Imported files are merged in file order; the first error in file order wins.
+        self.merge_imports(parsed)?;
         self.finish()
     }
 
@@ -812,8 +839,10 @@ impl Parser {
                 self.verify_world(name, &loc)?;
                 self.pop_state(PushKind::Object, name, loc)?;
                 if let Some((n, shapes, oloc)) = self.current_object.take() {
-                    self.objects
-                        .insert(n.clone(), self.desc.objects.len() as u32);
+                    self.objects.insert(
+                        n.clone(),
+                        self.base.objects + self.desc.objects.len() as u32,
+                    );
                     self.desc.objects.push(ObjectDesc {
                         name: n,
                         shapes,
@@ -833,12 +862,14 @@ impl Parser {
                 // Real instancing: the object is built once; each instance is a transform.
                 self.pending_instances.push((n, self.gs.ctm, loc));
             }
-            "Include" | "Import" => {
+            "Import" => {
                 let (file, _) = self.expect_string("a file name", name)?;
-                if name == "Import" {
-                    self.verify_world(name, &loc)?;
-                }
-                if self.stack.len() >= MAX_INCLUDE_DEPTH {
+                self.verify_world(name, &loc)?;
+                self.import(&file, loc)?;
+            }
+            "Include" => {
+                let (file, _) = self.expect_string("a file name", name)?;
+                if self.import_depth + self.stack.len() >= MAX_INCLUDE_DEPTH {
                     return Err(SceneError::parse(
                         loc,
                         format!(
@@ -1342,7 +1373,7 @@ impl Parser {
             loc,
             textures,
         });
-        Ok(idx as u32)
+        Ok(self.base.materials + idx as u32)
     }
 
     fn material_kind(
@@ -1513,7 +1544,7 @@ impl Parser {
             MatRef::Default => match self.default_material {
                 Some(i) => i,
                 None => {
-                    let i = self.desc.materials.len() as u32;
+                    let i = self.base.materials + self.desc.materials.len() as u32;
                     self.desc.materials.push(MaterialDesc {
                         name: None,
                         kind: MaterialKind::default(),
@@ -1531,21 +1562,40 @@ impl Parser {
     // Textures
 
     /// The index of a named texture of the given kind; an error names the reference.
-    fn find_texture(&self, name: &str, spectrum: bool, loc: &SourceLoc) -> R<u32> {
-        let (map, kind, other, other_kind) = if spectrum {
-            (
-                &self.spectrum_textures,
-                "spectrum",
-                &self.float_textures,
-                "float",
-            )
+    /// While an `Import` that comes earlier in file order is still being parsed, a name
+    /// not known yet is deferred to the merge (`import.rs`), which checks it in file order.
+    fn find_texture(&mut self, name: &str, spectrum: bool, loc: &SourceLoc) -> R<u32> {
+        let known = if spectrum {
+            &self.spectrum_textures
         } else {
-            (
-                &self.float_textures,
-                "float",
-                &self.spectrum_textures,
-                "spectrum",
-            )
+            &self.float_textures
+        };
+        if !known.contains_key(name) && (self.import_depth > 0 || !self.imports.is_empty()) {
+            self.deferred_textures
+                .push((name.to_string(), spectrum, loc.clone()));
+            return Ok(import::DEFERRED + self.deferred_textures.len() as u32 - 1);
+        }
+        Self::texture_lookup(
+            &self.float_textures,
+            &self.spectrum_textures,
+            name,
+            spectrum,
+            loc,
+        )
+    }
+
+    /// A named texture of the given kind in the tables; the error names the reference.
+    fn texture_lookup(
+        float_textures: &HashMap<String, u32>,
+        spectrum_textures: &HashMap<String, u32>,
+        name: &str,
+        spectrum: bool,
+        loc: &SourceLoc,
+    ) -> R<u32> {
+        let (map, kind, other, other_kind) = if spectrum {
+            (spectrum_textures, "spectrum", float_textures, "float")
+        } else {
+            (float_textures, "float", spectrum_textures, "spectrum")
         };
         match map.get(name) {
             Some(&i) => Ok(i),
@@ -1871,7 +1921,7 @@ impl Parser {
             }
         };
         p.report_unused(&what, &mut self.warnings)?;
-        let idx = self.desc.textures.len() as u32;
+        let idx = self.base.textures + self.desc.textures.len() as u32;
         self.desc.textures.push(TextureDesc {
             name: n.clone(),
             ty: tt,
@@ -2344,10 +2394,20 @@ impl Parser {
         }
         for (s, n, loc) in std::mem::take(&mut self.pending_shape_materials) {
             match self.named_materials.get(&n) {
-                Some(&i) => match s {
-                    ShapeRef::World(s) => self.desc.shapes[s].material = i,
-                    ShapeRef::Object(o, s) => self.desc.objects[o].shapes[s].material = i,
-                },
+                Some(&i) => {
+                    let shape = match s {
+                        ShapeRef::World(s) => self.desc.shapes.get_mut(s),
+                        // None: an object that is never closed (its shapes are dropped).
+                        ShapeRef::Object(o, s) => self
+                            .desc
+                            .objects
+                            .get_mut(o)
+                            .and_then(|o| o.shapes.get_mut(s)),
+                    };
+                    if let Some(shape) = shape {
+                        shape.material = i;
+                    }
+                }
                 None => {
                     return Err(SceneError::parse(
                         loc,
