@@ -792,11 +792,22 @@ impl Parser {
                     .collect::<Vec<_>>()
             })
             .collect();
-        let own_refs: Vec<_> = std::mem::take(&mut self.pending_shape_materials)
+        // (A reference dropped before an import's marker moves that import's cut.)
+        let mut ref_cuts = cuts(|m| m.shape_materials);
+        let mut own_refs = Vec::new();
+        for (i, (r, name, loc)) in std::mem::take(&mut self.pending_shape_materials)
             .into_iter()
-            .filter_map(|(r, name, loc)| own_ref(r).map(|r| (r, name, loc)))
-            .collect();
-        self.pending_shape_materials = interleave(own_refs, &cuts(|m| m.shape_materials), kid_refs);
+            .enumerate()
+        {
+            match own_ref(r) {
+                Some(r) => own_refs.push((r, name, loc)),
+                None => ref_cuts
+                    .iter_mut()
+                    .filter(|c| **c > i)
+                    .for_each(|c| *c -= 1),
+            }
+        }
+        self.pending_shape_materials = interleave(own_refs, &ref_cuts, kid_refs);
 
         // Mix materials by their (own-list) position.
         let base_m = self.base.materials;

@@ -16,6 +16,9 @@
 //! - `ObjectBegin`/`ObjectInstance` are flattened: every instance copies the shapes;
 //! - `bool` values may also be quoted (`"true"`), as pbrt-v3 wrote them;
 //! - a `NamedMaterial` whose name is never defined anywhere in the scene is an error.
+//!
+//! `Import` files are parsed in parallel and merged in file order (`import.rs` has the
+//! pbrt-v4 rules: what an imported file inherits and what does not leak back).
 
 mod lexer;
 mod params;
