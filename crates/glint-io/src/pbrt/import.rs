@@ -78,6 +78,8 @@ enum Job {
     /// for every import).
     Waiting(Box<Parser>),
     Thread(std::thread::JoinHandle<(Box<Parser>, R<()>)>),
+    /// Parsed on the importing file's thread.
+    Done(Box<Parser>, R<()>),
     /// No thread could be started (the parser went with the failed spawn).
     Failed(SceneError),
     /// Moved out while being finished.
@@ -95,13 +97,13 @@ pub(super) struct Started {
 const STACK_BYTES: usize = 64 << 20;
 
 impl Started {
-    /// Moves a waiting import to a thread if one is free.
-    fn try_start(&mut self, free: &Arc<AtomicUsize>) {
+    /// Moves a waiting import to a thread if one is free; false when none is.
+    fn try_start(&mut self, free: &Arc<AtomicUsize>) -> bool {
         if !matches!(self.job, Job::Waiting(_)) {
-            return;
+            return true;
         }
         let Some(slot) = take_slot(free) else {
-            return;
+            return false;
         };
         let Job::Waiting(mut kid) = std::mem::replace(&mut self.job, Job::Taken) else {
             unreachable!()
@@ -120,6 +122,7 @@ impl Started {
                 format!("Import: cannot start a thread: {e}"),
             )),
         };
+        true
     }
 }
 
@@ -390,7 +393,7 @@ impl Parser {
             loc,
             job: Job::Waiting(kid),
         };
-        started.try_start(&self.threads);
+        let _ = started.try_start(&self.threads);
         self.imports.push(started);
         Ok(())
     }
@@ -420,23 +423,38 @@ impl Parser {
         let mut markers = Vec::new();
         let mut kids = Vec::new();
         let mut results = Vec::new();
-        for i in 0..started.len() {
-            // Hand later imports to threads that became free, then parse this one here.
-            for later in &mut started[i + 1..] {
-                later.try_start(&self.threads);
+        // Hand waiting imports to threads that became free, and parse the first one still
+        // waiting here; then wait for the threads.
+        let mut first = 0;
+        loop {
+            while first < started.len() && !matches!(started[first].job, Job::Waiting(_)) {
+                first += 1;
             }
-            let s = &mut started[i];
+            for s in &mut started[first..] {
+                if !s.try_start(&self.threads) {
+                    break;
+                }
+            }
+            let Some(s) = started[first..]
+                .iter_mut()
+                .find(|s| matches!(s.job, Job::Waiting(_)))
+            else {
+                break;
+            };
+            if let Job::Waiting(mut kid) = std::mem::replace(&mut s.job, Job::Taken) {
+                let r = kid.parse_import();
+                s.job = Job::Done(kid, r);
+            }
+        }
+        for s in &mut started {
             let (kid, r) = match std::mem::replace(&mut s.job, Job::Taken) {
                 Job::Thread(h) => match h.join() {
                     Ok(done) => done,
                     Err(panic) => std::panic::resume_unwind(panic),
                 },
-                Job::Waiting(mut kid) => {
-                    let r = kid.parse_import();
-                    (kid, r)
-                }
+                Job::Done(kid, r) => (kid, r),
                 Job::Failed(e) => (Box::new(Parser::new(&self.base_dir)), Err(e)),
-                Job::Taken => unreachable!("an import is finished once"),
+                Job::Waiting(_) | Job::Taken => unreachable!("every import is finished above"),
             };
             markers.push(s.marker);
             kids.push(*kid);
