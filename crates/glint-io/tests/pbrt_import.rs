@@ -549,3 +549,150 @@ fn parsing_many_imports_is_deterministic() {
     assert_eq!(s.desc.shapes.len(), 8 + 8 + 3);
     assert_eq!(s.desc.textures.len(), 16);
 }
+
+/// One quad (v0 v1 v2 v3) and one triangle (v1 v4 v2).
+const MIXED_PLY: &str = "ply
+format ascii 1.0
+element vertex 5
+property float x
+property float y
+property float z
+element face 2
+property list uchar int vertex_indices
+end_header
+0 0 0
+1 0 0
+1 1 0
+0 1 0
+2 0 0
+4 0 1 2 3
+3 1 4 2
+";
+
+fn ply(faces: &[&str]) -> String {
+    let head = MIXED_PLY.split("element face").next().unwrap();
+    let tail = MIXED_PLY.split("end_header\n").nth(1).unwrap();
+    let verts: Vec<&str> = tail.lines().take(5).collect();
+    format!(
+        "{head}element face {}\nproperty list uchar int vertex_indices\nend_header\n{}\n{}\n",
+        faces.len(),
+        verts.join("\n"),
+        faces.join("\n")
+    )
+}
+
+/// What a shape is, with its indices: "tri[..]", "patch[..]" or the quadric's name.
+fn kind(s: &ShapeDesc) -> String {
+    match &s.geom {
+        ShapeGeom::TriangleMesh(m) => format!("tri{:?}", m.indices),
+        ShapeGeom::BilinearMesh(m) => format!("patch{:?}", m.indices),
+        ShapeGeom::Sphere { .. } => "sphere".into(),
+        ShapeGeom::Disk { .. } => "disk".into(),
+        _ => "other".into(),
+    }
+}
+
+#[test]
+fn plymesh_shapes_keep_their_place_when_read_in_parallel() {
+    let d = dir("ply");
+    write(
+        &d,
+        &[
+            ("mixed.ply", MIXED_PLY),
+            ("quads.ply", &ply(&["4 0 1 2 3"])),
+            ("tris.ply", &ply(&["3 1 4 2"])),
+            (
+                "main.pbrt",
+                "WorldBegin\nShape \"sphere\"\nNamedMaterial \"late\"\n\
+                 Shape \"plymesh\" \"string filename\" \"mixed.ply\"\n\
+                 Shape \"plymesh\" \"string filename\" \"quads.ply\"\n\
+                 Material \"conductor\"\nShape \"plymesh\" \"string filename\" \"tris.ply\"\n\
+                 Shape \"plymesh\" \"string filename\" \"mixed.ply\" \"float displacement\" 0\n\
+                 ObjectBegin \"o\"\nNamedMaterial \"late\"\nShape \"plymesh\" \"string filename\" \"mixed.ply\"\n\
+                 Import \"part.pbrt\"\nObjectEnd\nImport \"part.pbrt\"\nShape \"disk\"\n\
+                 MakeNamedMaterial \"late\" \"string type\" \"dielectric\"\n",
+            ),
+            ("part.pbrt", "Shape \"plymesh\" \"string filename\" \"quads.ply\"\nShape \"sphere\"\n"),
+        ],
+    );
+    let s = load(&d.join("main.pbrt"));
+    let world: Vec<String> = s.desc.shapes.iter().map(kind).collect();
+    // pbrt-v4: a quad (v0 v1 v2 v3) is the patch (v0 v1 v3 v2); "displacement" splits quads
+    // into (v0 v1 v2) (v0 v2 v3) after the file's triangles.
+    assert_eq!(
+        world,
+        [
+            "sphere",
+            "tri[1, 4, 2]",
+            "patch[0, 1, 3, 2]",
+            "patch[0, 1, 3, 2]",
+            "tri[1, 4, 2]",
+            "tri[1, 4, 2, 0, 1, 2, 0, 2, 3]",
+            "patch[0, 1, 3, 2]",
+            "sphere",
+            "disk"
+        ]
+    );
+    let name = |x: &ShapeDesc| s.desc.materials[x.material as usize].name.clone();
+    let late: Vec<bool> = s
+        .desc
+        .shapes
+        .iter()
+        .map(|x| name(x).as_deref() == Some("late"))
+        .collect();
+    assert_eq!(
+        late,
+        [false, true, true, true, false, false, false, false, false]
+    );
+    let object: Vec<String> = s.desc.objects[0].shapes.iter().map(kind).collect();
+    assert_eq!(
+        object,
+        [
+            "tri[1, 4, 2]",
+            "patch[0, 1, 3, 2]",
+            "patch[0, 1, 3, 2]",
+            "sphere"
+        ]
+    );
+    assert!(s.desc.objects[0]
+        .shapes
+        .iter()
+        .all(|x| name(x).as_deref() == Some("late")));
+    // Each PLY shape has its directive's location.
+    let line = |i: usize| s.desc.shapes[i].loc.line;
+    assert_eq!((1..7).map(line).collect::<Vec<_>>(), [4, 4, 5, 7, 8, 1]);
+}
+
+#[test]
+fn a_plymesh_that_cannot_be_read_is_an_error_in_file_order() {
+    let d = dir("plyerr");
+    write(
+        &d,
+        &[
+            ("bad.pbrt", "Shape \"sphere\"\nBogus\n"),
+            ("first.pbrt", "WorldBegin\nShape \"plymesh\" \"string filename\" \"none.ply\"\nImport \"bad.pbrt\"\nAlsoBogus\n"),
+            ("second.pbrt", "WorldBegin\nImport \"bad.pbrt\"\nShape \"plymesh\" \"string filename\" \"none.ply\"\n"),
+            ("third.pbrt", "WorldBegin\nShape \"plymesh\" \"string filename\" \"none.ply\"\nAlsoBogus\n"),
+        ],
+    );
+    let p = |n: &str| d.join(n).display().to_string();
+    for main in ["first.pbrt", "third.pbrt"] {
+        let e = load_err(&d.join(main));
+        assert!(
+            e.starts_with(&format!(
+                "{}:2:1: error: Shape \"plymesh\": cannot read",
+                p(main)
+            )),
+            "{e}"
+        );
+        assert!(e.contains("none.ply"), "{e}");
+    }
+    let e = load_err(&d.join("second.pbrt"));
+    assert!(
+        e.starts_with(&format!(
+            "{}:2:1: error: unknown directive 'Bogus'",
+            p("bad.pbrt")
+        )),
+        "{e}"
+    );
+}

@@ -68,6 +68,7 @@ pub(super) struct Marker {
     instances: usize,
     material_uses: usize,
     deferred: usize,
+    plys: usize,
     /// Inside an object definition: how many shapes it had.
     object_shapes: Option<usize>,
 }
@@ -135,7 +136,7 @@ pub(super) fn thread_slots() -> usize {
 }
 
 /// A thread slot, given back when dropped.
-struct Slot(Arc<AtomicUsize>);
+pub(super) struct Slot(Arc<AtomicUsize>);
 
 impl Drop for Slot {
     fn drop(&mut self) {
@@ -143,7 +144,7 @@ impl Drop for Slot {
     }
 }
 
-fn take_slot(free: &Arc<AtomicUsize>) -> Option<Slot> {
+pub(super) fn take_slot(free: &Arc<AtomicUsize>) -> Option<Slot> {
     free.fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| n.checked_sub(1))
         .ok()
         .map(|_| Slot(free.clone()))
@@ -386,6 +387,7 @@ impl Parser {
             instances: self.pending_instances.len(),
             material_uses: self.named_material_uses.len(),
             deferred: self.deferred_textures.len(),
+            plys: self.ply_loads.len(),
             object_shapes: self.current_object.as_ref().map(|(_, s, _)| s.len()),
         };
         let mut started = Started {
@@ -415,9 +417,20 @@ impl Parser {
 
     /// Waits for this file's imports and merges them in file order; `parsed` is how this
     /// file's own parse ended. Returns the first error in file order.
+    /// Also reads this file's PLY meshes (`plyload.rs`) while the imports run.
     pub(super) fn merge_imports(&mut self, parsed: R<()>) -> R<()> {
+        // This file's first error, with the chunk of the file it is in (the chunk after
+        // import k - 1 is k): a PLY file that cannot be read comes before the parse error.
+        let own = match (self.load_plys(), parsed) {
+            (Err((i, e)), _) => {
+                let chunk = self.imports.iter().filter(|s| s.marker.plys <= i).count();
+                Err((chunk, e))
+            }
+            (Ok(()), Err(e)) => Err((self.imports.len(), e)),
+            (Ok(()), Ok(())) => Ok(()),
+        };
         if self.imports.is_empty() {
-            return parsed;
+            return own.map_err(|(_, e)| e);
         }
         let mut started = std::mem::take(&mut self.imports);
         let mut markers = Vec::new();
@@ -460,7 +473,7 @@ impl Parser {
             kids.push(*kid);
             results.push(r);
         }
-        self.merge(&markers, kids, results, parsed)
+        self.merge(&markers, kids, results, own)
     }
 
     fn merge(
@@ -468,7 +481,7 @@ impl Parser {
         markers: &[Marker],
         mut kids: Vec<Parser>,
         results: Vec<R<()>>,
-        parsed: R<()>,
+        own: Result<(), (usize, SceneError)>,
     ) -> R<()> {
         let n = kids.len();
         let top = self.import_depth == 0;
@@ -478,8 +491,8 @@ impl Parser {
                 errors.push(((2 * k + 1, u32::MAX, u32::MAX), e));
             }
         }
-        if let Err(e) = parsed {
-            errors.push(((2 * n, u32::MAX, u32::MAX), e));
+        if let Err((chunk, e)) = own {
+            errors.push(((2 * chunk, u32::MAX, u32::MAX), e));
         }
 
         // Materials: file order, one default material (the first one used), unique names.
@@ -782,34 +795,40 @@ impl Parser {
             // An object that is never closed: its shapes are dropped.
             ShapeRef::Object(..) => None,
         };
-        let kid_refs: Vec<_> = kids
-            .iter_mut()
-            .enumerate()
-            .map(|(k, kid)| {
-                let kid_objects = kid.desc.objects.len();
-                let inherited = kid.inherited_object;
+        let kid_ref = |k: usize, kid_objects: usize, inherited: bool, r: ShapeRef| match r {
+            ShapeRef::World(j) => Some(ShapeRef::World(kid_pos(k, j, &shape_cuts, &shape_lens))),
+            ShapeRef::Object(o, s) if o < kid_objects => Some(ShapeRef::Object(
+                kid_pos(k, o, &object_cuts, &object_lens),
+                s,
+            )),
+            ShapeRef::Object(o, s) if inherited && o == kid_objects => {
+                let t = markers[k].objects;
+                Some(ShapeRef::Object(
+                    own_object_pos(t),
+                    in_object(t, s, Some(k)),
+                ))
+            }
+            ShapeRef::Object(..) => None,
+        };
+        let own_unused = std::mem::take(&mut self.unused_shapes);
+        let mut kid_refs = Vec::new();
+        for (k, kid) in kids.iter_mut().enumerate() {
+            let (objects, inherited) = (kid.desc.objects.len(), kid.inherited_object);
+            kid_refs.push(
                 std::mem::take(&mut kid.pending_shape_materials)
                     .into_iter()
                     .filter_map(|(r, name, loc)| {
-                        let r = match r {
-                            ShapeRef::World(j) => {
-                                ShapeRef::World(kid_pos(k, j, &shape_cuts, &shape_lens))
-                            }
-                            ShapeRef::Object(o, s) if o < kid_objects => ShapeRef::Object(
-                                object_cuts[k] + object_lens[..k].iter().sum::<usize>() + o,
-                                s,
-                            ),
-                            ShapeRef::Object(o, s) if inherited && o == kid_objects => {
-                                let t = markers[k].objects;
-                                ShapeRef::Object(own_object_pos(t), in_object(t, s, Some(k)))
-                            }
-                            ShapeRef::Object(..) => return None,
-                        };
-                        Some((r, name, loc))
+                        kid_ref(k, objects, inherited, r).map(|r| (r, name, loc))
                     })
-                    .collect::<Vec<_>>()
-            })
-            .collect();
+                    .collect::<Vec<_>>(),
+            );
+            // Unused PLY slots: an unordered list.
+            for r in std::mem::take(&mut kid.unused_shapes) {
+                if let Some(r) = kid_ref(k, objects, inherited, r) {
+                    self.unused_shapes.push(r);
+                }
+            }
+        }
         // (A reference dropped before an import's marker moves that import's cut.)
         let mut ref_cuts = cuts(|m| m.shape_materials);
         let mut own_refs = Vec::new();
@@ -826,6 +845,11 @@ impl Parser {
             }
         }
         self.pending_shape_materials = interleave(own_refs, &ref_cuts, kid_refs);
+        for r in own_unused {
+            if let Some(r) = own_ref(r) {
+                self.unused_shapes.push(r);
+            }
+        }
 
         // Mix materials by their (own-list) position.
         let base_m = self.base.materials;

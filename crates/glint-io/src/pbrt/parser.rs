@@ -13,6 +13,8 @@ use std::sync::Arc;
 
 #[path = "import.rs"]
 mod import;
+#[path = "plyload.rs"]
+mod plyload;
 
 type R<T> = Result<T, SceneError>;
 
@@ -128,6 +130,10 @@ pub struct Parser {
     inherited_object: bool,
     /// Free slots for import threads, shared by every parser of the scene.
     threads: Arc<std::sync::atomic::AtomicUsize>,
+    /// `plymesh` files to read when this file ends (`plyload.rs`).
+    ply_loads: Vec<plyload::PlyLoad>,
+    /// Shape slots a PLY mesh did not need, removed by `finish`.
+    unused_shapes: Vec<ShapeRef>,
 }
 
 fn describe(kind: TokKind, text: &[u8]) -> String {
@@ -179,6 +185,8 @@ impl Parser {
             import_depth: 0,
             inherited_object: false,
             threads: Arc::new(std::sync::atomic::AtomicUsize::new(import::thread_slots())),
+            ply_loads: Vec::new(),
+            unused_shapes: Vec::new(),
         }
     }
 
@@ -2243,19 +2251,6 @@ impl Parser {
                     ));
                 };
                 let path = self.resolve_path(&file);
-                let mesh = crate::ply::read_ply_mesh(&path).map_err(|e| {
-                    let msg = match e {
-                        SceneError::File { message, .. } => message,
-                        other => other.to_string(),
-                    };
-                    SceneError::parse(
-                        loc.clone(),
-                        format!(
-                            "Shape \"plymesh\": cannot read \"{}\": {msg}",
-                            path.display()
-                        ),
-                    )
-                })?;
                 let mut displaced = false;
                 for n in ["displacement", "edgelength"] {
                     if let Some(l) = p.take(n) {
@@ -2266,29 +2261,20 @@ impl Parser {
                         );
                     }
                 }
-                // pbrt-v4: quads stay bilinear patches unless the mesh is displaced (which
-                // needs triangles); triangles and quads become two shapes.
-                if displaced || mesh.quad_indices.is_empty() {
-                    ShapeGeom::TriangleMesh(mesh.into_triangles())
-                } else {
-                    let patches = BilinearMeshDesc {
-                        positions: mesh.positions.clone(),
-                        normals: mesh.normals.clone(),
-                        uvs: mesh.uvs.clone(),
-                        indices: mesh.quad_indices,
-                    };
-                    if mesh.tri_indices.is_empty() {
-                        ShapeGeom::BilinearMesh(patches)
-                    } else {
-                        extra_geom = Some(ShapeGeom::BilinearMesh(patches));
-                        ShapeGeom::TriangleMesh(TriangleMeshDesc {
-                            positions: mesh.positions,
-                            normals: mesh.normals,
-                            uvs: mesh.uvs,
-                            indices: mesh.tri_indices,
-                        })
-                    }
-                }
+                // The file is read, with the others, when this file ends (`plyload.rs`):
+                // two slots for its triangles and its quads.
+                let shape = match &self.current_object {
+                    Some((_, shapes, _)) => ShapeRef::Object(self.desc.objects.len(), shapes.len()),
+                    None => ShapeRef::World(self.desc.shapes.len()),
+                };
+                self.ply_loads.push(plyload::PlyLoad {
+                    shape,
+                    path,
+                    loc: loc.clone(),
+                    displaced,
+                });
+                extra_geom = Some(ShapeGeom::BilinearMesh(BilinearMeshDesc::default()));
+                ShapeGeom::TriangleMesh(TriangleMeshDesc::default())
             }
             _ => {
                 p.take_all();
@@ -2333,10 +2319,7 @@ impl Parser {
             // The second shape waits for the same not-yet-defined named material.
             if let Some((r, n, l)) = self.pending_shape_materials.last().cloned() {
                 if r == index {
-                    let next = match index {
-                        ShapeRef::World(i) => ShapeRef::World(i + 1),
-                        ShapeRef::Object(o, i) => ShapeRef::Object(o, i + 1),
-                    };
+                    let next = plyload::next_slot(index);
                     self.pending_shape_materials.push((next, n, l));
                 }
             }
@@ -2446,6 +2429,7 @@ impl Parser {
             None => self.option_seed.unwrap_or(0),
         };
         self.desc.sampler.seed = seed as u64;
+        self.remove_unused_shapes();
         Ok(())
     }
 }
