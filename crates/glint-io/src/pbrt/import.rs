@@ -334,7 +334,8 @@ fn found(errors: &mut Found, chunk: usize, loc: &SourceLoc, message: String) {
 
 impl Parser {
     /// The `Import` directive: starts a parser for `file` from a copy of the graphics state,
-    /// on a thread when one is free (else right here); its result is merged at the end.
+    /// on a thread when one is free (else when this file ends, on this thread); its result
+    /// is merged when this file ends.
     pub(super) fn import(&mut self, file: &str, loc: SourceLoc) -> R<()> {
         let depth = self.import_depth + self.stack.len();
         if depth >= super::MAX_INCLUDE_DEPTH {
