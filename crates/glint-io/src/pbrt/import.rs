@@ -39,8 +39,9 @@ use super::{Parser, ShapeRef, R};
 use crate::error::SceneError;
 use glint::desc::*;
 use std::collections::{HashMap, HashSet};
+use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Condvar, Mutex};
 
 /// Texture references at or above this value are deferred names (`Parser::deferred_textures`).
 pub(super) const DEFERRED: u32 = 0xF000_0000;
@@ -73,59 +74,117 @@ pub(super) struct Marker {
     object_shapes: Option<usize>,
 }
 
+/// The imports of one file: parsed by worker threads (while slots are free) and by the file's
+/// own thread once it ends, in file order as far as threads allow.
+pub(super) struct Queue {
+    jobs: Mutex<Jobs>,
+    finished: Condvar,
+}
+
+/// Jobs are taken in order: those before `next` are running or done, the rest waiting.
+#[derive(Default)]
+struct Jobs {
+    list: Vec<Job>,
+    next: usize,
+    running: usize,
+}
+
 enum Job {
-    /// Waiting for a free thread, or for the importing file's end (then it is parsed on the
-    /// importing file's thread: no recursion through the directive loop, no thread spawned
-    /// for every import).
     Waiting(Box<Parser>),
-    Thread(std::thread::JoinHandle<(Box<Parser>, R<()>)>),
-    /// Parsed on the importing file's thread.
+    Running,
     Done(Box<Parser>, R<()>),
-    /// No thread could be started (the parser went with the failed spawn).
-    Failed(SceneError),
-    /// Moved out while being finished.
-    Taken,
+    Panicked(Box<dyn std::any::Any + Send>),
 }
 
-/// An `Import` that has been started.
-pub(super) struct Started {
-    marker: Marker,
-    loc: SourceLoc,
-    job: Job,
-}
-
-/// Stack of an import thread: enough for imports nested `MAX_INCLUDE_DEPTH` deep.
-const STACK_BYTES: usize = 64 << 20;
-
-impl Started {
-    /// Moves a waiting import to a thread if one is free; false when none is.
-    fn try_start(&mut self, free: &Arc<AtomicUsize>) -> bool {
-        if !matches!(self.job, Job::Waiting(_)) {
-            return true;
+impl Queue {
+    pub(super) fn new() -> Queue {
+        Queue {
+            jobs: Mutex::new(Jobs::default()),
+            finished: Condvar::new(),
         }
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Jobs> {
+        self.jobs.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn waiting(&self) -> usize {
+        let jobs = self.lock();
+        jobs.list.len() - jobs.next
+    }
+
+    /// Parses waiting imports until none is left.
+    fn work(&self) {
+        loop {
+            let (i, mut kid) = {
+                let mut jobs = self.lock();
+                let i = jobs.next;
+                let Some(job) = jobs.list.get_mut(i) else {
+                    return;
+                };
+                let Job::Waiting(kid) = std::mem::replace(job, Job::Running) else {
+                    unreachable!("jobs from `next` on are waiting")
+                };
+                jobs.next += 1;
+                jobs.running += 1;
+                (i, kid)
+            };
+            let done = match catch_unwind(AssertUnwindSafe(|| kid.parse_import())) {
+                Ok(r) => Job::Done(kid, r),
+                Err(panic) => Job::Panicked(panic),
+            };
+            let mut jobs = self.lock();
+            jobs.list[i] = done;
+            jobs.running -= 1;
+            drop(jobs);
+            self.finished.notify_all();
+        }
+    }
+
+    /// Starts a worker thread on a free slot; false when there is none.
+    fn spawn_worker(self: &Arc<Self>, free: &Arc<AtomicUsize>) -> bool {
         let Some(slot) = take_slot(free) else {
             return false;
         };
-        let Job::Waiting(mut kid) = std::mem::replace(&mut self.job, Job::Taken) else {
-            unreachable!()
-        };
-        self.job = match std::thread::Builder::new()
+        let queue = self.clone();
+        // If the thread cannot start, the slot is given back and the jobs stay queued.
+        std::thread::Builder::new()
             .name("glint-import".into())
             .stack_size(STACK_BYTES)
             .spawn(move || {
                 let _slot = slot;
-                let r = kid.parse_import();
-                (kid, r)
-            }) {
-            Ok(handle) => Job::Thread(handle),
-            Err(e) => Job::Failed(SceneError::parse(
-                self.loc.clone(),
-                format!("Import: cannot start a thread: {e}"),
-            )),
-        };
-        true
+                queue.work();
+            })
+            .is_ok()
+    }
+
+    /// Helps until every import is parsed, then hands them out in file order.
+    fn finish(self: &Arc<Self>, free: &Arc<AtomicUsize>) -> Vec<(Box<Parser>, R<()>)> {
+        while self.waiting() > 1 && self.spawn_worker(free) {}
+        self.work();
+        let mut jobs = self.lock();
+        while jobs.running > 0 {
+            jobs = self.finished.wait(jobs).unwrap_or_else(|e| e.into_inner());
+        }
+        std::mem::take(&mut *jobs)
+            .list
+            .into_iter()
+            .map(|j| match j {
+                Job::Done(kid, r) => (kid, r),
+                Job::Panicked(panic) => resume_unwind(panic),
+                Job::Waiting(_) | Job::Running => unreachable!("every import is parsed"),
+            })
+            .collect()
     }
 }
+
+/// Where an import's entities go.
+pub(super) struct Started {
+    marker: Marker,
+}
+
+/// Stack of an import thread: enough for imports nested `MAX_INCLUDE_DEPTH` deep.
+const STACK_BYTES: usize = 64 << 20;
 
 /// Threads import parsers may use besides the one that started the parse.
 pub(super) fn thread_slots() -> usize {
@@ -391,13 +450,10 @@ impl Parser {
             plys: self.ply_loads.len(),
             object_shapes: self.current_object.as_ref().map(|(_, s, _)| s.len()),
         };
-        let mut started = Started {
-            marker,
-            loc,
-            job: Job::Waiting(kid),
-        };
-        let _ = started.try_start(&self.threads);
-        self.imports.push(started);
+        self.imports.push(Started { marker });
+        self.queue.lock().list.push(Job::Waiting(kid));
+        // This thread goes on with the importing file; a worker takes the import if it can.
+        self.queue.spawn_worker(&self.threads);
         Ok(())
     }
 
@@ -433,47 +489,16 @@ impl Parser {
         if self.imports.is_empty() {
             return own.map_err(|(_, e)| e);
         }
-        let mut started = std::mem::take(&mut self.imports);
-        let mut markers = Vec::new();
-        let mut kids = Vec::new();
-        let mut results = Vec::new();
-        // Hand waiting imports to threads that became free, and parse the first one still
-        // waiting here; then wait for the threads.
-        let mut first = 0;
-        loop {
-            while first < started.len() && !matches!(started[first].job, Job::Waiting(_)) {
-                first += 1;
-            }
-            for s in &mut started[first..] {
-                if !s.try_start(&self.threads) {
-                    break;
-                }
-            }
-            let Some(s) = started[first..]
-                .iter_mut()
-                .find(|s| matches!(s.job, Job::Waiting(_)))
-            else {
-                break;
-            };
-            if let Job::Waiting(mut kid) = std::mem::replace(&mut s.job, Job::Taken) {
-                let r = kid.parse_import();
-                s.job = Job::Done(kid, r);
-            }
-        }
-        for s in &mut started {
-            let (kid, r) = match std::mem::replace(&mut s.job, Job::Taken) {
-                Job::Thread(h) => match h.join() {
-                    Ok(done) => done,
-                    Err(panic) => std::panic::resume_unwind(panic),
-                },
-                Job::Done(kid, r) => (kid, r),
-                Job::Failed(e) => (Box::new(Parser::new(&self.base_dir)), Err(e)),
-                Job::Waiting(_) | Job::Taken => unreachable!("every import is finished above"),
-            };
-            markers.push(s.marker);
-            kids.push(*kid);
-            results.push(r);
-        }
+        let markers: Vec<Marker> = std::mem::take(&mut self.imports)
+            .into_iter()
+            .map(|s| s.marker)
+            .collect();
+        let (kids, results): (Vec<Parser>, Vec<R<()>>) = self
+            .queue
+            .finish(&self.threads)
+            .into_iter()
+            .map(|(kid, r)| (*kid, r))
+            .unzip();
         self.merge(&markers, kids, results, own)
     }
 

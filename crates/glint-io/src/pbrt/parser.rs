@@ -119,6 +119,8 @@ pub struct Parser {
     base: import::Base,
     /// `Import`s started by this file, in file order, merged when the file ends.
     imports: Vec<import::Started>,
+    /// Their parsers, waiting or being parsed.
+    queue: Arc<import::Queue>,
     /// Texture names not defined when referenced while an earlier `Import` (or, inside an
     /// imported file, an earlier sibling) may still define them: (name, spectrum, where).
     /// References hold `import::DEFERRED + position` until the merge resolves them.
@@ -181,6 +183,7 @@ impl Parser {
             image_cache: HashMap::new(),
             base: import::Base::default(),
             imports: Vec::new(),
+            queue: Arc::new(import::Queue::new()),
             deferred_textures: Vec::new(),
             import_depth: 0,
             inherited_object: false,
