@@ -413,8 +413,7 @@ impl Parser {
                 format!("Import: cannot read \"{}\": {e}", path.display()),
             )
         })?;
-        let mut kid = Box::new(Parser::new(&self.base_dir));
-        kid.threads = self.threads.clone();
+        let mut kid = Box::new(Parser::with_threads(&self.base_dir, self.threads.clone()));
         kid.import_depth = depth;
         kid.in_world = true;
         kid.gs = self.gs.clone();

@@ -155,6 +155,12 @@ fn describe(kind: TokKind, text: &[u8]) -> String {
 
 impl Parser {
     pub fn new(base_dir: &Path) -> Parser {
+        let free = std::sync::atomic::AtomicUsize::new(import::thread_slots());
+        Parser::with_threads(base_dir, Arc::new(free))
+    }
+
+    /// A parser sharing `threads` (the free import-thread slots) with others.
+    fn with_threads(base_dir: &Path, threads: Arc<std::sync::atomic::AtomicUsize>) -> Parser {
         Parser {
             sources: Vec::new(),
             stack: Vec::new(),
@@ -187,7 +193,7 @@ impl Parser {
             deferred_textures: Vec::new(),
             import_depth: 0,
             inherited_object: false,
-            threads: Arc::new(std::sync::atomic::AtomicUsize::new(import::thread_slots())),
+            threads,
             ply_loads: Vec::new(),
             unused_shapes: Vec::new(),
         }
