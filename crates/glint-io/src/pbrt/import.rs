@@ -18,15 +18,16 @@
 //!   `ReverseOrientation`, `AreaLightSource` or `Attribute` inside the imported file does not
 //!   affect the importing file after the `Import`.
 //! - What it defines is global, as if written in place: shapes, lights, object definitions
-//!   and instance uses, named materials, textures and media. pbrt-v4 adds them to the shared
+//!   and instance uses, named materials, textures and media (glint ignores media). pbrt-v4 adds them to the shared
 //!   `BasicScene` and resolves names when the scene is created, so the importing file may use
 //!   a named material, texture or object that an imported file defines. A name defined both
 //!   in an imported file and elsewhere is an error ("multiply defined").
 //!
 //! glint merges in file order, so the `SceneDesc` is the one a sequential reading gives:
 //! the entities of the importing file before the `Import`, then the imported file's, then
-//! the rest, with material, texture and object indices remapped (pbrt-v4's order depends on
-//! thread timing). Names follow glint's sequential rules: a texture must be defined earlier
+//! the rest, with material, texture and object indices remapped (pbrt-v4 adds an import's
+//! shapes when it merges it, before the importing file's own, and materials and lights as
+//! they are parsed, so its order depends on thread timing). Names follow glint's sequential rules: a texture must be defined earlier
 //! in file order than its use (pbrt-v4 allows later definitions), so a texture name unknown
 //! at its use while an earlier import is still running is deferred here and checked in file
 //! order; named materials and objects are resolved when the whole scene is read.
