@@ -11,6 +11,11 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+#[path = "import.rs"]
+mod import;
+#[path = "plyload.rs"]
+mod plyload;
+
 type R<T> = Result<T, SceneError>;
 
 /// Deepest `Include` nesting accepted (catches include cycles).
@@ -109,6 +114,28 @@ pub struct Parser {
     spectrum_textures: HashMap<String, u32>,
     /// Decoded texture images by (resolved path, encoding), shared between textures.
     image_cache: HashMap<(PathBuf, String), Arc<TexImage>>,
+    /// Where this parser's own materials, textures and objects start in the importing
+    /// file's index space (all zero for the main file; see `import.rs`).
+    base: import::Base,
+    /// `Import`s started by this file, in file order, merged when the file ends.
+    imports: Vec<import::Started>,
+    /// Their parsers, waiting or being parsed.
+    queue: Arc<import::Queue>,
+    /// Texture names not defined when referenced while an earlier `Import` (or, inside an
+    /// imported file, an earlier sibling) may still define them: (name, spectrum, where).
+    /// References hold `import::DEFERRED + position` until the merge resolves them.
+    deferred_textures: Vec<(String, bool, SourceLoc)>,
+    /// How many `Import`s deep this parser is (0: the main file).
+    import_depth: usize,
+    /// The current object definition was begun by the importing file (pbrt-v4 lets an
+    /// imported file add shapes to it, but not end it).
+    inherited_object: bool,
+    /// Free slots for import threads, shared by every parser of the scene.
+    threads: Arc<std::sync::atomic::AtomicUsize>,
+    /// `plymesh` files to read when this file ends (`plyload.rs`).
+    ply_loads: Vec<plyload::PlyLoad>,
+    /// Shape slots a PLY mesh did not need, removed by `finish`.
+    unused_shapes: Vec<ShapeRef>,
 }
 
 fn describe(kind: TokKind, text: &[u8]) -> String {
@@ -128,6 +155,12 @@ fn describe(kind: TokKind, text: &[u8]) -> String {
 
 impl Parser {
     pub fn new(base_dir: &Path) -> Parser {
+        let free = std::sync::atomic::AtomicUsize::new(import::thread_slots());
+        Parser::with_threads(base_dir, Arc::new(free))
+    }
+
+    /// A parser sharing `threads` (the free import-thread slots) with others.
+    fn with_threads(base_dir: &Path, threads: Arc<std::sync::atomic::AtomicUsize>) -> Parser {
         Parser {
             sources: Vec::new(),
             stack: Vec::new(),
@@ -154,13 +187,24 @@ impl Parser {
             float_textures: HashMap::new(),
             spectrum_textures: HashMap::new(),
             image_cache: HashMap::new(),
+            base: import::Base::default(),
+            imports: Vec::new(),
+            queue: Arc::new(import::Queue::new()),
+            deferred_textures: Vec::new(),
+            import_depth: 0,
+            inherited_object: false,
+            threads,
+            ply_loads: Vec::new(),
+            unused_shapes: Vec::new(),
         }
     }
 
     /// Parses a whole source (and what it includes), then finishes the scene.
     pub fn parse_source(&mut self, name: &str, text: Vec<u8>) -> R<()> {
         self.push_source(name, text);
-        self.run()?;
+        let parsed = self.run();
+        // Imported files are merged in file order; the first error in file order wins.
+        self.merge_imports(parsed)?;
         self.finish()
     }
 
@@ -812,8 +856,10 @@ impl Parser {
                 self.verify_world(name, &loc)?;
                 self.pop_state(PushKind::Object, name, loc)?;
                 if let Some((n, shapes, oloc)) = self.current_object.take() {
-                    self.objects
-                        .insert(n.clone(), self.desc.objects.len() as u32);
+                    self.objects.insert(
+                        n.clone(),
+                        self.base.objects + self.desc.objects.len() as u32,
+                    );
                     self.desc.objects.push(ObjectDesc {
                         name: n,
                         shapes,
@@ -833,12 +879,14 @@ impl Parser {
                 // Real instancing: the object is built once; each instance is a transform.
                 self.pending_instances.push((n, self.gs.ctm, loc));
             }
-            "Include" | "Import" => {
+            "Import" => {
                 let (file, _) = self.expect_string("a file name", name)?;
-                if name == "Import" {
-                    self.verify_world(name, &loc)?;
-                }
-                if self.stack.len() >= MAX_INCLUDE_DEPTH {
+                self.verify_world(name, &loc)?;
+                self.import(&file, loc)?;
+            }
+            "Include" => {
+                let (file, _) = self.expect_string("a file name", name)?;
+                if self.import_depth + self.stack.len() >= MAX_INCLUDE_DEPTH {
                     return Err(SceneError::parse(
                         loc,
                         format!(
@@ -1342,7 +1390,7 @@ impl Parser {
             loc,
             textures,
         });
-        Ok(idx as u32)
+        Ok(self.base.materials + idx as u32)
     }
 
     fn material_kind(
@@ -1513,7 +1561,7 @@ impl Parser {
             MatRef::Default => match self.default_material {
                 Some(i) => i,
                 None => {
-                    let i = self.desc.materials.len() as u32;
+                    let i = self.base.materials + self.desc.materials.len() as u32;
                     self.desc.materials.push(MaterialDesc {
                         name: None,
                         kind: MaterialKind::default(),
@@ -1531,21 +1579,40 @@ impl Parser {
     // Textures
 
     /// The index of a named texture of the given kind; an error names the reference.
-    fn find_texture(&self, name: &str, spectrum: bool, loc: &SourceLoc) -> R<u32> {
-        let (map, kind, other, other_kind) = if spectrum {
-            (
-                &self.spectrum_textures,
-                "spectrum",
-                &self.float_textures,
-                "float",
-            )
+    /// While an `Import` that comes earlier in file order is still being parsed, a name
+    /// not known yet is deferred to the merge (`import.rs`), which checks it in file order.
+    fn find_texture(&mut self, name: &str, spectrum: bool, loc: &SourceLoc) -> R<u32> {
+        let known = if spectrum {
+            &self.spectrum_textures
         } else {
-            (
-                &self.float_textures,
-                "float",
-                &self.spectrum_textures,
-                "spectrum",
-            )
+            &self.float_textures
+        };
+        if !known.contains_key(name) && (self.import_depth > 0 || !self.imports.is_empty()) {
+            self.deferred_textures
+                .push((name.to_string(), spectrum, loc.clone()));
+            return Ok(import::DEFERRED + self.deferred_textures.len() as u32 - 1);
+        }
+        Self::texture_lookup(
+            &self.float_textures,
+            &self.spectrum_textures,
+            name,
+            spectrum,
+            loc,
+        )
+    }
+
+    /// A named texture of the given kind in the tables; the error names the reference.
+    fn texture_lookup(
+        float_textures: &HashMap<String, u32>,
+        spectrum_textures: &HashMap<String, u32>,
+        name: &str,
+        spectrum: bool,
+        loc: &SourceLoc,
+    ) -> R<u32> {
+        let (map, kind, other, other_kind) = if spectrum {
+            (spectrum_textures, "spectrum", float_textures, "float")
+        } else {
+            (float_textures, "float", spectrum_textures, "spectrum")
         };
         match map.get(name) {
             Some(&i) => Ok(i),
@@ -1871,7 +1938,7 @@ impl Parser {
             }
         };
         p.report_unused(&what, &mut self.warnings)?;
-        let idx = self.desc.textures.len() as u32;
+        let idx = self.base.textures + self.desc.textures.len() as u32;
         self.desc.textures.push(TextureDesc {
             name: n.clone(),
             ty: tt,
@@ -2193,19 +2260,6 @@ impl Parser {
                     ));
                 };
                 let path = self.resolve_path(&file);
-                let mesh = crate::ply::read_ply_mesh(&path).map_err(|e| {
-                    let msg = match e {
-                        SceneError::File { message, .. } => message,
-                        other => other.to_string(),
-                    };
-                    SceneError::parse(
-                        loc.clone(),
-                        format!(
-                            "Shape \"plymesh\": cannot read \"{}\": {msg}",
-                            path.display()
-                        ),
-                    )
-                })?;
                 let mut displaced = false;
                 for n in ["displacement", "edgelength"] {
                     if let Some(l) = p.take(n) {
@@ -2216,29 +2270,20 @@ impl Parser {
                         );
                     }
                 }
-                // pbrt-v4: quads stay bilinear patches unless the mesh is displaced (which
-                // needs triangles); triangles and quads become two shapes.
-                if displaced || mesh.quad_indices.is_empty() {
-                    ShapeGeom::TriangleMesh(mesh.into_triangles())
-                } else {
-                    let patches = BilinearMeshDesc {
-                        positions: mesh.positions.clone(),
-                        normals: mesh.normals.clone(),
-                        uvs: mesh.uvs.clone(),
-                        indices: mesh.quad_indices,
-                    };
-                    if mesh.tri_indices.is_empty() {
-                        ShapeGeom::BilinearMesh(patches)
-                    } else {
-                        extra_geom = Some(ShapeGeom::BilinearMesh(patches));
-                        ShapeGeom::TriangleMesh(TriangleMeshDesc {
-                            positions: mesh.positions,
-                            normals: mesh.normals,
-                            uvs: mesh.uvs,
-                            indices: mesh.tri_indices,
-                        })
-                    }
-                }
+                // The file is read, with the others, when this file ends (`plyload.rs`):
+                // two slots for its triangles and its quads.
+                let shape = match &self.current_object {
+                    Some((_, shapes, _)) => ShapeRef::Object(self.desc.objects.len(), shapes.len()),
+                    None => ShapeRef::World(self.desc.shapes.len()),
+                };
+                self.ply_loads.push(plyload::PlyLoad {
+                    shape,
+                    path,
+                    loc: loc.clone(),
+                    displaced,
+                });
+                extra_geom = Some(ShapeGeom::BilinearMesh(BilinearMeshDesc::default()));
+                ShapeGeom::TriangleMesh(TriangleMeshDesc::default())
             }
             _ => {
                 p.take_all();
@@ -2283,10 +2328,7 @@ impl Parser {
             // The second shape waits for the same not-yet-defined named material.
             if let Some((r, n, l)) = self.pending_shape_materials.last().cloned() {
                 if r == index {
-                    let next = match index {
-                        ShapeRef::World(i) => ShapeRef::World(i + 1),
-                        ShapeRef::Object(o, i) => ShapeRef::Object(o, i + 1),
-                    };
+                    let next = plyload::next_slot(index);
                     self.pending_shape_materials.push((next, n, l));
                 }
             }
@@ -2344,10 +2386,20 @@ impl Parser {
         }
         for (s, n, loc) in std::mem::take(&mut self.pending_shape_materials) {
             match self.named_materials.get(&n) {
-                Some(&i) => match s {
-                    ShapeRef::World(s) => self.desc.shapes[s].material = i,
-                    ShapeRef::Object(o, s) => self.desc.objects[o].shapes[s].material = i,
-                },
+                Some(&i) => {
+                    let shape = match s {
+                        ShapeRef::World(s) => self.desc.shapes.get_mut(s),
+                        // None: an object that is never closed (its shapes are dropped).
+                        ShapeRef::Object(o, s) => self
+                            .desc
+                            .objects
+                            .get_mut(o)
+                            .and_then(|o| o.shapes.get_mut(s)),
+                    };
+                    if let Some(shape) = shape {
+                        shape.material = i;
+                    }
+                }
                 None => {
                     return Err(SceneError::parse(
                         loc,
@@ -2386,6 +2438,7 @@ impl Parser {
             None => self.option_seed.unwrap_or(0),
         };
         self.desc.sampler.seed = seed as u64;
+        self.remove_unused_shapes();
         Ok(())
     }
 }
