@@ -103,7 +103,7 @@ pub fn run(a: InfoArgs) -> Result<ExitCode> {
     let tris = scene.triangle_count();
     if tris > 0 {
         let mesh_bytes: usize = scene.shapes.meshes.iter().map(|m| m.memory_bytes()).sum();
-        let prim_bytes = scene.prims.len() * std::mem::size_of::<glint::scene::Prim>();
+        let prim_bytes = scene.prims.memory_bytes();
         let total = mesh_bytes + prim_bytes + i.memory_bytes;
         println!(
             "memory:      {:.1} MiB ({:.1} bytes per triangle: mesh {}, primitives {}, BVH {})",

@@ -7,7 +7,8 @@
 use crate::accel::Accel;
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
 use crate::math::Transform;
-use crate::scene::{Prim, Shapes};
+use crate::prim_table::PrimTable;
+use crate::scene::Shapes;
 use glam::Vec3;
 
 /// One object's geometry, in the object's own space (the CTM at each `Shape` inside the
@@ -16,7 +17,7 @@ use glam::Vec3;
 pub struct ObjectGeometry {
     pub name: String,
     pub shapes: Shapes,
-    pub prims: Vec<Prim>,
+    pub prims: PrimTable,
     pub accel: Accel,
 }
 
@@ -28,9 +29,7 @@ impl ObjectGeometry {
     /// Heap bytes held by the object's geometry and BVH.
     pub fn memory_bytes(&self) -> usize {
         let meshes: usize = self.shapes.meshes.iter().map(|m| m.memory_bytes()).sum();
-        meshes
-            + self.prims.capacity() * std::mem::size_of::<Prim>()
-            + self.accel.info().memory_bytes
+        meshes + self.prims.memory_bytes() + self.accel.info().memory_bytes
     }
 }
 

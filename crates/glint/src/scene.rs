@@ -30,16 +30,8 @@ pub struct Shapes {
     pub bilinear_meshes: Vec<BilinearMesh>,
 }
 
-/// One intersectable primitive. Triangles are addressed by (mesh, triangle).
-#[derive(Clone, Copy, Debug)]
-pub struct Prim {
-    pub shape: AreaShape,
-    pub material: u32,
-    /// Index of this primitive's area light, or `u32::MAX`.
-    pub light: u32,
-    /// Index into `Scene::alphas` of this primitive's alpha texture, or `u32::MAX`.
-    pub alpha: u32,
-}
+use crate::prim_table::RunShape;
+pub use crate::prim_table::{Prim, PrimTable};
 
 #[derive(Clone, Debug)]
 pub struct BuildOptions {
@@ -87,7 +79,7 @@ pub enum BuildError {
 
 pub struct Scene {
     pub shapes: Shapes,
-    pub prims: Vec<Prim>,
+    pub prims: PrimTable,
     pub accel: Accel,
     /// Instanced objects (built once each) and their instances, under a top-level BVH.
     pub objects: Vec<ObjectGeometry>,
@@ -178,9 +170,9 @@ impl Scene {
         let instance_bounds: Vec<Aabb> = instances.iter().map(|i| i.bounds).collect();
         let instance_accel = Accel::build(opts.accel, &instance_bounds);
 
-        let prim_bounds: Vec<Aabb> = prims
-            .par_iter()
-            .map(|p| prim_bounds(&shapes, p.shape))
+        let prim_bounds: Vec<Aabb> = (0..prims.len() as u32)
+            .into_par_iter()
+            .map(|p| prim_bounds(&shapes, prims.get(p).shape))
             .collect();
         let accel = build_accel(opts.accel, &shapes, &prims, &prim_bounds);
         let bounds = accel.bounds().union(&instance_accel.bounds());
@@ -380,7 +372,7 @@ impl Scene {
             }
         }
         let (prim, hit) = best?;
-        let mut si = prim_interaction(&self.shapes, &self.prims, prim, hit, ray)?;
+        let mut si = prim_interaction(&self.shapes, self.prims.get(prim), hit, ray)?;
         self.finish_interaction(&mut si);
         Some(si)
     }
@@ -427,7 +419,7 @@ impl Scene {
         let (i, prim, hit, r, dt) = best?;
         let inst = &self.instances[i as usize];
         let obj = &self.objects[inst.object as usize];
-        let si = prim_interaction(&obj.shapes, &obj.prims, prim, hit, &r)?;
+        let si = prim_interaction(&obj.shapes, obj.prims.get(prim), hit, &r)?;
         let mut si = inst.interaction_to_world(&si, ray, dt);
         self.finish_interaction(&mut si);
         Some(si)
@@ -499,9 +491,9 @@ impl Scene {
 
 /// The accelerator over `prims`; triangles are handed over so the wide BVH can test them
 /// inline, everything else goes through [`intersect_prim`].
-fn build_accel(kind: AccelKind, shapes: &Shapes, prims: &[Prim], bounds: &[Aabb]) -> Accel {
+fn build_accel(kind: AccelKind, shapes: &Shapes, prims: &PrimTable, bounds: &[Aabb]) -> Accel {
     // Alpha-tested triangles must go through the closure, which runs the alpha test.
-    Accel::build_with_triangles(kind, bounds, |i| match prims[i as usize] {
+    Accel::build_with_triangles(kind, bounds, |i| match prims.get(i) {
         Prim {
             shape: AreaShape::Triangle { mesh, tri },
             alpha: u32::MAX,
@@ -516,7 +508,7 @@ fn build_accel(kind: AccelKind, shapes: &Shapes, prims: &[Prim], bounds: &[Aabb]
 #[allow(clippy::too_many_arguments)]
 fn closest_in(
     shapes: &Shapes,
-    prims: &[Prim],
+    prims: &PrimTable,
     alphas: &[Arc<FloatTexture>],
     accel: &Accel,
     ray: &Ray,
@@ -525,8 +517,9 @@ fn closest_in(
 ) -> Option<(u32, Hit)> {
     let mut other: Option<Hit> = None;
     let best = accel.closest_hit_triangles(ray, t_max, stats, |prim, t_max| {
-        if let Some(h) = intersect_prim(shapes, prims, prim, ray, *t_max)
-            .filter(|h| alpha_passes(shapes, prims, alphas, prim, ray, *h))
+        let p = prims.get(prim);
+        if let Some(h) = intersect_prim(shapes, p, ray, *t_max)
+            .filter(|h| alpha_passes(shapes, alphas, p, ray, *h))
         {
             *t_max = h.t();
             other = Some(h);
@@ -546,7 +539,7 @@ fn closest_in(
 #[allow(clippy::too_many_arguments)]
 fn any_in(
     shapes: &Shapes,
-    prims: &[Prim],
+    prims: &PrimTable,
     alphas: &[Arc<FloatTexture>],
     accel: &Accel,
     ray: &Ray,
@@ -554,8 +547,9 @@ fn any_in(
     stats: Option<&mut TraversalStats>,
 ) -> bool {
     accel.any_hit_triangles(ray, t_max, stats, |prim, t_max| {
-        intersect_prim(shapes, prims, prim, ray, t_max)
-            .is_some_and(|h| alpha_passes(shapes, prims, alphas, prim, ray, h))
+        let p = prims.get(prim);
+        intersect_prim(shapes, p, ray, t_max)
+            .is_some_and(|h| alpha_passes(shapes, alphas, p, ray, h))
     })
 }
 
@@ -565,17 +559,16 @@ fn any_in(
 #[inline]
 fn alpha_passes(
     shapes: &Shapes,
-    prims: &[Prim],
     alphas: &[Arc<FloatTexture>],
-    prim: u32,
+    prim: Prim,
     ray: &Ray,
     hit: Hit,
 ) -> bool {
-    let a_idx = prims[prim as usize].alpha;
+    let a_idx = prim.alpha;
     if a_idx == u32::MAX {
         return true;
     }
-    let Some(si) = prim_interaction(shapes, prims, prim, hit, ray) else {
+    let Some(si) = prim_interaction(shapes, prim, hit, ray) else {
         return true;
     };
     let ctx = TextureEvalContext::at(si.p, si.n, si.uv);
@@ -598,14 +591,8 @@ fn alpha_passes(
 
 /// The closest hit of `ray` with primitive `prim`, if nearer than `t_max`.
 #[inline]
-fn intersect_prim(
-    shapes: &Shapes,
-    prims: &[Prim],
-    prim: u32,
-    ray: &Ray,
-    t_max: f32,
-) -> Option<Hit> {
-    match prims[prim as usize].shape {
+fn intersect_prim(shapes: &Shapes, prim: Prim, ray: &Ray, t_max: f32) -> Option<Hit> {
+    match prim.shape {
         AreaShape::Triangle { mesh, tri } => shapes.meshes[mesh as usize]
             .intersect(tri, ray, t_max)
             .map(Hit::Triangle),
@@ -626,14 +613,7 @@ fn intersect_prim(
 
 /// The full interaction record for a hit found by [`intersect_prim`].
 #[inline]
-fn prim_interaction(
-    shapes: &Shapes,
-    prims: &[Prim],
-    prim: u32,
-    hit: Hit,
-    ray: &Ray,
-) -> Option<SurfaceInteraction> {
-    let p = &prims[prim as usize];
+fn prim_interaction(shapes: &Shapes, p: Prim, hit: Hit, ray: &Ray) -> Option<SurfaceInteraction> {
     let mut si = match (p.shape, hit) {
         (AreaShape::Triangle { mesh, tri }, Hit::Triangle(h)) => {
             shapes.meshes[mesh as usize].interaction(tri, ray, &h)
@@ -739,7 +719,7 @@ fn build_shapes(
     mut lights: Option<&mut Vec<Light>>,
     textures: &SceneTextures,
     alphas: &mut Vec<Arc<FloatTexture>>,
-) -> Result<(Shapes, Vec<Prim>), BuildError> {
+) -> Result<(Shapes, PrimTable), BuildError> {
     let built: Vec<Result<BuiltShape, BuildError>> = descs
         .par_iter()
         .map(|s| {
@@ -805,7 +785,7 @@ fn build_shapes(
         .collect();
 
     let mut shapes = Shapes::default();
-    let mut prims = Vec::new();
+    let mut prims = PrimTable::new();
     for (s, b) in descs.iter().zip(built) {
         let b = b?;
         // pbrt-v4: a constant alpha of 1 (or none) is opaque and costs nothing.
@@ -830,60 +810,79 @@ fn build_shapes(
             });
         };
         // One primitive (and, for emitters, one area light) per triangle, patch or quadric.
-        let mut add = |shape: AreaShape, area_of_shape: f32| {
-            let light = match (&s.area_light, lights.as_deref_mut()) {
-                (Some(al), Some(lights)) => {
-                    lights.push(Light::DiffuseArea(DiffuseAreaLight::new(
-                        shape,
-                        al.l,
-                        al.scale,
-                        al.two_sided,
-                        al.power,
-                        area_of_shape,
-                    )));
-                    (lights.len() - 1) as u32
-                }
-                _ => u32::MAX,
-            };
-            prims.push(Prim {
-                shape,
-                material,
-                light,
-                alpha,
-            });
+        // The lights of one shape are consecutive, so the table stores only the first.
+        let light_base = match (&s.area_light, lights.as_deref()) {
+            (Some(_), Some(lights)) => lights.len() as u32,
+            _ => crate::prim_table::NONE,
         };
-        match b {
+        let mut emit = |shape: AreaShape, area_of_shape: f32| {
+            if let (Some(al), Some(lights)) = (&s.area_light, lights.as_deref_mut()) {
+                lights.push(Light::DiffuseArea(DiffuseAreaLight::new(
+                    shape,
+                    al.l,
+                    al.scale,
+                    al.two_sided,
+                    al.power,
+                    area_of_shape,
+                )));
+            }
+        };
+        let (run, count) = match b {
             BuiltShape::Mesh(m) => {
                 // pbrt-v4 makes one area light per triangle and applies "power" to each
                 // triangle's own area; glint does the same so pbrt scenes match.
                 let mesh = shapes.meshes.len() as u32;
-                for tri in 0..m.num_triangles() as u32 {
-                    add(AreaShape::Triangle { mesh, tri }, m.triangle_area(tri));
+                let n = m.num_triangles() as u32;
+                if s.area_light.is_some() {
+                    for tri in 0..n {
+                        emit(AreaShape::Triangle { mesh, tri }, m.triangle_area(tri));
+                    }
                 }
                 shapes.meshes.push(m);
+                (RunShape::Mesh(mesh), n)
             }
             BuiltShape::Bilinear(m) => {
                 // One area light per patch, as pbrt-v4.
                 let mesh = shapes.bilinear_meshes.len() as u32;
-                for patch in 0..m.num_patches() as u32 {
-                    add(AreaShape::Bilinear { mesh, patch }, m.area(patch));
+                let n = m.num_patches() as u32;
+                if s.area_light.is_some() {
+                    for patch in 0..n {
+                        emit(AreaShape::Bilinear { mesh, patch }, m.area(patch));
+                    }
                 }
                 shapes.bilinear_meshes.push(m);
+                (RunShape::Bilinear(mesh), n)
             }
             BuiltShape::Sphere(sp) => {
-                add(AreaShape::Sphere(shapes.spheres.len() as u32), sp.area());
+                let i = shapes.spheres.len() as u32;
+                emit(AreaShape::Sphere(i), sp.area());
                 shapes.spheres.push(sp);
+                (RunShape::Sphere(i), 1)
             }
             BuiltShape::Disk(d) => {
-                add(AreaShape::Disk(shapes.disks.len() as u32), d.area());
+                let i = shapes.disks.len() as u32;
+                emit(AreaShape::Disk(i), d.area());
                 shapes.disks.push(d);
+                (RunShape::Disk(i), 1)
             }
             BuiltShape::Cylinder(c) => {
-                add(AreaShape::Cylinder(shapes.cylinders.len() as u32), c.area());
+                let i = shapes.cylinders.len() as u32;
+                emit(AreaShape::Cylinder(i), c.area());
                 shapes.cylinders.push(c);
+                (RunShape::Cylinder(i), 1)
             }
-        }
+        };
+        prims
+            .push(run, count, material, alpha, light_base)
+            .map_err(|_| BuildError::Invalid {
+                loc: s.loc.clone(),
+                message: format!(
+                    "too many primitives: {} so far plus {count} here exceed 2^32 - 1",
+                    prims.len()
+                ),
+            })?;
     }
+    prims.shrink_to_fit();
 
     Ok((shapes, prims))
 }
