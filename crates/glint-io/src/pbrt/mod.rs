@@ -10,10 +10,11 @@
 //! - unknown directives are errors (as in pbrt-v4), `WorldEnd` (pbrt-v3) is a warning;
 //! - unused parameters are warnings (pbrt-v4 stops); a parameter given with another type
 //!   than the one the consumer looks up (e.g. `"integer radius"`) is an error;
-//! - features not implemented yet (textures, media, motion blur, some shapes, lights and
-//!   materials) are parsed completely and reported as warnings; unsupported shapes and
-//!   lights are skipped, unsupported materials become diffuse 0.5;
-//! - `ObjectBegin`/`ObjectInstance` are flattened: every instance copies the shapes;
+//! - features not implemented yet (media, motion blur, some shapes, lights and materials)
+//!   are parsed completely and reported as warnings; unsupported shapes and lights are
+//!   skipped, unsupported materials become diffuse 0.5;
+//! - `ObjectBegin`/`ObjectInstance` are real instances: each object is described once and
+//!   each instance is a transform (built by `glint::instance`);
 //! - `bool` values may also be quoted (`"true"`), as pbrt-v3 wrote them;
 //! - a `NamedMaterial` whose name is never defined anywhere in the scene is an error.
 //!
