@@ -19,7 +19,7 @@ use std::time::Instant;
 pub enum AccelArg {
     /// Bounding volume hierarchy (binned SAH, 8-wide): O(log n) per ray.
     Bvh,
-    /// The same BVH storing each shared mesh vertex once: about 40 % less memory, a little
+    /// The same BVH storing each shared mesh vertex once: about 35 % less BVH memory, a little
     /// slower.
     BvhShared,
     /// No acceleration: test every primitive, O(n) per ray.

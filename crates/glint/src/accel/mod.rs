@@ -46,8 +46,8 @@ pub enum AccelKind {
     /// The 8-wide SIMD BVH ([`WideBvh`]) with four-triangle leaf packets.
     #[default]
     Bvh,
-    /// The wide BVH with shared vertices in its leaves ([`Layout::Shared`]): about 40 %
-    /// less memory, somewhat slower to trace.
+    /// The wide BVH with shared vertices in its leaves ([`Layout::Shared`]): about 35 %
+    /// less BVH memory (measured: 51.6 → 32.5 B/tri on a 1.31M-triangle mesh), 6–10 % slower.
     BvhShared,
     /// The binary BVH it is collapsed from ([`Bvh`]), kept for comparison.
     Bvh2,

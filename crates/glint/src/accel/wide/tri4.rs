@@ -121,7 +121,7 @@ pub enum Layout {
     /// Each packet holds vertex indices into one array of the BVH's vertices, shared vertices
     /// stored once ([`Tri4i`], 16 bytes per triangle plus 12 per vertex: about 22 per
     /// triangle for a closed mesh): a gather and a second memory access per packet, for about
-    /// 40 % less memory (Embree's compact `Triangle4i` layout is the same trade).
+    /// 35 % less BVH memory (Embree's compact `Triangle4i` layout is the same trade).
     Shared,
 }
 
