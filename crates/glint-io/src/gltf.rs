@@ -25,6 +25,8 @@ struct Ctx<'a> {
     materials: Vec<Option<(u32, Option<Rgb>)>>,
     default_material: Option<u32>,
     camera: Option<CameraDesc>,
+    /// The file lists KHR_texture_transform (which glint's normal maps cannot apply).
+    uses_texture_transform: bool,
     /// How each mesh is drawn: set up front from the node count, settled at first use.
     mesh_sharing: Vec<MeshSharing>,
 }
@@ -39,6 +41,16 @@ enum MeshSharing {
     Object(u32),
     /// Shared but emissive: copied per node (instances carry no area lights).
     Copies,
+}
+
+/// glTF `normalTexture` texels as glint's normal map: the tangent-space normal
+/// n = 2·rgb − 1 with x, y scaled by `normalTexture.scale` (glTF 2.0 §3.9.3:
+/// scaledNormal = normalize((2·rgb − 1) · (scale, scale, 1))), stored re-encoded as
+/// (n + 1)/2 without clamping. The map normalizes after its bilinear lookup and the
+/// scale is linear, so baking it into the texels is exact.
+fn normal_texel(p: [f32; 4], scale: f32) -> [f32; 3] {
+    let (x, y) = (scale * (2.0 * p[0] - 1.0), scale * (2.0 * p[1] - 1.0));
+    [0.5 + 0.5 * x, 0.5 + 0.5 * y, p[2]]
 }
 
 /// An 8-bit glTF image as `TexImage`, each pixel's (R, G, B, A) in [0, 1] (sRGB-decoded
@@ -151,6 +163,69 @@ impl Ctx<'_> {
         self.desc.textures.len() as u32 - 1
     }
 
+    /// `normalTexture` → glint's normal map (pbrt-v4 `NormalMap`, linear RGB, looked up at
+    /// the mesh's TEXCOORD_0 with repeat wrapping).
+    ///
+    /// Conventions: glTF's tangent space is +X right, +Y up in the image (OpenGL), +Z out.
+    /// glint (as pbrt-v4) uses the frame x = ∂p/∂u made orthogonal to n, y = n × x, z = n,
+    /// with v running up the image (the mesh reader flips glTF's v), so for uvs laid out
+    /// without mirroring y points up the image as glTF's bitangent does and the channels
+    /// mean the same thing. Where the frames differ from glTF's MikkTSpace: the tangent is
+    /// ∂p/∂u of each triangle (not a per-vertex, smoothed MikkTSpace tangent, and the
+    /// TANGENT attribute is not read), and the bitangent is always n × t, never
+    /// w·(n × t) — on mirrored uvs (w = −1) the green channel acts flipped, and across
+    /// smooth-shaded triangles the frame is piecewise constant rather than interpolated.
+    /// KHR_texture_transform cannot be applied (the map reads the uvs directly).
+    fn normal_map(
+        &mut self,
+        nt: gltf::material::NormalTexture,
+        name: &str,
+    ) -> Option<std::sync::Arc<TexImage>> {
+        let what = format!("material \"{name}\": normalTexture");
+        if nt.tex_coord() != 0 {
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!(
+                    "{what}: TEXCOORD_{} is not supported; TEXCOORD_0 is used",
+                    nt.tex_coord()
+                ),
+            ));
+        }
+        if self.uses_texture_transform {
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!("{what}: a KHR_texture_transform on it is not applied (normal maps read the mesh uvs directly)"),
+            ));
+        }
+        use gltf::texture::WrappingMode as W;
+        let s = nt.texture().sampler();
+        if (s.wrap_s(), s.wrap_t()) != (W::Repeat, W::Repeat) {
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!("{what}: clamped or mirrored wrap modes are read as repeat"),
+            ));
+        }
+        let scale = nt.scale();
+        if !scale.is_finite() {
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!("{what}: scale {scale} is not finite; ignored"),
+            ));
+            return None;
+        }
+        let img = self
+            .images
+            .get(nt.texture().source().index())
+            .and_then(|d| convert_image(d, false, |p| normal_texel(p, scale)));
+        if img.is_none() {
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!("{what}: unsupported pixel format; ignored"),
+            ));
+        }
+        img.map(std::sync::Arc::new)
+    }
+
     fn material(&mut self, m: gltf::Material) -> (u32, Option<Rgb>) {
         let Some(index) = m.index() else {
             let i = *self.default_material.get_or_insert_with(|| {
@@ -240,8 +315,9 @@ impl Ctx<'_> {
                 )),
             }
         }
+        let normal_map = m.normal_texture().and_then(|nt| self.normal_map(nt, &name));
+        // glint's area lights emit a constant radiance: emissiveTexture stays unsupported.
         for (what, present) in [
-            ("normalTexture", m.normal_texture().is_some()),
             ("emissiveTexture", m.emissive_texture().is_some()),
             ("occlusionTexture", m.occlusion_texture().is_some()),
         ] {
@@ -304,6 +380,10 @@ impl Ctx<'_> {
             }
             if let (Some(t), true) = (metal_tex, matches!(kind, MaterialKind::Mix { .. })) {
                 textures.params.push(("amount".into(), t));
+            }
+            // A mix takes no normal map of its own: its two parts carry it.
+            if !matches!(kind, MaterialKind::Mix { .. }) {
+                textures.normal_map = normal_map.clone();
             }
             self.desc.materials.push(MaterialDesc {
                 name: Some(format!("{name}{suffix}")),
@@ -581,6 +661,7 @@ pub fn load_gltf(path: &Path) -> Result<LoadedScene, SceneError> {
         materials: Vec::new(),
         default_material: None,
         camera: None,
+        uses_texture_transform: doc.extensions_used().any(|e| e == "KHR_texture_transform"),
         mesh_sharing: Vec::new(),
     };
     let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {
