@@ -86,6 +86,136 @@ fn diffuse_map(
     t
 }
 
+/// An MTL map statement's argument: its options, then the file name (the last word).
+/// Returns the file and the `-bm` multiplier; other options are warned about and ignored.
+fn map_args(
+    arg: &str,
+    statement: &str,
+    material: &str,
+    loc: &SourceLoc,
+    w: &mut Vec<Warning>,
+) -> (String, f32) {
+    let words: Vec<&str> = arg.split_whitespace().collect();
+    let (file, opts) = words
+        .split_last()
+        .map(|(f, o)| (f.to_string(), o))
+        .unwrap_or_default();
+    let mut bm = 1.0;
+    let mut i = 0;
+    while i < opts.len() {
+        if opts[i] == "-bm" {
+            match opts.get(i + 1).and_then(|v| v.parse::<f32>().ok()) {
+                Some(v) if v.is_finite() => bm = v,
+                _ => w.push(Warning::new(
+                    loc.clone(),
+                    format!("material \"{material}\": {statement}: -bm needs a number; 1 is used"),
+                )),
+            }
+            i += 2;
+        } else {
+            w.push(Warning::new(
+                loc.clone(),
+                format!(
+                    "material \"{material}\": {statement}: option \"{}\" is not supported; ignored",
+                    opts[i]
+                ),
+            ));
+            // Skip the option's values (numbers, or on/off words).
+            i += 1;
+            while let Some(v) = opts.get(i) {
+                if v.starts_with('-') && v.parse::<f32>().is_err() {
+                    break;
+                }
+                i += 1;
+            }
+        }
+    }
+    (file, bm)
+}
+
+/// MTL `bump` / `map_bump` (a height map, `-bm` its multiplier) → glint's bump map, pbrt-v4's
+/// "displacement": a float image texture read linearly (heights are data, not colour)
+/// times `-bm`, whose value is the offset along the normal in scene units (pbrt-v4
+/// `BumpMap`, the uv-space finite difference of that height). MTL `norm` / `map_Kn` →
+/// glint's normal map (pbrt-v4 "normalmap", linear RGB in the (∂p/∂u, n × ∂p/∂u, n) frame).
+/// A normal map wins over a bump map, as in pbrt-v4. Unreadable images are warnings.
+fn bump_and_normal_maps(
+    m: &tobj::Material,
+    obj_path: &Path,
+    loc: &SourceLoc,
+    desc: &mut SceneDesc,
+    t: &mut MaterialTextures,
+    w: &mut Vec<Warning>,
+) {
+    let dir = obj_path.parent().unwrap_or(Path::new("."));
+    let read = |stmt: &str, arg: &str, w: &mut Vec<Warning>| {
+        let (file, bm) = map_args(arg, stmt, &m.name, loc, w);
+        let path = dir.join(&file);
+        match crate::image::read_texture_image(&path, crate::image::ColorEncoding::Linear) {
+            Ok(img) => Some((path, img, bm)),
+            Err(e) => {
+                w.push(Warning::new(
+                    loc.clone(),
+                    format!(
+                        "material \"{}\": {stmt} \"{file}\" not loaded ({e}); ignored",
+                        m.name
+                    ),
+                ));
+                None
+            }
+        }
+    };
+    let norm = ["norm", "map_Kn"]
+        .into_iter()
+        .find_map(|k| m.unknown_param.get(k).map(|v| (k, v)));
+    if let Some((stmt, arg)) = norm {
+        if let Some((_, img, _)) = read(stmt, arg, w) {
+            t.normal_map = Some(std::sync::Arc::new(TexImage {
+                width: img.width,
+                height: img.height,
+                rgb: img.data,
+            }));
+        }
+    }
+    let Some(arg) = &m.normal_texture else {
+        return;
+    };
+    if t.normal_map.is_some() {
+        w.push(Warning::new(
+            loc.clone(),
+            format!(
+                "material \"{}\": bump map ignored (its normal map wins)",
+                m.name
+            ),
+        ));
+        return;
+    }
+    let Some((path, img, bm)) = read("bump", arg, w) else {
+        return;
+    };
+    desc.textures.push(TextureDesc {
+        name: format!("{} bump", m.name),
+        ty: TexType::Float,
+        kind: TextureKind::ImageMap {
+            mapping: MappingDesc::default(),
+            filename: path.display().to_string(),
+            image: std::sync::Arc::new(TexImage {
+                width: img.width,
+                height: img.height,
+                rgb: img.data,
+            }),
+            filter: FilterFunction::Bilinear,
+            max_anisotropy: 8.0,
+            wrap: WrapMode::Repeat,
+            scale: bm,
+            invert: false,
+        },
+        world_from_texture: Transform::IDENTITY,
+        loc: loc.clone(),
+    });
+    t.displacement = Some(desc.textures.len() as u32 - 1);
+}
+
 fn map_material(
     m: &tobj::Material,
     loc: &SourceLoc,
@@ -101,19 +231,15 @@ fn map_material(
             .collect();
         (v.len() == 3).then(|| Rgb::new(v[0], v[1], v[2]))
     });
-    for (name, tex) in [
-        ("map_Ks", &m.specular_texture),
-        ("map_bump", &m.normal_texture),
-    ] {
-        if let Some(t) = tex {
-            w.push(Warning::new(
-                loc.clone(),
-                format!(
-                    "material \"{}\": {name} \"{t}\" ignored (textures are not supported yet)",
-                    m.name
-                ),
-            ));
-        }
+    // glint's glossy stand-in (coated diffuse) has no specular colour to texture.
+    if let Some(t) = &m.specular_texture {
+        w.push(Warning::new(
+            loc.clone(),
+            format!(
+                "material \"{}\": map_Ks \"{t}\" ignored (the coated diffuse it becomes has no specular colour)",
+                m.name
+            ),
+        ));
     }
     let illum = m.illumination_model.unwrap_or(2);
     let dissolve = m.dissolve.unwrap_or(1.0);
@@ -174,7 +300,8 @@ pub fn load_obj(path: &Path) -> Result<LoadedScene, SceneError> {
         Ok(ms) => {
             for m in &ms {
                 let (kind, ke) = map_material(m, &loc, &mut warnings);
-                let textures = diffuse_map(m, &kind, path, &loc, &mut desc, &mut warnings);
+                let mut textures = diffuse_map(m, &kind, path, &loc, &mut desc, &mut warnings);
+                bump_and_normal_maps(m, path, &loc, &mut desc, &mut textures, &mut warnings);
                 desc.materials.push(MaterialDesc {
                     name: Some(m.name.clone()),
                     kind,

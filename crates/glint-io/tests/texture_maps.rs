@@ -232,3 +232,159 @@ fn gltf_normal_texture_with_texture_transform_warns() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A unit quad in z = 0 facing +z with OBJ uvs (v runs up, +u = +x, +v = +y) and one MTL
+/// material "m" whose body is `mtl_body`.
+fn write_quad_obj(dir: &Path, mtl_body: &str) -> PathBuf {
+    std::fs::write(
+        dir.join("quad.mtl"),
+        format!("newmtl m\nKd 0.5 0.5 0.5\n{mtl_body}\n"),
+    )
+    .unwrap();
+    let p = dir.join("quad.obj");
+    std::fs::write(
+        &p,
+        "mtllib quad.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+         vn 0 0 1\nusemtl m\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
+    )
+    .unwrap();
+    p
+}
+
+/// Heights rising by 0.2 per texel along u (bytes 0, 51, …, 255: exact in linear 8-bit),
+/// 6 texels wide and 2 high.
+const RAMP: [u8; 6] = [0, 51, 102, 153, 204, 255];
+
+fn write_ramp_png(path: &Path) {
+    let px: Vec<u8> = RAMP.iter().chain(RAMP.iter()).copied().collect();
+    image::GrayImage::from_raw(6, 2, px)
+        .unwrap()
+        .save(path)
+        .unwrap();
+}
+
+fn the_material(l: &glint_io::LoadedScene) -> &MaterialDesc {
+    &l.desc.materials[l.desc.shapes[0].material as usize]
+}
+
+#[test]
+fn obj_map_bump_fills_the_displacement_with_the_image_and_bm() {
+    let dir = temp_dir("bump");
+    write_ramp_png(&dir.join("height.png"));
+    let p = write_quad_obj(&dir, "map_bump -bm 0.25 height.png");
+    let l = glint_io::obj::load_obj(&p).unwrap();
+    // Only the default camera and light are said.
+    assert!(
+        l.warnings.iter().all(|w| w.message.starts_with("no ")),
+        "{:?}",
+        l.warnings
+    );
+    let m = the_material(&l);
+    assert_eq!(m.name.as_deref(), Some("m"));
+    let d = m.textures.displacement.expect("a displacement texture");
+    let t = &l.desc.textures[d as usize];
+    assert_eq!(t.ty, TexType::Float);
+    let TextureKind::ImageMap { image, scale, .. } = &t.kind else {
+        panic!("not an image map: {:?}", t.kind);
+    };
+    assert_eq!(*scale, 0.25);
+    assert_eq!((image.width, image.height), (6, 2));
+    // Heights are data: read linearly, byte/255.
+    for (i, px) in image.rgb.chunks_exact(3).enumerate() {
+        let want = RAMP[i % 6] as f32 / 255.0;
+        assert!(px.iter().all(|&c| (c - want).abs() < 1e-6), "{i}: {px:?}");
+    }
+    // `bump` is the same statement.
+    let p = write_quad_obj(&dir, "bump height.png");
+    let l = glint_io::obj::load_obj(&p).unwrap();
+    let d = the_material(&l).textures.displacement.unwrap();
+    assert!(matches!(
+        l.desc.textures[d as usize].kind,
+        TextureKind::ImageMap { scale, .. } if scale == 1.0
+    ));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn obj_bump_map_tilts_the_shading_normal_by_the_height_slope() {
+    // pbrt-v4 BumpMap on a flat quad (∂p/∂u = x, ∂p/∂v = y, n = z): ∂p'/∂u = x + h_u z with
+    // h_u = bm · 0.2 per texel · 6 texels per unit u = 0.25 · 1.2 = 0.3 between texel
+    // centres (bilinear is linear there), h_v = 0; n' = ∂p'/∂u × ∂p/∂v ∝ (−0.3, 0, 1).
+    let dir = temp_dir("bumpnormal");
+    write_ramp_png(&dir.join("height.png"));
+    let p = write_quad_obj(&dir, "map_bump -bm 0.25 height.png");
+    let l = glint_io::obj::load_obj(&p).unwrap();
+    let (scene, _) = Scene::build(&l.desc, &Default::default()).unwrap();
+    let want = Vec3::new(-0.3, 0.0, 1.0).normalize();
+    for (x, y) in [(0.3, 0.2), (0.62, 0.8)] {
+        let n = shading_normal_at(&scene, x, y);
+        // Forward difference over du = 0.0005 in f32: ~1e-5 relative error in the slope.
+        assert!(
+            (n - want).abs().max_element() < 1e-3,
+            "({x}, {y}): {n:?} vs {want:?}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn obj_norm_is_a_normal_map_with_green_up_the_image() {
+    let (a, b) = (0.3f32, -0.4f32);
+    let rgb = [encode(a.sin()), encode(b.sin()), encode(a.cos() * b.cos())];
+    let want = Vec3::new(decode(rgb[0]), decode(rgb[1]), decode(rgb[2])).normalize();
+    for stmt in ["norm", "map_Kn"] {
+        let dir = temp_dir(stmt);
+        write_png(&dir.join("n.png"), rgb);
+        write_ramp_png(&dir.join("height.png"));
+        // With both, the normal map wins (pbrt-v4) and the bump map is said to be ignored.
+        let p = write_quad_obj(&dir, &format!("{stmt} n.png\nbump height.png"));
+        let l = glint_io::obj::load_obj(&p).unwrap();
+        assert!(
+            l.warnings
+                .iter()
+                .any(|w| w.message.contains("bump map ignored")),
+            "{:?}",
+            l.warnings
+        );
+        assert!(the_material(&l).textures.displacement.is_none());
+        let (scene, _) = Scene::build(&l.desc, &Default::default()).unwrap();
+        for (x, y) in [(0.3, 0.4), (0.7, 0.9)] {
+            assert_close(shading_normal_at(&scene, x, y), want, stmt);
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
+
+#[test]
+fn obj_map_options_and_missing_images_are_warnings() {
+    let dir = temp_dir("opts");
+    write_ramp_png(&dir.join("height.png"));
+    let p = write_quad_obj(&dir, "bump -imfchan l -o 0.5 0.5 -bm -2 height.png");
+    let l = glint_io::obj::load_obj(&p).unwrap();
+    for o in ["-imfchan", "-o"] {
+        assert!(
+            l.warnings.iter().any(|w| w.message.contains(o)),
+            "{o}: {:?}",
+            l.warnings
+        );
+    }
+    let d = the_material(&l).textures.displacement.unwrap();
+    assert!(matches!(
+        l.desc.textures[d as usize].kind,
+        TextureKind::ImageMap { scale, .. } if scale == -2.0
+    ));
+    let p = write_quad_obj(&dir, "map_bump -bm x missing.png");
+    let l = glint_io::obj::load_obj(&p).unwrap();
+    let file = p.display().to_string();
+    for what in ["-bm needs a number", "missing.png"] {
+        assert!(
+            l.warnings
+                .iter()
+                .any(|w| w.message.contains(what) && w.loc.file.as_ref() == file),
+            "{what}: {:?}",
+            l.warnings
+        );
+    }
+    assert!(the_material(&l).textures.displacement.is_none());
+    std::fs::remove_dir_all(&dir).ok();
+}
