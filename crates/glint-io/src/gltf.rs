@@ -27,6 +27,8 @@ struct Ctx<'a> {
     camera: Option<CameraDesc>,
     /// The file lists KHR_texture_transform (which glint's normal maps cannot apply).
     uses_texture_transform: bool,
+    /// Whether the TANGENT-is-not-read warning was given (once per file).
+    tangent_warned: bool,
     /// How each mesh is drawn: set up front from the node count, settled at first use.
     mesh_sharing: Vec<MeshSharing>,
 }
@@ -501,6 +503,16 @@ impl Ctx<'_> {
             ));
             return None;
         }
+        if !self.tangent_warned
+            && prim.get(&gltf::Semantic::Tangents).is_some()
+            && prim.material().normal_texture().is_some()
+        {
+            self.tangent_warned = true;
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!("{mname}: TANGENT attributes are not read; normal maps use each triangle's uv-derivative frame (pbrt-v4), which can differ from MikkTSpace"),
+            ));
+        }
         let buffers = self.buffers;
         let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
         let Some(positions) = reader.read_positions() else {
@@ -662,6 +674,7 @@ pub fn load_gltf(path: &Path) -> Result<LoadedScene, SceneError> {
         default_material: None,
         camera: None,
         uses_texture_transform: doc.extensions_used().any(|e| e == "KHR_texture_transform"),
+        tangent_warned: false,
         mesh_sharing: Vec::new(),
     };
     let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {

@@ -34,8 +34,9 @@ fn write_png(path: &Path, rgb: [u8; 3]) {
 
 /// A unit quad in z = 0 facing +z whose glTF uvs put the image's top row at y = 1 (glTF's v
 /// runs down the image): +u is +x and "up the image" is +y, so glTF's tangent space is
-/// (x, y, z) itself. `material` is the JSON of its one material.
-fn write_quad_gltf(dir: &Path, material: &str, extra_top: &str) -> PathBuf {
+/// (x, y, z) itself. `material` is the JSON of its one material; `tangents` adds a
+/// TANGENT attribute (+x, w = 1).
+fn write_quad_gltf(dir: &Path, material: &str, extra_top: &str, tangents: bool) -> PathBuf {
     let pos: [[f32; 3]; 4] = [[0., 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]];
     let uv: [[f32; 2]; 4] = [[0., 1.], [1., 1.], [1., 0.], [0., 0.]];
     let idx: [u16; 6] = [0, 1, 2, 0, 2, 3];
@@ -59,6 +60,12 @@ fn write_quad_gltf(dir: &Path, material: &str, extra_top: &str) -> PathBuf {
         bin.extend_from_slice(&i.to_le_bytes());
     }
     assert_eq!(bin.len(), 140);
+    for _ in 0..4 {
+        for c in [1f32, 0., 0., 1.] {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    let tangent = if tangents { r#", "TANGENT": 4"# } else { "" };
     std::fs::write(dir.join("quad.bin"), &bin).unwrap();
     let json = format!(
         r#"{{
@@ -66,25 +73,27 @@ fn write_quad_gltf(dir: &Path, material: &str, extra_top: &str) -> PathBuf {
   "scene": 0,
   "scenes": [{{"nodes": [0]}}],
   "nodes": [{{"mesh": 0}}],
-  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}},
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2{tangent}}},
                                 "indices": 3, "material": 0}}]}}],
   "materials": [{material}],
   "textures": [{{"source": 0, "sampler": 0}}],
   "samplers": [{{}}],
   "images": [{{"uri": "normal.png"}}],
-  "buffers": [{{"uri": "quad.bin", "byteLength": 140}}],
+  "buffers": [{{"uri": "quad.bin", "byteLength": 204}}],
   "bufferViews": [
     {{"buffer": 0, "byteOffset": 0, "byteLength": 48}},
     {{"buffer": 0, "byteOffset": 48, "byteLength": 48}},
     {{"buffer": 0, "byteOffset": 96, "byteLength": 32}},
-    {{"buffer": 0, "byteOffset": 128, "byteLength": 12}}
+    {{"buffer": 0, "byteOffset": 128, "byteLength": 12}},
+    {{"buffer": 0, "byteOffset": 140, "byteLength": 64}}
   ],
   "accessors": [
     {{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
       "min": [0, 0, 0], "max": [1, 1, 0]}},
     {{"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"}},
     {{"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"}},
-    {{"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}}
+    {{"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}},
+    {{"bufferView": 4, "componentType": 5126, "count": 4, "type": "VEC4"}}
   ]
 }}"#
     );
@@ -125,7 +134,7 @@ fn gltf_normal(name: &str, rgb: [u8; 3], scale: f32, metallic: f32) -> [Vec3; 2]
         r#"{{"name": "bumpy", "pbrMetallicRoughness": {{"metallicFactor": {metallic}}},
              "normalTexture": {{"index": 0, "scale": {scale}}}}}"#
     );
-    let p = write_quad_gltf(&dir, &mat, "");
+    let p = write_quad_gltf(&dir, &mat, "", false);
     let l = glint_io::gltf::load_gltf(&p).unwrap();
     assert!(
         !l.warnings
@@ -192,8 +201,15 @@ fn gltf_normal_texture_reaches_both_parts_of_a_metal_mix() {
     write_png(&dir.join("normal.png"), rgb);
     let mat = r#"{"name": "half", "pbrMetallicRoughness": {"metallicFactor": 0.5},
                   "normalTexture": {"index": 0}}"#;
-    let p = write_quad_gltf(&dir, mat, "");
+    let p = write_quad_gltf(&dir, mat, "", true);
     let l = glint_io::gltf::load_gltf(&p).unwrap();
+    // The TANGENT attribute is said to be unread, once.
+    let said = l
+        .warnings
+        .iter()
+        .filter(|w| w.message.contains("TANGENT"))
+        .count();
+    assert_eq!(said, 1, "{:?}", l.warnings);
     let mats = &l.desc.materials;
     let mix = &mats[l.desc.shapes[0].material as usize];
     let MaterialKind::Mix { materials, .. } = mix.kind else {
@@ -221,7 +237,12 @@ fn gltf_normal_texture_with_texture_transform_warns() {
     write_png(&dir.join("normal.png"), [128, 128, 255]);
     let mat = r#"{"name": "moved", "normalTexture": {"index": 0,
         "extensions": {"KHR_texture_transform": {"offset": [0.5, 0]}}}}"#;
-    let p = write_quad_gltf(&dir, mat, r#""extensionsUsed": ["KHR_texture_transform"],"#);
+    let p = write_quad_gltf(
+        &dir,
+        mat,
+        r#""extensionsUsed": ["KHR_texture_transform"],"#,
+        false,
+    );
     let l = glint_io::gltf::load_gltf(&p).unwrap();
     assert!(
         l.warnings.iter().any(|w| w.message.contains("moved")
