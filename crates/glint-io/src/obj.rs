@@ -138,8 +138,9 @@ fn map_args(
 /// times `-bm`, whose value is the offset along the normal in scene units (pbrt-v4
 /// `BumpMap`, the uv-space finite difference of that height). pbrt-v4's "imagemap" would
 /// sRGB-decode a PNG unless told `"encoding" "linear"`; MTL gives no encoding and its
-/// heights are data, so they are read as if `"encoding" "linear"` were given. MTL `norm` / `map_Kn` →
-/// glint's normal map (pbrt-v4 "normalmap", linear RGB in the (∂p/∂u, n × ∂p/∂u, n) frame).
+/// heights are data, so they are read as if `"encoding" "linear"` were given.
+/// MTL `norm` / `map_Kn` → glint's normal map (pbrt-v4 "normalmap", linear RGB in the
+/// (∂p/∂u, n × ∂p/∂u, n) frame).
 /// A normal map wins over a bump map, as in pbrt-v4. Unreadable images are warnings.
 fn bump_and_normal_maps(
     m: &tobj::Material,
