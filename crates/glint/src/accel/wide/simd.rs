@@ -206,21 +206,43 @@ pub unsafe fn test_avx(r: &RayBoxes, n: &WideNode, t_max: f32) -> (u32, [f32; WI
 /// dispatch happens once per ray: the box test and the leaf packets' triangle test.
 pub(crate) trait BoxTest {
     fn test(r: &RayBoxes, n: &WideNode, t_max: f32) -> (u32, [f32; WIDTH]);
-    /// The closest (or, with `any`, the first) hit among a packet's triangles.
+    /// The closest (or, with `any`, the first) hit among a packet's triangles. The SIMD
+    /// kernels share the SSE2 packet test (part of the x86_64 baseline); the scalar kernel
+    /// overrides it with the lane loop it is bit-identical to.
+    #[inline(always)]
     fn triangles(
         r: &WatertightRay,
         p: &Tri4,
         t_max: &mut f32,
         any: bool,
-    ) -> Option<(usize, TriangleHit)>;
+    ) -> Option<(usize, TriangleHit)> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            super::tri4::intersect4_sse(r, p, t_max, any)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            intersect4_scalar(r, p, t_max, any)
+        }
+    }
     /// [`BoxTest::triangles`] for a packet of the shared-vertex layout.
+    #[inline(always)]
     fn triangles_shared(
         r: &WatertightRay,
         p: &Tri4i,
         verts: &Vertices,
         t_max: &mut f32,
         any: bool,
-    ) -> Option<(usize, TriangleHit)>;
+    ) -> Option<(usize, TriangleHit)> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            super::tri4::intersect4i_sse(r, p, verts, t_max, any)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            intersect4_scalar(r, &gather_scalar(p, verts), t_max, any)
+        }
+    }
 }
 
 pub(crate) struct ScalarTest;
@@ -258,25 +280,6 @@ impl BoxTest for SseTest {
     fn test(r: &RayBoxes, n: &WideNode, t_max: f32) -> (u32, [f32; WIDTH]) {
         test_sse(r, n, t_max)
     }
-    #[inline(always)]
-    fn triangles(
-        r: &WatertightRay,
-        p: &Tri4,
-        t_max: &mut f32,
-        any: bool,
-    ) -> Option<(usize, TriangleHit)> {
-        super::tri4::intersect4_sse(r, p, t_max, any)
-    }
-    #[inline(always)]
-    fn triangles_shared(
-        r: &WatertightRay,
-        p: &Tri4i,
-        verts: &Vertices,
-        t_max: &mut f32,
-        any: bool,
-    ) -> Option<(usize, TriangleHit)> {
-        super::tri4::intersect4i_sse(r, p, verts, t_max, any)
-    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -288,24 +291,5 @@ impl BoxTest for AvxTest {
         // SAFETY: `AvxTest` is only used by `WideBvh::traverse_avx`, which runs after
         // `Kernel::Avx.available()` confirmed AVX.
         unsafe { test_avx(r, n, t_max) }
-    }
-    #[inline(always)]
-    fn triangles(
-        r: &WatertightRay,
-        p: &Tri4,
-        t_max: &mut f32,
-        any: bool,
-    ) -> Option<(usize, TriangleHit)> {
-        super::tri4::intersect4_sse(r, p, t_max, any)
-    }
-    #[inline(always)]
-    fn triangles_shared(
-        r: &WatertightRay,
-        p: &Tri4i,
-        verts: &Vertices,
-        t_max: &mut f32,
-        any: bool,
-    ) -> Option<(usize, TriangleHit)> {
-        super::tri4::intersect4i_sse(r, p, verts, t_max, any)
     }
 }
