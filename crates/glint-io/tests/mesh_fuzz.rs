@@ -6,6 +6,9 @@
 //! panic that a reader catches internally is seen too: panics in glint's own code fail the
 //! test; panics inside a dependency that the reader catches are only counted.
 
+mod common;
+
+use common::XorShift;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{mpsc, Mutex, Once};
@@ -34,22 +37,6 @@ fn install_hook() {
             }
         }));
     });
-}
-
-struct XorShift(u64);
-
-impl XorShift {
-    fn next(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        self.0 = x;
-        x
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
 }
 
 const NUMBERS: &[&str] = &[

@@ -1,6 +1,8 @@
 //! pbrt-v4 `Import`: imported files are parsed in parallel from a copy of the graphics state
 //! and merged in file order, so the scene equals a sequential reading of the same content.
 
+mod common;
+
 use glam::Vec3;
 use glint::desc::*;
 use glint_io::pbrt::load_scene;
@@ -550,24 +552,8 @@ fn parsing_many_imports_is_deterministic() {
     assert_eq!(s.desc.textures.len(), 16);
 }
 
-/// One quad (v0 v1 v2 v3) and one triangle (v1 v4 v2).
-const MIXED_PLY: &str = "ply
-format ascii 1.0
-element vertex 5
-property float x
-property float y
-property float z
-element face 2
-property list uchar int vertex_indices
-end_header
-0 0 0
-1 0 0
-1 1 0
-0 1 0
-2 0 0
-4 0 1 2 3
-3 1 4 2
-";
+// One quad (v0 v1 v2 v3) and one triangle (v1 v4 v2).
+use common::QUAD_AND_TRIANGLE_PLY as MIXED_PLY;
 
 fn ply(faces: &[&str]) -> String {
     let head = MIXED_PLY.split("element face").next().unwrap();

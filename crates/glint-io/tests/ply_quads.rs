@@ -1,28 +1,14 @@
 //! PLY quads become bilinear patches (pbrt-v4 vertex order), `.ply.gz` files are read, and
 //! `displacement` turns quads back into triangles with a warning.
 
+mod common;
+
 use glint::desc::ShapeGeom;
 use glint_io::ply::{read_ply, read_ply_mesh};
 use std::io::Write;
 use std::path::PathBuf;
 
-const PLY: &str = "ply
-format ascii 1.0
-element vertex 5
-property float x
-property float y
-property float z
-element face 2
-property list uchar int vertex_indices
-end_header
-0 0 0
-1 0 0
-1 1 0
-0 1 0
-2 0 0
-4 0 1 2 3
-3 1 4 2
-";
+use common::QUAD_AND_TRIANGLE_PLY as PLY;
 
 fn temp(name: &str, bytes: &[u8]) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("glint-ply-quads-{}", std::process::id()));
