@@ -182,22 +182,22 @@ enum TriangleSample {
     ByArea,
 }
 
-/// Whether pbrt-v4 samples the triangle `v` by solid angle from `p`.
+/// The triangle `v` as seen from `p` when pbrt-v4 samples it by solid angle from there.
 #[inline]
-fn use_spherical(v: [Vec3; 3], p: Vec3) -> Option<f32> {
-    let omega = sampling::triangle_solid_angle(v, p);
-    (MIN_SPHERICAL_SAMPLE_AREA..=MAX_SPHERICAL_SAMPLE_AREA)
-        .contains(&omega)
-        .then_some(omega)
+fn spherical_view(v: [Vec3; 3], p: Vec3) -> Option<sampling::SphericalTriangle> {
+    sampling::SphericalTriangle::new(v, p).filter(|s| {
+        (MIN_SPHERICAL_SAMPLE_AREA..=MAX_SPHERICAL_SAMPLE_AREA).contains(&s.solid_angle())
+    })
 }
 
 /// pbrt-v4's corner weights of the bilinear cos θ warp: |n·ω| towards vertices
 /// (v1, v1, v0, v2) at the corners (0,0), (1,0), (0,1), (1,1) of the sample square, which
 /// is how `SampleSphericalTriangle` lays the square over the triangle.
 #[inline]
-fn cos_warp_weights(v: [Vec3; 3], ctx: &LightSampleContext) -> [f32; 4] {
-    let c = |q: Vec3| ctx.n.dot((q - ctx.p).normalize_or_zero()).abs().max(0.01);
-    let (c0, c1, c2) = (c(v[0]), c(v[1]), c(v[2]));
+fn cos_warp_weights(st: &sampling::SphericalTriangle, ctx: &LightSampleContext) -> [f32; 4] {
+    let n = ctx.n.as_dvec3();
+    let c = |i: usize| (n.dot(st.dirs[i]).abs() as f32).max(0.01);
+    let (c0, c1, c2) = (c(0), c(1), c(2));
     [c1, c1, c0, c2]
 }
 
@@ -208,16 +208,16 @@ fn sample_triangle_spherical(
     u: Vec2,
 ) -> TriangleSample {
     let v = m.vertices(tri);
-    if use_spherical(v, ctx.p).is_none() {
+    let Some(st) = spherical_view(v, ctx.p) else {
         return TriangleSample::ByArea;
-    }
+    };
     let (mut u, mut pdf) = (u, 1.0);
     if ctx.n != Vec3::ZERO {
-        let w = cos_warp_weights(v, ctx);
+        let w = cos_warp_weights(&st, ctx);
         u = sampling::sample_bilinear(u, w);
         pdf = sampling::bilinear_pdf(u, w);
     }
-    let Some((b, tri_pdf)) = sampling::sample_spherical_triangle(v, ctx.p, u) else {
+    let Some((b, tri_pdf)) = st.sample(v, ctx.p, u) else {
         return TriangleSample::Spherical(None);
     };
     pdf *= tri_pdf;
@@ -240,12 +240,10 @@ fn pdf_triangle_spherical(
     ctx: &LightSampleContext,
     wi: Vec3,
 ) -> Option<f32> {
-    let v = m.vertices(tri);
-    let omega = use_spherical(v, ctx.p)?;
-    let mut pdf = 1.0 / omega;
+    let st = spherical_view(m.vertices(tri), ctx.p)?;
+    let mut pdf = 1.0 / st.solid_angle();
     if ctx.n != Vec3::ZERO {
-        let u = sampling::invert_spherical_triangle_sample(v, ctx.p, wi);
-        pdf *= sampling::bilinear_pdf(u, cos_warp_weights(v, ctx));
+        pdf *= sampling::bilinear_pdf(st.invert(wi), cos_warp_weights(&st, ctx));
     }
     Some(pdf)
 }

@@ -114,16 +114,6 @@ pub fn sample_tent(u: f32, r: f32) -> f32 {
     }
 }
 
-/// pbrt-v4 `AngleBetween` for unit vectors, accurate for nearly (anti)parallel ones.
-#[inline]
-fn angle_between_d(v1: DVec3, v2: DVec3) -> f64 {
-    if v1.dot(v2) < 0.0 {
-        std::f64::consts::PI - 2.0 * ((v1 + v2).length() / 2.0).min(1.0).asin()
-    } else {
-        2.0 * ((v2 - v1).length() / 2.0).min(1.0).asin()
-    }
-}
-
 /// `v` with its component along the unit vector `w` removed (pbrt-v4 `GramSchmidt`).
 #[inline]
 fn gram_schmidt_d(v: DVec3, w: DVec3) -> DVec3 {
@@ -131,135 +121,162 @@ fn gram_schmidt_d(v: DVec3, w: DVec3) -> DVec3 {
 }
 
 /// Solid angle of the spherical triangle with unit vertex directions a, b, c
-/// (pbrt-v4 `SphericalTriangleArea`, Van Oosterom–Strackee).
+/// (Van Oosterom & Strackee 1983, as in pbrt-v4 `SphericalTriangleArea`): accurate for tiny
+/// triangles, where the angle-sum formula α + β + γ − π cancels.
 #[inline]
-pub fn spherical_triangle_area(a: Vec3, b: Vec3, c: Vec3) -> f32 {
-    let (a, b, c) = (a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+fn spherical_triangle_area_d(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     (2.0 * a
         .dot(b.cross(c))
         .atan2(1.0 + a.dot(b) + a.dot(c) + b.dot(c)))
-    .abs() as f32
+    .abs()
+}
+
+/// Solid angle of the spherical triangle with unit vertex directions a, b, c
+/// (pbrt-v4 `SphericalTriangleArea`, Van Oosterom–Strackee).
+#[inline]
+pub fn spherical_triangle_area(a: Vec3, b: Vec3, c: Vec3) -> f32 {
+    spherical_triangle_area_d(a.as_dvec3(), b.as_dvec3(), c.as_dvec3()) as f32
 }
 
 /// Solid angle the triangle `v` subtends from `p` (0 if `p` is on a vertex).
 pub fn triangle_solid_angle(v: [Vec3; 3], p: Vec3) -> f32 {
-    let d = v.map(|q| (q - p).as_dvec3());
-    if d.iter().any(|x| x.length_squared() == 0.0) {
-        return 0.0;
-    }
-    let [a, b, c] = d.map(|x| x.normalize());
-    (2.0 * a
-        .dot(b.cross(c))
-        .atan2(1.0 + a.dot(b) + a.dot(c) + b.dot(c)))
-    .abs() as f32
+    SphericalTriangle::new(v, p).map_or(0.0, |s| s.solid_angle())
 }
 
-/// Unit directions from `p` to the triangle's vertices and the normalised edge-plane
-/// normals with the three interior angles (α, β, γ) of the spherical triangle; `None` when
-/// degenerate.
-#[allow(clippy::type_complexity)]
-fn spherical_triangle_setup(v: [Vec3; 3], p: Vec3) -> Option<([DVec3; 3], [DVec3; 3], [f64; 3])> {
-    let pd = p.as_dvec3();
-    let d = v.map(|q| q.as_dvec3() - pd);
-    if d.iter().any(|x| x.length_squared() == 0.0) {
-        return None;
-    }
-    let [a, b, c] = d.map(|x| x.normalize());
-    let n = [a.cross(b), b.cross(c), c.cross(a)];
-    if n.iter().any(|x| x.length_squared() == 0.0) {
-        return None;
-    }
-    let [n_ab, n_bc, n_ca] = n.map(|x| x.normalize());
-    let alpha = angle_between_d(n_ab, -n_ca);
-    let beta = angle_between_d(n_bc, -n_ab);
-    let gamma = angle_between_d(n_ca, -n_bc);
-    Some(([a, b, c], [n_ab, n_bc, n_ca], [alpha, beta, gamma]))
+/// A triangle as seen from a point: the unit directions to its vertices and the solid angle
+/// they span, computed once and shared by the sampling decision, the cos θ warp, sampling
+/// (Arvo 1995) and its inversion. In f64: the formulas cancel badly in f32 for small or thin
+/// spherical triangles.
+#[derive(Clone, Copy, Debug)]
+pub struct SphericalTriangle {
+    /// Unit directions from the viewpoint to the vertices.
+    pub dirs: [DVec3; 3],
+    area: f64,
 }
 
-/// Uniform sampling of the solid angle a triangle subtends from `p` (Arvo 1995; pbrt-v4
-/// `SampleSphericalTriangle`). Returns the barycentrics of the point hit on the triangle
-/// and the pdf 1/Ω, or `None` for degenerate configurations. Computed in f64: the
-/// formulas cancel badly in f32 for small or thin spherical triangles.
-pub fn sample_spherical_triangle(v: [Vec3; 3], p: Vec3, u: Vec2) -> Option<([f32; 3], f32)> {
-    use std::f64::consts::PI as PI64;
-    let ([a, b, c], _, [alpha, beta, gamma]) = spherical_triangle_setup(v, p)?;
-    // Uniformly sample the sub-triangle area A'.
-    let a_pi = alpha + beta + gamma;
-    let ap_pi = PI64 + (u.x as f64) * (a_pi - PI64);
-    let area = a_pi - PI64;
-    if area <= 0.0 {
-        return None;
+impl SphericalTriangle {
+    /// `None` when `p` is on a vertex.
+    #[inline]
+    pub fn new(v: [Vec3; 3], p: Vec3) -> Option<Self> {
+        let pd = p.as_dvec3();
+        let d = [
+            v[0].as_dvec3() - pd,
+            v[1].as_dvec3() - pd,
+            v[2].as_dvec3() - pd,
+        ];
+        if d.iter().any(|x| x.length_squared() == 0.0) {
+            return None;
+        }
+        let dirs = [d[0].normalize(), d[1].normalize(), d[2].normalize()];
+        let area = spherical_triangle_area_d(dirs[0], dirs[1], dirs[2]);
+        Some(SphericalTriangle { dirs, area })
     }
-    let pdf = 1.0 / area;
-    // cos β' of the point c' along the arc a–c for the sampled area.
-    let (sin_alpha, cos_alpha) = alpha.sin_cos();
-    let sin_phi = -ap_pi.sin() * cos_alpha + ap_pi.cos() * sin_alpha;
-    let cos_phi = -ap_pi.cos() * cos_alpha - ap_pi.sin() * sin_alpha;
-    let k1 = cos_phi - cos_alpha;
-    let k2 = sin_phi + sin_alpha * a.dot(b);
-    let cos_bp = ((k2 * cos_phi - k1 * sin_phi) * cos_alpha - k2)
-        / ((k2 * sin_phi + k1 * cos_phi) * sin_alpha);
-    if cos_bp.is_nan() {
-        return None;
-    }
-    let cos_bp = cos_bp.clamp(-1.0, 1.0);
-    let sin_bp = (1.0 - cos_bp * cos_bp).max(0.0).sqrt();
-    let cp = cos_bp * a + sin_bp * gram_schmidt_d(c, a).normalize_or_zero();
-    // Sample the direction along the arc b–c'.
-    let cos_t = 1.0 - (u.y as f64) * (1.0 - cp.dot(b));
-    let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
-    let w = cos_t * b + sin_t * gram_schmidt_d(cp, b).normalize_or_zero();
-    // Barycentrics of the ray (p, w) on the triangle (Möller–Trumbore).
-    let [v0, v1, v2] = v.map(|q| q.as_dvec3());
-    let e1 = v1 - v0;
-    let e2 = v2 - v0;
-    let s1 = w.cross(e2);
-    let divisor = s1.dot(e1);
-    if divisor == 0.0 {
-        return Some(([1.0 / 3.0; 3], pdf as f32));
-    }
-    let s = p.as_dvec3() - v0;
-    let mut b1 = (s.dot(s1) / divisor).clamp(0.0, 1.0);
-    let mut b2 = (w.dot(s.cross(e1)) / divisor).clamp(0.0, 1.0);
-    if b1 + b2 > 1.0 {
-        let sum = b1 + b2;
-        b1 /= sum;
-        b2 /= sum;
-    }
-    Some(([(1.0 - b1 - b2) as f32, b1 as f32, b2 as f32], pdf as f32))
-}
 
-/// The sample u in [0,1]² that [`sample_spherical_triangle`] maps to direction `w` (Arvo's
-/// SphTri.C; pbrt-v4 `InvertSphericalTriangleSample`).
-pub fn invert_spherical_triangle_sample(v: [Vec3; 3], p: Vec3, w: Vec3) -> Vec2 {
-    use std::f64::consts::PI as PI64;
-    let Some(([a, b, c], [n_ab, _, _], [alpha, beta, gamma])) = spherical_triangle_setup(v, p)
-    else {
-        return Vec2::splat(0.5);
-    };
-    let w = w.as_dvec3().normalize();
-    // c' lies where the great circle through b and w meets the arc a–c.
-    let mut cp = b.cross(w).cross(c.cross(a)).normalize_or_zero();
-    if cp.dot(a + c) < 0.0 {
-        cp = -cp;
+    /// The solid angle Ω in sr.
+    #[inline]
+    pub fn solid_angle(&self) -> f32 {
+        self.area as f32
     }
-    let u0 = if a.dot(cp) > 0.99999847691 {
-        0.0
-    } else {
-        let n_cpb = cp.cross(b);
-        let n_acp = a.cross(cp);
-        if n_cpb.length_squared() == 0.0 || n_acp.length_squared() == 0.0 {
+
+    /// sin α and cos α of the interior angle at vertex a, the angle between the planes
+    /// (a, b) and (a, c), without trigonometry: for unit a, (a×b)×(a×c) = (a·(b×c)) a.
+    /// `None` when an edge is degenerate.
+    #[inline]
+    fn sin_cos_alpha(&self) -> Option<(f64, f64)> {
+        let [a, b, c] = self.dirs;
+        let (n_ab, n_ac) = (a.cross(b), a.cross(c));
+        let len = (n_ab.length_squared() * n_ac.length_squared()).sqrt();
+        if len == 0.0 {
+            return None;
+        }
+        Some((a.dot(b.cross(c)).abs() / len, n_ab.dot(n_ac) / len))
+    }
+
+    /// Uniform sampling of the solid angle (Arvo 1995; pbrt-v4 `SampleSphericalTriangle`)
+    /// of the triangle `v` seen from `p`, the arguments given to [`SphericalTriangle::new`].
+    /// Returns the barycentrics of the point hit on the triangle and the pdf 1/Ω, or `None`
+    /// for degenerate configurations.
+    pub fn sample(&self, v: [Vec3; 3], p: Vec3, u: Vec2) -> Option<([f32; 3], f32)> {
+        let [a, b, c] = self.dirs;
+        if self.area <= 0.0 {
+            return None;
+        }
+        let (sin_alpha, cos_alpha) = self.sin_cos_alpha()?;
+        let pdf = 1.0 / self.area;
+        // The sub-triangle (a, b, c') of area A' = u·Ω; Arvo writes its angle sum
+        // A' + π, whose sine and cosine are those of A' negated.
+        let (s, co) = ((u.x as f64) * self.area).sin_cos();
+        let (sin_ap, cos_ap) = (-s, -co);
+        // cos β' of the point c' along the arc a–c for the sampled area.
+        let sin_phi = -sin_ap * cos_alpha + cos_ap * sin_alpha;
+        let cos_phi = -cos_ap * cos_alpha - sin_ap * sin_alpha;
+        let k1 = cos_phi - cos_alpha;
+        let k2 = sin_phi + sin_alpha * a.dot(b);
+        let cos_bp = ((k2 * cos_phi - k1 * sin_phi) * cos_alpha - k2)
+            / ((k2 * sin_phi + k1 * cos_phi) * sin_alpha);
+        if cos_bp.is_nan() {
+            return None;
+        }
+        let cos_bp = cos_bp.clamp(-1.0, 1.0);
+        let sin_bp = (1.0 - cos_bp * cos_bp).max(0.0).sqrt();
+        let cp = cos_bp * a + sin_bp * gram_schmidt_d(c, a).normalize_or_zero();
+        // Sample the direction along the arc b–c'.
+        let cos_t = 1.0 - (u.y as f64) * (1.0 - cp.dot(b));
+        let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+        let w = cos_t * b + sin_t * gram_schmidt_d(cp, b).normalize_or_zero();
+        // Barycentrics of the ray (p, w) on the triangle (Möller–Trumbore).
+        let [v0, v1, v2] = [v[0].as_dvec3(), v[1].as_dvec3(), v[2].as_dvec3()];
+        let e1 = v1 - v0;
+        let e2 = v2 - v0;
+        let s1 = w.cross(e2);
+        let divisor = s1.dot(e1);
+        if divisor == 0.0 {
+            return Some(([1.0 / 3.0; 3], pdf as f32));
+        }
+        let s = p.as_dvec3() - v0;
+        let mut b1 = (s.dot(s1) / divisor).clamp(0.0, 1.0);
+        let mut b2 = (w.dot(s.cross(e1)) / divisor).clamp(0.0, 1.0);
+        if b1 + b2 > 1.0 {
+            let sum = b1 + b2;
+            b1 /= sum;
+            b2 /= sum;
+        }
+        Some(([(1.0 - b1 - b2) as f32, b1 as f32, b2 as f32], pdf as f32))
+    }
+
+    /// The sample u in [0,1]² that [`SphericalTriangle::sample`] maps to direction `w`
+    /// (Arvo's SphTri.C; pbrt-v4 `InvertSphericalTriangleSample`). u₀ is the share of Ω
+    /// in the sub-triangle (a, b, c'), measured directly rather than from angle sums.
+    pub fn invert(&self, w: Vec3) -> Vec2 {
+        let [a, b, c] = self.dirs;
+        if self.area <= 0.0 || self.sin_cos_alpha().is_none() {
             return Vec2::splat(0.5);
         }
-        let n_cpb = n_cpb.normalize();
-        let n_acp = n_acp.normalize();
-        let ap_pi = alpha + angle_between_d(n_ab, n_cpb) + angle_between_d(n_acp, -n_cpb);
-        let a_pi = alpha + beta + gamma;
-        (ap_pi - PI64) / (a_pi - PI64)
-    };
-    let z = w.dot(b);
-    let u1 = (1.0 - z) / (1.0 - cp.dot(b));
-    Vec2::new(u0.clamp(0.0, 1.0) as f32, u1.clamp(0.0, 1.0) as f32)
+        let w = w.as_dvec3().normalize();
+        // c' lies where the great circle through b and w meets the arc a–c.
+        let mut cp = b.cross(w).cross(c.cross(a)).normalize_or_zero();
+        if cp.dot(a + c) < 0.0 {
+            cp = -cp;
+        }
+        let u0 = if a.dot(cp) > 0.99999847691 {
+            0.0
+        } else {
+            spherical_triangle_area_d(a, b, cp) / self.area
+        };
+        let z = w.dot(b);
+        let u1 = (1.0 - z) / (1.0 - cp.dot(b));
+        Vec2::new(u0.clamp(0.0, 1.0) as f32, u1.clamp(0.0, 1.0) as f32)
+    }
+}
+
+/// [`SphericalTriangle::sample`] from scratch.
+pub fn sample_spherical_triangle(v: [Vec3; 3], p: Vec3, u: Vec2) -> Option<([f32; 3], f32)> {
+    SphericalTriangle::new(v, p)?.sample(v, p, u)
+}
+
+/// [`SphericalTriangle::invert`] from scratch.
+pub fn invert_spherical_triangle_sample(v: [Vec3; 3], p: Vec3, w: Vec3) -> Vec2 {
+    SphericalTriangle::new(v, p).map_or(Vec2::splat(0.5), |s| s.invert(w))
 }
 
 /// Samples x in [0,1] with density ∝ lerp(x, a, b) (pbrt-v4 `SampleLinear`).
