@@ -195,15 +195,56 @@ impl LightBounds {
     }
 
     /// A conservative estimate of the light these bounds contribute at `p` on a surface
-    /// with normal `n` (zero for none), pbrt-v4 `LightBounds::Importance`: φ · cos θ′ / d²,
-    /// times the bounded cosine at the receiver, with θ′ the smallest angle between the
-    /// emission cone and the direction to `p`.
+    /// with normal `n` (zero for none); see [`ImportanceBounds::importance`].
     pub fn importance(&self, p: Vec3, n: Vec3) -> f32 {
-        // Squared distance to the centre, clamped to half the box diagonal's length (as
-        // pbrt-v4 does) so points inside or near the bounds do not blow up.
-        let pc = self.bounds.centroid();
-        let mut d2 = p.distance_squared(pc);
-        d2 = d2.max(self.bounds.diagonal().length() / 2.0);
+        self.importance_bounds().importance(p, n)
+    }
+
+    /// What [`LightBounds::importance`] derives from the bounds alone, computed once.
+    pub fn importance_bounds(&self) -> ImportanceBounds {
+        let (centre, radius) = self.bounds.bounding_sphere();
+        ImportanceBounds {
+            centre,
+            min_d2: self.bounds.diagonal().length() / 2.0,
+            radius2: radius * radius,
+            w: self.w,
+            phi: self.phi,
+            cos_theta_o: self.cos_theta_o,
+            sin_theta_o: safe_sqrt(1.0 - self.cos_theta_o * self.cos_theta_o),
+            cos_theta_e: self.cos_theta_e,
+            two_sided: self.two_sided,
+        }
+    }
+}
+
+/// [`LightBounds`] with the box reduced to what the importance function needs (centre,
+/// half-diagonal, bounding-sphere radius) and sin θo precomputed: the light BVH evaluates
+/// two of these per level for every light sample (pbrt-v4 keeps `CompactLightBounds` in
+/// its nodes for the same reason).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImportanceBounds {
+    centre: Vec3,
+    /// pbrt-v4 clamps the squared distance to half the box diagonal's length, so points
+    /// inside or near the bounds do not blow up.
+    min_d2: f32,
+    radius2: f32,
+    w: Vec3,
+    phi: f32,
+    cos_theta_o: f32,
+    sin_theta_o: f32,
+    cos_theta_e: f32,
+    two_sided: bool,
+}
+
+impl ImportanceBounds {
+    /// pbrt-v4 `LightBounds::Importance`: φ · cos θ′ / d², times the bounded cosine at the
+    /// receiver, with θ′ the smallest angle between the emission cone and the direction
+    /// to `p`.
+    #[inline]
+    pub fn importance(&self, p: Vec3, n: Vec3) -> f32 {
+        let pc = self.centre;
+        let d2_centre = p.distance_squared(pc);
+        let d2 = d2_centre.max(self.min_d2);
         if d2 <= 0.0 {
             // A point light at the receiver: no direction to it, no contribution.
             return 0.0;
@@ -233,14 +274,20 @@ impl LightBounds {
         }
         let sin_theta_w = safe_sqrt(1.0 - cos_theta_w * cos_theta_w);
 
-        // θb: the angle the bounds subtend from p.
-        let cos_theta_b = bound_subtended_directions(&self.bounds, p).cos_theta;
+        // θb: the angle the bounds' bounding sphere subtends from p (pbrt-v4
+        // `BoundSubtendedDirections`; the whole sphere from inside it).
+        let cos_theta_b = if d2_centre < self.radius2 {
+            -1.0
+        } else {
+            safe_sqrt(1.0 - self.radius2 / d2_centre)
+        };
         let sin_theta_b = safe_sqrt(1.0 - cos_theta_b * cos_theta_b);
 
         // θ′ = max(0, θw − θo − θb), tested against θe.
-        let sin_theta_o = safe_sqrt(1.0 - self.cos_theta_o * self.cos_theta_o);
-        let cos_theta_x = cos_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, self.cos_theta_o);
-        let sin_theta_x = sin_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, self.cos_theta_o);
+        let cos_theta_x =
+            cos_sub_clamped(sin_theta_w, cos_theta_w, self.sin_theta_o, self.cos_theta_o);
+        let sin_theta_x =
+            sin_sub_clamped(sin_theta_w, cos_theta_w, self.sin_theta_o, self.cos_theta_o);
         let cos_theta_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
         if cos_theta_p <= self.cos_theta_e {
             return 0.0;

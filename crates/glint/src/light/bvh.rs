@@ -16,7 +16,7 @@
 //! - `pmf` is 0 where `sample` cannot return the light (zero importance at a root leaf, or
 //!   a bounded light with no power, which is in neither the tree nor the infinite set).
 
-use super::bounds::{light_bounds, LightBounds};
+use super::bounds::{light_bounds, ImportanceBounds, LightBounds};
 use super::{Light, LightSampleContext};
 use crate::geometry::Aabb;
 use crate::math::{next_float_down, safe_sqrt, ONE_MINUS_EPSILON, PI};
@@ -24,7 +24,11 @@ use crate::scene::Shapes;
 
 #[derive(Clone, Copy, Debug)]
 struct Node {
+    /// The bounds themselves, read only by the tree-invariant tests.
+    #[cfg_attr(not(test), allow(dead_code))]
     lb: LightBounds,
+    /// `lb` as the sampling loops evaluate it.
+    ib: ImportanceBounds,
     /// Leaf: the light's index; interior: the second child's node index (the first child
     /// follows its parent).
     child_or_light: u32,
@@ -95,6 +99,7 @@ impl LightBvh {
             let (light, lb) = lights[0];
             self.nodes.push(Node {
                 lb,
+                ib: lb.importance_bounds(),
                 child_or_light: light,
                 is_leaf: true,
             });
@@ -172,6 +177,7 @@ impl LightBvh {
         let node_index = self.nodes.len();
         self.nodes.push(Node {
             lb: LightBounds::default(),
+            ib: LightBounds::default().importance_bounds(),
             child_or_light: 0,
             is_leaf: false,
         });
@@ -182,6 +188,7 @@ impl LightBvh {
         let lb = b0.union(&b1);
         self.nodes[node_index] = Node {
             lb,
+            ib: lb.importance_bounds(),
             child_or_light: child1,
             is_leaf: false,
         };
@@ -224,15 +231,15 @@ impl LightBvh {
         loop {
             let node = &self.nodes[index];
             if node.is_leaf {
-                if index > 0 || node.lb.importance(p, n) > 0.0 {
+                if index > 0 || node.ib.importance(p, n) > 0.0 {
                     return Some((node.child_or_light, pmf * (1.0 - p_inf)));
                 }
                 return None;
             }
             let c1 = node.child_or_light as usize;
             let ci = [
-                self.nodes[index + 1].lb.importance(p, n),
-                self.nodes[c1].lb.importance(p, n),
+                self.nodes[index + 1].ib.importance(p, n),
+                self.nodes[c1].ib.importance(p, n),
             ];
             if ci[0] == 0.0 && ci[1] == 0.0 {
                 return None;
@@ -258,15 +265,15 @@ impl LightBvh {
             let node = &self.nodes[index];
             if node.is_leaf {
                 debug_assert_eq!(node.child_or_light, light);
-                if index == 0 && node.lb.importance(p, n) <= 0.0 {
+                if index == 0 && node.ib.importance(p, n) <= 0.0 {
                     return 0.0;
                 }
                 break;
             }
             let c1 = node.child_or_light as usize;
             let ci = [
-                self.nodes[index + 1].lb.importance(p, n),
-                self.nodes[c1].lb.importance(p, n),
+                self.nodes[index + 1].ib.importance(p, n),
+                self.nodes[c1].ib.importance(p, n),
             ];
             let k = (trail & 1) as usize;
             if ci[k] == 0.0 {

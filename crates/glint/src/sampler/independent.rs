@@ -1,14 +1,14 @@
 //! Independent uniform samples (pbrt-v4 `IndependentSampler`).
 
-use super::hash::{hash4, pixel_key, to_unit_f32};
+use super::hash::{hash4, mix64, pixel_key, to_unit_f32};
 use glam::{IVec2, Vec2};
 
 #[derive(Clone, Debug)]
 pub struct IndependentSampler {
     pub spp: u32,
     pub seed: u64,
-    pixel: u64,
-    index: u32,
+    /// Hash of (seed, pixel, sample index): the start of this pixel sample's stream.
+    base: u64,
     dim: u32,
 }
 
@@ -17,24 +17,28 @@ impl IndependentSampler {
         IndependentSampler {
             spp,
             seed,
-            pixel: 0,
-            index: 0,
+            base: 0,
             dim: 0,
         }
     }
 
     #[inline]
     pub fn start_pixel_sample(&mut self, p: IVec2, index: u32, dim: u32) {
-        self.pixel = pixel_key(p.x, p.y);
-        self.index = index;
+        self.base = hash4(self.seed, pixel_key(p.x, p.y), index as u64, 0x494e_4445);
         self.dim = dim;
     }
 
+    /// Dimension d of the pixel sample is splitmix64's output at step d of a stream that
+    /// starts at `base` (Steele et al. 2014): one 64-bit mix per dimension, not a hash of
+    /// all four keys, and still a pure function of (seed, pixel, index, dimension).
     #[inline]
     pub fn get_1d(&mut self) -> f32 {
         let d = self.dim;
         self.dim += 1;
-        to_unit_f32(hash4(self.seed, self.pixel, self.index as u64, d as u64))
+        let state = self
+            .base
+            .wrapping_add((d as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        to_unit_f32(mix64(state))
     }
 
     #[inline]

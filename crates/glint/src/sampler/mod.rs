@@ -314,6 +314,49 @@ mod tests {
     }
 
     #[test]
+    fn independent_dimension_pairs_are_uniform_and_uncorrelated() {
+        // Consecutive dimensions of one pixel sample, and the same dimension of consecutive
+        // sample indices, must look like independent uniform pairs: χ² on a 16×16 grid and
+        // a Pearson correlation within 4σ of 0 (σ ≈ 1/√n for independent variables).
+        let mut s = IndependentSampler::new(64, 11);
+        let n = 65_536usize;
+        for (name, first_dim, across_index) in [
+            ("dims 0,1", 0u32, false),
+            ("dims 6,7", 6, false),
+            ("index i,i+1", 3, true),
+        ] {
+            let grid = 16;
+            let mut obs = vec![0.0f64; grid * grid];
+            let (mut sx, mut sy, mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for k in 0..n {
+                let p = IVec2::new((k % 97) as i32, (k / 97 % 89) as i32);
+                let index = (k / (97 * 89)) as u32 * 2;
+                s.start_pixel_sample(p, index, first_dim);
+                let (x, y) = if across_index {
+                    let x = s.get_1d();
+                    s.start_pixel_sample(p, index + 1, first_dim);
+                    (x, s.get_1d())
+                } else {
+                    let u = s.get_2d();
+                    (u.x, u.y)
+                };
+                let (i, j) = ((x * grid as f32) as usize, (y * grid as f32) as usize);
+                obs[j * grid + i] += 1.0;
+                let (x, y) = (x as f64 - 0.5, y as f64 - 0.5);
+                (sx, sy, sxy, sxx, syy) = (sx + x, sy + y, sxy + x * y, sxx + x * x, syy + y * y);
+            }
+            let exp = vec![n as f64 / (grid * grid) as f64; grid * grid];
+            let r = crate::math::chi2::chi2_test(&obs, &exp, 5.0);
+            assert!(r.passes(0.01), "{name}: {r:?}");
+            let nf = n as f64;
+            let cov = sxy / nf - (sx / nf) * (sy / nf);
+            let corr =
+                cov / ((sxx / nf - (sx / nf).powi(2)) * (syy / nf - (sy / nf).powi(2))).sqrt();
+            assert!(corr.abs() < 4.0 / nf.sqrt(), "{name}: correlation {corr}");
+        }
+    }
+
+    #[test]
     fn independent_samples_have_uniform_mean_and_variance() {
         // 1e5 uniform draws: mean 1/2 ± 4σ with σ = sqrt(1/12/n).
         let mut s = IndependentSampler::new(1, 3);

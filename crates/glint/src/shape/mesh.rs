@@ -137,20 +137,34 @@ impl Mesh {
         }
     }
 
-    /// Geometric normal of a triangle as pbrt-v4 orients it: cross(p0 − p2, p1 − p2), flipped
-    /// for reverse orientation, then (with vertex normals) turned to the shading normal's side.
-    fn oriented_normal(&self, i: usize, b: [f32; 3], p: [Vec3; 3]) -> (Vec3, Vec3) {
-        let mut n = (p[0] - p[2]).cross(p[1] - p[2]).normalize_or_zero();
+    /// Geometric normal of a triangle, cross(p0 − p2, p1 − p2) normalised, flipped for reverse
+    /// orientation (pbrt-v4).
+    #[inline]
+    fn geometric_normal(&self, p: [Vec3; 3]) -> Vec3 {
+        let n = (p[0] - p[2]).cross(p[1] - p[2]).normalize_or_zero();
         if self.flip_normals {
-            n = -n;
+            -n
+        } else {
+            n
         }
+    }
+
+    /// The vertex normals interpolated at `b`, not normalised.
+    #[inline]
+    fn interpolated_normal(&self, i: usize, b: [f32; 3]) -> Vec3 {
+        b[0] * self.normals[self.indices[i] as usize]
+            + b[1] * self.normals[self.indices[i + 1] as usize]
+            + b[2] * self.normals[self.indices[i + 2] as usize]
+    }
+
+    /// Geometric and shading normal as pbrt-v4 orients them: with vertex normals, the
+    /// geometric normal is turned to the shading normal's side.
+    fn oriented_normal(&self, i: usize, b: [f32; 3], p: [Vec3; 3]) -> (Vec3, Vec3) {
+        let mut n = self.geometric_normal(p);
         if self.normals.is_empty() {
             return (n, n);
         }
-        let ns = (b[0] * self.normals[self.indices[i] as usize]
-            + b[1] * self.normals[self.indices[i + 1] as usize]
-            + b[2] * self.normals[self.indices[i + 2] as usize])
-            .normalize_or_zero();
+        let ns = self.interpolated_normal(i, b).normalize_or_zero();
         if ns == Vec3::ZERO {
             return (n, n);
         }
@@ -158,6 +172,18 @@ impl Mesh {
             n = -n;
         }
         (n, ns)
+    }
+
+    /// The geometric normal of [`Mesh::oriented_normal`] alone: only the side of the
+    /// interpolated vertex normal matters, so it is not normalised.
+    #[inline]
+    fn facing_normal(&self, i: usize, b: [f32; 3], p: [Vec3; 3]) -> Vec3 {
+        let n = self.geometric_normal(p);
+        if !self.normals.is_empty() && n.dot(self.interpolated_normal(i, b)) < 0.0 {
+            -n
+        } else {
+            n
+        }
     }
 
     pub fn interaction(&self, tri: u32, ray: &Ray, hit: &TriangleHit) -> SurfaceInteraction {
@@ -204,7 +230,7 @@ impl Mesh {
         let b = sampling::sample_uniform_triangle(u);
         let ps = b[0] * p[0] + b[1] * p[1] + b[2] * p[2];
         let p_error = gamma(6) * ((b[0] * p[0]).abs() + (b[1] * p[1]).abs() + (b[2] * p[2]).abs());
-        let (n, _) = self.oriented_normal(i, b, p);
+        let n = self.facing_normal(i, b, p);
         ShapeSample {
             p: ps,
             p_error,
@@ -216,6 +242,6 @@ impl Mesh {
     /// Normal of triangle `tri` at barycentrics `b`, oriented as for intersections.
     pub fn normal_at(&self, tri: u32, b: [f32; 3]) -> Vec3 {
         let i = 3 * tri as usize;
-        self.oriented_normal(i, b, self.vertices(tri)).0
+        self.facing_normal(i, b, self.vertices(tri))
     }
 }
