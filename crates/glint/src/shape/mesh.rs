@@ -219,8 +219,39 @@ impl Mesh {
         if dpdv.cross(n).length_squared() == 0.0 || !dpdv.is_finite() {
             dpdv = n.cross(dpdu);
         }
+        let (dndu, dndv) = self.normal_derivatives(i, duv02, duv12);
         SurfaceInteraction::new(ray, hit.t, (p_hit, p_error), (n, ns), uv_hit, dpdu)
-            .with_derivatives(dpdv, Vec3::ZERO, Vec3::ZERO)
+            .with_derivatives(dpdv, dndu, dndv)
+    }
+
+    /// ∂n/∂u and ∂n/∂v of the interpolated vertex normal (pbrt-v4
+    /// `Triangle::InteractionFromIntersection`; bump mapping bends them in). That normal is
+    /// linear over the triangle, so they solve the same 2×2 system as ∂p/∂u and ∂p/∂v. With
+    /// degenerate uvs pbrt-v4 still returns a frame around the normal's change, so that bump
+    /// mapping stays reasonable; zero without vertex normals.
+    fn normal_derivatives(&self, i: usize, duv02: Vec2, duv12: Vec2) -> (Vec3, Vec3) {
+        if self.normals.is_empty() {
+            return (Vec3::ZERO, Vec3::ZERO);
+        }
+        let n = [
+            self.normals[self.indices[i] as usize],
+            self.normals[self.indices[i + 1] as usize],
+            self.normals[self.indices[i + 2] as usize],
+        ];
+        let det = duv02.x * duv12.y - duv02.y * duv12.x;
+        if det.abs() < 1e-32 {
+            let dn = (n[2] - n[0]).cross(n[1] - n[0]);
+            if dn.length_squared() == 0.0 {
+                return (Vec3::ZERO, Vec3::ZERO);
+            }
+            let f = Frame::from_z(dn.normalize());
+            return (f.x, f.y);
+        }
+        let (dn1, dn2) = (n[0] - n[2], n[1] - n[2]);
+        (
+            (duv12.y * dn1 - duv02.y * dn2) / det,
+            (duv02.x * dn2 - duv12.x * dn1) / det,
+        )
     }
 
     /// Uniform sampling by area of one triangle (pdf per area).
@@ -243,5 +274,74 @@ impl Mesh {
     pub fn normal_at(&self, tri: u32, b: [f32; 3]) -> Vec3 {
         let i = 3 * tri as usize;
         self.facing_normal(i, b, self.vertices(tri))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One triangle in the z = 0 plane with the given uvs and vertex normals, hit from above
+    /// at barycentrics (0.2, 0.3, 0.5).
+    fn hit(uvs: Vec<Vec2>, normals: Vec<Vec3>) -> SurfaceInteraction {
+        let mesh = Mesh {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+            normals,
+            uvs,
+            indices: vec![0, 1, 2],
+            flip_normals: false,
+        };
+        let target = 0.2 * Vec3::ZERO + 0.3 * Vec3::X + 0.5 * Vec3::Y;
+        let ray = Ray::new(target + Vec3::Z, -Vec3::Z);
+        let h = mesh
+            .intersect(0, &ray, f32::INFINITY)
+            .expect("the ray hits");
+        mesh.interaction(0, &ray, &h)
+    }
+
+    #[test]
+    fn normal_derivatives_are_those_of_the_interpolated_normal() {
+        let n = [
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(0.3, 0.0, 0.9).normalize(),
+            Vec3::new(-0.1, 0.4, 0.8).normalize(),
+        ];
+        // With uv = (0,0), (2,0), (0,4) the raw normal is n0 + (u/2)(n1 − n0) + (v/4)(n2 − n0).
+        let uvs = vec![Vec2::ZERO, Vec2::new(2.0, 0.0), Vec2::new(0.0, 4.0)];
+        let si = hit(uvs, n.to_vec());
+        assert!(
+            (si.dndu - (n[1] - n[0]) / 2.0).length() < 1e-6,
+            "{}",
+            si.dndu
+        );
+        assert!(
+            (si.dndv - (n[2] - n[0]) / 4.0).length() < 1e-6,
+            "{}",
+            si.dndv
+        );
+        // Swapping the roles of u and v (uv = (0,0), (0,1), (1,0)) swaps the derivatives.
+        let uvs = vec![Vec2::ZERO, Vec2::new(0.0, 1.0), Vec2::new(1.0, 0.0)];
+        let si = hit(uvs, n.to_vec());
+        assert!((si.dndu - (n[2] - n[0])).length() < 1e-6, "{}", si.dndu);
+        assert!((si.dndv - (n[1] - n[0])).length() < 1e-6, "{}", si.dndv);
+    }
+
+    #[test]
+    fn flat_or_unshaded_triangles_have_no_normal_derivatives() {
+        let uvs = vec![Vec2::ZERO, Vec2::X, Vec2::Y];
+        let si = hit(uvs.clone(), vec![Vec3::Z; 3]);
+        assert_eq!((si.dndu, si.dndv), (Vec3::ZERO, Vec3::ZERO));
+        let si = hit(uvs, Vec::new());
+        assert_eq!((si.dndu, si.dndv), (Vec3::ZERO, Vec3::ZERO));
+    }
+
+    #[test]
+    fn degenerate_uvs_give_a_frame_around_the_normal_change() {
+        let n = vec![Vec3::Z, Vec3::new(0.3, 0.0, 0.9).normalize(), Vec3::Y];
+        let si = hit(vec![Vec2::ZERO; 3], n.clone());
+        let dn = (n[2] - n[0]).cross(n[1] - n[0]).normalize();
+        assert!((si.dndu.length() - 1.0).abs() < 1e-5 && (si.dndv.length() - 1.0).abs() < 1e-5);
+        assert!(si.dndu.dot(dn).abs() < 1e-5 && si.dndv.dot(dn).abs() < 1e-5);
+        assert!(si.dndu.dot(si.dndv).abs() < 1e-5);
     }
 }
