@@ -133,6 +133,69 @@ fn fractional_alpha_blocks_with_its_probability() {
 }
 
 #[test]
+fn cut_out_sphere_shows_its_far_side() {
+    // A unit sphere whose near half (z > 0, v > 1/2) has alpha 0 and far half alpha 1:
+    // a checkerboard over (u, 2v). pbrt-v4 continues past a rejected hit, so rays from +z
+    // meet the inside of the far half, and shadow rays through the hole are blocked there.
+    let src = format!(
+        "{HEAD}Texture \"a\" \"float\" \"checkerboard\" \"float uscale\" 1 \"float vscale\" 2 \"float tex1\" 1 \"float tex2\" 0\n\
+         Material \"diffuse\"\n\
+         Shape \"sphere\" \"float radius\" 1 \"texture alpha\" \"a\"\n"
+    );
+    let loaded = glint_io::parse_pbrt_str(&src, "t.pbrt", Path::new(".")).unwrap();
+    let (scene, _) = Scene::build(&loaded.desc, &Default::default()).unwrap();
+    let mut checked = 0;
+    for k in 0..50 {
+        let (x, y) = (-0.7 + 0.028 * k as f32, 0.45 - 0.017 * k as f32);
+        let o = Vec3::new(x, y, 5.0);
+        let down = Ray {
+            o,
+            d: -Vec3::Z,
+            time: 0.0,
+        };
+        let si = scene
+            .intersect(&down, f32::INFINITY, None)
+            .expect("the far half is opaque");
+        let far_z = -(1.0 - x * x - y * y).sqrt();
+        assert!(
+            (si.p.z - far_z).abs() < 1e-4,
+            "({x}, {y}): hit z {} vs {far_z}",
+            si.p.z
+        );
+        assert!(
+            (si.t - (5.0 - far_z)).abs() < 1e-4,
+            "t {} vs {}",
+            si.t,
+            5.0 - far_z
+        );
+        assert!(
+            scene.intersect_p(&down, 10.0, None),
+            "({x}, {y}): not blocked"
+        );
+        // Stopping short of the far half, the segment sees only the hole.
+        assert!(
+            !scene.intersect_p(&down, 5.0, None),
+            "({x}, {y}): blocked by the hole"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 50);
+    // Alpha 0 everywhere: invisible from outside and from inside.
+    let src = format!("{HEAD}Material \"diffuse\"\nShape \"sphere\" \"float alpha\" 0\n");
+    let loaded = glint_io::parse_pbrt_str(&src, "t.pbrt", Path::new(".")).unwrap();
+    let (scene, _) = Scene::build(&loaded.desc, &Default::default()).unwrap();
+    for o in [Vec3::new(0.1, 0.2, 5.0), Vec3::new(0.1, 0.2, 0.0)] {
+        let ray = Ray {
+            o,
+            d: -Vec3::Z,
+            time: 0.0,
+        };
+        assert!(scene.intersect(&ray, f32::INFINITY, None).is_none());
+        assert!(!scene.intersect_p(&ray, 10.0, None));
+    }
+}
+
+#[test]
 fn checkerboard_textured_floor_renders_the_pattern() {
     let src = format!(
         "{HEAD}LightSource \"distant\" \"point3 from\" [0 0 10] \"point3 to\" [0 0 0]\n\

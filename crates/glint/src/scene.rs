@@ -525,9 +525,7 @@ fn closest_in(
     let mut other: Option<Hit> = None;
     let best = accel.closest_hit_triangles(ray, t_max, stats, |prim, t_max| {
         let p = prims.get(prim);
-        if let Some(h) = intersect_prim(shapes, p, ray, *t_max)
-            .filter(|h| alpha_passes(shapes, alphas, p, ray, *h))
-        {
+        if let Some(h) = intersect_prim_alpha(shapes, alphas, p, ray, *t_max) {
             *t_max = h.t();
             other = Some(h);
             true
@@ -555,9 +553,43 @@ fn any_in(
 ) -> bool {
     accel.any_hit_triangles(ray, t_max, stats, |prim, t_max| {
         let p = prims.get(prim);
-        intersect_prim(shapes, p, ray, t_max)
-            .is_some_and(|h| alpha_passes(shapes, alphas, p, ray, h))
+        intersect_prim_alpha(shapes, alphas, p, ray, t_max).is_some()
     })
+}
+
+/// The closest hit of `ray` with `prim` that its alpha test keeps. As in pbrt-v4's
+/// `GeometricPrimitive::Intersect`, a rejected hit continues with a ray spawned past it, so
+/// a cut-out sphere, cylinder or bilinear patch shows the far side behind the hole.
+#[inline]
+fn intersect_prim_alpha(
+    shapes: &Shapes,
+    alphas: &[Arc<FloatTexture>],
+    prim: Prim,
+    ray: &Ray,
+    t_max: f32,
+) -> Option<Hit> {
+    let mut hit = intersect_prim(shapes, prim, ray, t_max)?;
+    if prim.alpha == u32::MAX {
+        return Some(hit);
+    }
+    // A quadric or bilinear patch meets a ray at most twice; the bound only guards
+    // against continuation rays re-finding the same point.
+    let two_sided = !matches!(prim.shape, AreaShape::Triangle { .. } | AreaShape::Disk(_));
+    let (mut r, mut t_before) = (*ray, 0.0f32);
+    for _ in 0..4 {
+        if alpha_passes(shapes, alphas, prim, &r, hit) {
+            return Some(hit.with_t(t_before + hit.t()));
+        }
+        if !two_sided {
+            return None;
+        }
+        let next = prim_interaction(shapes, prim, hit, &r)?.spawn_ray(r.d);
+        // `next` starts where `r` hit (up to the offset), and has the same direction.
+        t_before += hit.t();
+        hit = intersect_prim(shapes, prim, &next, t_max - t_before)?;
+        r = next;
+    }
+    None
 }
 
 /// pbrt-v4 `GeometricPrimitive` alpha test: alpha ≥ 1 keeps the hit, alpha ≤ 0 ignores it,
@@ -910,6 +942,17 @@ enum Hit {
 }
 
 impl Hit {
+    /// The same hit at parameter `t`.
+    #[inline]
+    fn with_t(mut self, t: f32) -> Hit {
+        match &mut self {
+            Hit::Triangle(h) => h.t = t,
+            Hit::Quadric(h) => h.t = t,
+            Hit::Bilinear(h) => h.t = t,
+        }
+        self
+    }
+
     #[inline]
     fn t(&self) -> f32 {
         match self {
