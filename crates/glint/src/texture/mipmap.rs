@@ -93,6 +93,83 @@ fn clamp_i32(v: f32) -> i32 {
     v.clamp(-(1 << 28) as f32, (1 << 28) as f32) as i32
 }
 
+/// pbrt-v4 `WindowedSinc`: sinc(x) · sinc(x/τ) inside the radius (a Lanczos window for
+/// τ = radius), with sinc(x) = sin(πx)/(πx).
+fn windowed_sinc(x: f32, radius: f32, tau: f32) -> f32 {
+    let sinc = |x: f32| {
+        if x.abs() < 1e-5 {
+            1.0
+        } else {
+            let px = std::f32::consts::PI * x;
+            px.sin() / px
+        }
+    };
+    if x.abs() > radius {
+        0.0
+    } else {
+        sinc(x) * sinc(x / tau)
+    }
+}
+
+/// pbrt-v4 `Image::ResampleWeights`: for each of the `new_res` output texels, the first of
+/// the four source texels it reads and their normalised windowed-sinc weights (radius 2,
+/// τ 2).
+fn resample_weights(old_res: i32, new_res: i32) -> Vec<(i32, [f32; 4])> {
+    (0..new_res)
+        .map(|i| {
+            let centre = (i as f32 + 0.5) * old_res as f32 / new_res as f32;
+            let first = (centre - 2.0 + 0.5).floor();
+            let mut w = [0.0f32; 4];
+            for (j, wj) in w.iter_mut().enumerate() {
+                *wj = windowed_sinc(first + j as f32 + 0.5 - centre, 2.0, 2.0);
+            }
+            let sum: f32 = w.iter().sum();
+            (first as i32, w.map(|x| x / sum))
+        })
+        .collect()
+}
+
+/// pbrt-v4 `Image::FloatResizeUp`: separable windowed-sinc resampling to `w`×`h` (x, then
+/// y), reading past the edges with the texture's wrap mode, with negative lobes clamped to
+/// zero so no texel goes below black.
+fn resize_up(src: &Level, w: i32, h: i32, wrap: WrapMode) -> Level {
+    let (xw, yw) = (
+        resample_weights(src.width, w),
+        resample_weights(src.height, h),
+    );
+    // x pass over every source row.
+    let mut rows = Vec::with_capacity((w * src.height) as usize);
+    for y in 0..src.height {
+        for &(first, wt) in &xw {
+            let mut v = Rgb::BLACK;
+            for (j, &wj) in wt.iter().enumerate() {
+                v += src.texel(IVec2::new(first + j as i32, y), wrap) * wj;
+            }
+            rows.push(v);
+        }
+    }
+    let rows = Level {
+        width: w,
+        height: src.height,
+        texels: rows,
+    };
+    let mut texels = Vec::with_capacity((w * h) as usize);
+    for &(first, wt) in &yw {
+        for x in 0..w {
+            let mut v = Rgb::BLACK;
+            for (j, &wj) in wt.iter().enumerate() {
+                v += rows.texel(IVec2::new(x, first + j as i32), wrap) * wj;
+            }
+            texels.push(v.map(|c| c.max(0.0)));
+        }
+    }
+    Level {
+        width: w,
+        height: h,
+        texels,
+    }
+}
+
 /// The MIP pyramid with its filter settings.
 #[derive(Clone, Debug)]
 pub struct MipMap {
@@ -115,8 +192,8 @@ fn ewa_weight(r2: f32) -> f32 {
 impl MipMap {
     /// Builds the pyramid from a `width`×`height` RGB image (top row first). Images whose
     /// sides are not powers of two are first resampled up to the next powers of two
-    /// (bilinearly; pbrt-v4 uses a windowed-sinc resampler), then each level is the 2×2
-    /// box-filtered previous one (pbrt-v4 `Image::GeneratePyramid`).
+    /// ([`resize_up`]), then each level is the 2×2 box-filtered previous one (pbrt-v4
+    /// `Image::GeneratePyramid`).
     pub fn new(
         width: u32,
         height: u32,
@@ -140,18 +217,7 @@ impl MipMap {
             (base.height as u32).next_power_of_two() as i32,
         );
         if pw != base.width || ph != base.height {
-            let mut up = Vec::with_capacity((pw * ph) as usize);
-            for y in 0..ph {
-                for x in 0..pw {
-                    let st = Vec2::new((x as f32 + 0.5) / pw as f32, (y as f32 + 0.5) / ph as f32);
-                    up.push(base.bilerp(st, wrap));
-                }
-            }
-            base = Level {
-                width: pw,
-                height: ph,
-                texels: up,
-            };
+            base = resize_up(&base, pw, ph, wrap);
         }
         let n_levels = 1 + (base.width.max(base.height) as u32).ilog2() as usize;
         let mut levels = Vec::with_capacity(n_levels);

@@ -399,3 +399,53 @@ fn textured_material_parameters_override_the_constants() {
         "{e}"
     );
 }
+
+/// Level 0 of the pyramid of a one-row image, red channel.
+fn resized_row(row: &[f32], wrap: WrapMode) -> Vec<f32> {
+    let texels = row.iter().map(|&v| Rgb::splat(v)).collect();
+    let mip = MipMap::new(
+        row.len() as u32,
+        1,
+        texels,
+        wrap,
+        FilterFunction::Bilinear,
+        8.0,
+    );
+    mip.levels[0].texels.iter().map(|t| t[0]).collect()
+}
+
+#[test]
+fn non_power_of_two_images_are_resampled_with_pbrt_windowed_sinc() {
+    // Expected values from pbrt-v4's ResampleWeights/FloatResizeUp formulas evaluated
+    // independently (in f64): Lanczos radius 2, τ 2, four normalised taps per texel.
+    let got = resized_row(&[0.2, 0.9, 0.4], WrapMode::Clamp);
+    let want = [0.158_067_15, 0.693_184_1, 0.780_047_5, 0.370_047_96];
+    assert_eq!(got.len(), 4);
+    for (g, w) in got.iter().zip(want) {
+        assert!((g - w).abs() < 1e-5, "{got:?} vs {want:?}");
+    }
+    // An impulse with repeat wrap: the negative lobe (−0.1198) is clamped to zero.
+    let got = resized_row(&[1.0, 0.0, 0.0], WrapMode::Repeat);
+    let want = [0.965_168_6, 0.392_065_04, 0.0, 0.099_025_1];
+    for (g, w) in got.iter().zip(want) {
+        assert!((g - w).abs() < 1e-5, "{got:?} vs {want:?}");
+    }
+    // Normalised weights keep a constant image constant, and a power-of-two axis is left
+    // as it is (its taps are 0, 1, 0, 0).
+    let mip = MipMap::new(
+        3,
+        4,
+        (0..12).map(|i| Rgb::splat(0.25 + (i / 3) as f32)).collect(),
+        WrapMode::Clamp,
+        FilterFunction::Bilinear,
+        8.0,
+    );
+    let l0 = &mip.levels[0];
+    assert_eq!((l0.width, l0.height), (4, 4));
+    for y in 0..4 {
+        for x in 0..4 {
+            let v = l0.texels[(y * 4 + x) as usize][0];
+            assert!((v - (0.25 + y as f32)).abs() < 1e-5, "({x}, {y}): {v}");
+        }
+    }
+}
