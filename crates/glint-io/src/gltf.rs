@@ -554,6 +554,7 @@ impl Ctx<'_> {
             scale: 1.0,
             two_sided: false,
             power: None,
+            image: None,
             loc: self.loc.clone(),
         });
         Some(ShapeDesc {

@@ -371,6 +371,7 @@ pub fn load_obj(path: &Path) -> Result<LoadedScene, SceneError> {
             scale: 1.0,
             two_sided: false,
             power: None,
+            image: None,
             loc: loc.clone(),
         });
         desc.shapes.push(ShapeDesc {

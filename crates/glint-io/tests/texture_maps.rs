@@ -274,11 +274,14 @@ fn write_quad_obj(dir: &Path, mtl_body: &str) -> PathBuf {
 
 /// Heights rising by 0.2 per texel along u (bytes 0, 51, …, 255: exact in linear 8-bit),
 /// 6 texels wide and 2 high.
-const RAMP: [u8; 6] = [0, 51, 102, 153, 204, 255];
+/// A linear ramp of heights, 32/255 per texel, 8 texels wide: a power of two, so the MIP
+/// map uses it as it is (other widths are resampled with pbrt-v4's windowed sinc, which
+/// does not keep a ramp exactly linear).
+const RAMP: [u8; 8] = [0, 32, 64, 96, 128, 160, 192, 224];
 
 fn write_ramp_png(path: &Path) {
     let px: Vec<u8> = RAMP.iter().chain(RAMP.iter()).copied().collect();
-    image::GrayImage::from_raw(6, 2, px)
+    image::GrayImage::from_raw(8, 2, px)
         .unwrap()
         .save(path)
         .unwrap();
@@ -309,10 +312,10 @@ fn obj_map_bump_fills_the_displacement_with_the_image_and_bm() {
         panic!("not an image map: {:?}", t.kind);
     };
     assert_eq!(*scale, 0.25);
-    assert_eq!((image.width, image.height), (6, 2));
+    assert_eq!((image.width, image.height), (8, 2));
     // Heights are data: read linearly, byte/255.
     for (i, px) in image.rgb.chunks_exact(3).enumerate() {
-        let want = RAMP[i % 6] as f32 / 255.0;
+        let want = RAMP[i % 8] as f32 / 255.0;
         assert!(px.iter().all(|&c| (c - want).abs() < 1e-6), "{i}: {px:?}");
     }
     // `bump` is the same statement.
@@ -329,14 +332,15 @@ fn obj_map_bump_fills_the_displacement_with_the_image_and_bm() {
 #[test]
 fn obj_bump_map_tilts_the_shading_normal_by_the_height_slope() {
     // pbrt-v4 BumpMap on a flat quad (∂p/∂u = x, ∂p/∂v = y, n = z): ∂p'/∂u = x + h_u z with
-    // h_u = bm · 0.2 per texel · 6 texels per unit u = 0.25 · 1.2 = 0.3 between texel
-    // centres (bilinear is linear there), h_v = 0; n' = ∂p'/∂u × ∂p/∂v ∝ (−0.3, 0, 1).
+    // h_u = bm · (32/255 per texel) · 8 texels per unit u between texel centres (bilinear
+    // is linear there), h_v = 0; n' = ∂p'/∂u × ∂p/∂v ∝ (−h_u, 0, 1).
     let dir = temp_dir("bumpnormal");
     write_ramp_png(&dir.join("height.png"));
     let p = write_quad_obj(&dir, "map_bump -bm 0.25 height.png");
     let l = glint_io::obj::load_obj(&p).unwrap();
     let (scene, _) = Scene::build(&l.desc, &Default::default()).unwrap();
-    let want = Vec3::new(-0.3, 0.0, 1.0).normalize();
+    let h_u = 0.25 * (32.0 / 255.0) * 8.0;
+    let want = Vec3::new(-h_u, 0.0, 1.0).normalize();
     for (x, y) in [(0.3, 0.2), (0.62, 0.8)] {
         let n = shading_normal_at(&scene, x, y);
         // Forward difference over du = 0.0005 in f32: ~1e-5 relative error in the slope.

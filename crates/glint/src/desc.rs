@@ -509,13 +509,17 @@ pub struct TriangleMeshDesc {
     pub indices: Vec<u32>,
 }
 
-/// `AreaLightSource "diffuse"`: "L" (illuminant), "scale" 1, "twosided" false, "power".
+/// `AreaLightSource "diffuse"`: "L" (illuminant), "scale" 1, "twosided" false, "power",
+/// "filename". With an image (linear RGB, read from "filename"), the radiance at surface
+/// coordinates (u, v) is `scale` × the image bilinearly looked up at (u, 1 − v) with clamp
+/// wrap, and `l` is unused (pbrt-v4 `DiffuseAreaLight`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct AreaLightDesc {
     pub l: Rgb,
     pub scale: f32,
     pub two_sided: bool,
     pub power: Option<f32>,
+    pub image: Option<Arc<TexImage>>,
     pub loc: SourceLoc,
 }
 

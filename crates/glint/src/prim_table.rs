@@ -435,6 +435,7 @@ mod tests {
             scale: 1.0,
             two_sided: false,
             power: None,
+            image: None,
             loc: Default::default(),
         });
         let shape = |geom: ShapeGeom, material: u32, emits: bool, alpha: Option<f32>| ShapeDesc {

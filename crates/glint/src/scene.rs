@@ -4,13 +4,13 @@
 
 use crate::accel::{Accel, AccelKind, TraversalStats, TriangleRef};
 use crate::camera::Camera;
-use crate::desc::{FilmDesc, IntegratorDesc, LightKind, SceneDesc, ShapeGeom, SourceLoc};
+use crate::desc::{FilmDesc, IntegratorDesc, LightKind, SceneDesc, ShapeGeom, SourceLoc, TexImage};
 use crate::filter::Filter;
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
 use crate::instance::{Instance, ObjectGeometry};
 use crate::light::{
-    AreaShape, DiffuseAreaLight, DistantLight, Light, LightSampler, PointLight, SpotLight,
-    UniformInfiniteLight,
+    AreaShape, DiffuseAreaLight, DistantLight, EmissionImage, Light, LightSampler, PointLight,
+    SpotLight, UniformInfiniteLight,
 };
 use crate::material::Material;
 use crate::sampler::Sampler;
@@ -18,6 +18,7 @@ use crate::shape::{BilinearMesh, Cylinder, Disk, Mesh, ShapeHit, Sphere};
 use crate::texture::{CameraDifferentials, FloatTexture, SceneTextures, TextureEvalContext};
 use glam::Vec3;
 use rayon::prelude::*;
+use std::collections::HashMap;
 use std::sync::Arc;
 
 /// All geometry, in world space (meshes) or with their transforms (quadrics).
@@ -825,8 +826,27 @@ fn build_shapes(
 
     let mut shapes = Shapes::default();
     let mut prims = PrimTable::new();
+    // Emission images, one per decoded image however many shapes use it.
+    let mut emission_images: HashMap<*const TexImage, Arc<EmissionImage>> = HashMap::new();
     for (s, b) in descs.iter().zip(built) {
         let b = b?;
+        let emission_image = match s.area_light.as_ref().and_then(|al| al.image.as_ref()) {
+            None => None,
+            Some(im) => Some(match emission_images.get(&Arc::as_ptr(im)) {
+                Some(e) => e.clone(),
+                None => {
+                    let e = EmissionImage::new(im.width, im.height, &im.rgb).ok_or_else(|| {
+                        BuildError::Invalid {
+                            loc: s.loc.clone(),
+                            message: "the area light's emission image has no pixels".into(),
+                        }
+                    })?;
+                    let e = Arc::new(e);
+                    emission_images.insert(Arc::as_ptr(im), e.clone());
+                    e
+                }
+            }),
+        };
         // pbrt-v4: a constant alpha of 1 (or none) is opaque and costs nothing.
         let alpha = match &s.alpha {
             None => u32::MAX,
@@ -863,6 +883,7 @@ fn build_shapes(
                     al.two_sided,
                     al.power,
                     area_of_shape,
+                    emission_image.clone(),
                 )));
             }
         };

@@ -2177,22 +2177,36 @@ impl Parser {
             self.gs.area_light = None;
             return Ok(());
         }
-        let w = &mut self.warnings;
+        let l = p.spectrum("L", SpecKind::Illuminant, false, &mut self.warnings)?;
+        // pbrt-v4: an emission image replaces "L"; giving both is an error.
+        let image = match p.string("filename")? {
+            None => None,
+            Some(file) => {
+                let floc = p.take("filename").unwrap_or(loc.clone());
+                if l.is_some() {
+                    return Err(SceneError::parse(
+                        floc,
+                        "AreaLightSource \"diffuse\": both \"L\" and \"filename\" given (pbrt-v4 allows only one)",
+                    ));
+                }
+                // As pbrt-v4's Image::Read: 8-bit PNG is sRGB-encoded, other formats linear.
+                let enc = if file.to_ascii_lowercase().ends_with(".png") {
+                    "sRGB"
+                } else {
+                    "linear"
+                };
+                Some(self.texture_image(&file, enc, &floc, "AreaLightSource \"diffuse\"")?)
+            }
+        };
         let light = AreaLightDesc {
-            l: p.spectrum("L", SpecKind::Illuminant, false, w)?
-                .unwrap_or(Rgb::splat(1.0)),
+            l: l.unwrap_or(Rgb::splat(1.0)),
             scale: p.float("scale", 1.0)?,
             two_sided: p.bool("twosided", false)?,
             power: p.float_opt("power")?,
+            image,
             loc: loc.clone(),
         };
-        if let Some(l) = p.take("filename") {
-            w.push(Warning::new(
-                l,
-                "AreaLightSource: image \"filename\" is not supported yet; using \"L\"",
-            ));
-        }
-        p.report_unused("AreaLightSource \"diffuse\"", w)?;
+        p.report_unused("AreaLightSource \"diffuse\"", &mut self.warnings)?;
         self.gs.area_light = Some(light);
         Ok(())
     }

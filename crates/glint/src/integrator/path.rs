@@ -44,7 +44,7 @@ impl PathIntegrator {
             };
             if si.area_light != u32::MAX {
                 let light = &scene.lights[si.area_light as usize];
-                let le = light.l(si.n, si.wo);
+                let le = light.l(si.n, si.uv, si.wo);
                 if !le.is_black() {
                     if depth == 0 || specular_bounce {
                         l += beta * le;

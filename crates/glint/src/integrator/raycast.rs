@@ -71,7 +71,7 @@ impl RayCastIntegrator {
                 RayCastAov::Shaded => {
                     let mut l = m.albedo_at(&si) * si.ns.dot(si.wo).abs();
                     if si.area_light != u32::MAX {
-                        l += t.scene.lights[si.area_light as usize].l(si.n, si.wo);
+                        l += t.scene.lights[si.area_light as usize].l(si.n, si.uv, si.wo);
                     }
                     l
                 }

@@ -34,7 +34,7 @@ impl SimplePathIntegrator {
                 break;
             };
             if count_emission && si.area_light != u32::MAX {
-                l += beta * scene.lights[si.area_light as usize].l(si.n, si.wo);
+                l += beta * scene.lights[si.area_light as usize].l(si.n, si.uv, si.wo);
             }
             let m = Material::resolve(
                 &scene.materials[si.material as usize],

@@ -43,7 +43,7 @@ impl WhittedIntegrator {
         let scene = t.scene;
         let mut l = Rgb::BLACK;
         if si.area_light != u32::MAX {
-            l += scene.lights[si.area_light as usize].l(si.n, si.wo);
+            l += scene.lights[si.area_light as usize].l(si.n, si.uv, si.wo);
         }
         let m = Material::resolve(
             &scene.materials[si.material as usize],

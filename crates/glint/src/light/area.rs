@@ -7,12 +7,19 @@
 //! is in [3e-4, 6.22] sr, and by area otherwise; full spheres seen from outside sample their
 //! cone of directions; everything else samples by area. `pdf_li` is the density of exactly
 //! that strategy.
+//!
+//! With an emission image ("filename"), the radiance is the image at the surface's (u, v);
+//! a light sample finds the (u, v) of its point by tracing the shape from the receiver, so
+//! it sees the same texel a ray hitting that point does.
 
 use super::{LightLiSample, LightSampleContext};
+use crate::geometry::Ray;
 use crate::math::{gamma, sampling, Rgb, PI};
 use crate::scene::Shapes;
 use crate::shape::{area_to_solid_angle_pdf, ShapeSample};
+use crate::texture::mipmap::{Level, WrapMode};
 use glam::{Vec2, Vec3};
+use std::sync::Arc;
 
 /// pbrt-v4 `Triangle::MinSphericalSampleArea` / `MaxSphericalSampleArea`: outside this
 /// range of solid angles (sr) spherical triangle sampling is either imprecise (tiny) or
@@ -29,16 +36,69 @@ pub enum AreaShape {
     Bilinear { mesh: u32, patch: u32 },
 }
 
+/// An area light's emission image (pbrt-v4 `DiffuseAreaLight::image`): linear RGB texels,
+/// top row first, with their average.
+#[derive(Clone, Debug)]
+pub struct EmissionImage {
+    texels: Level,
+    average: Rgb,
+}
+
+impl EmissionImage {
+    /// `rgb[3 * (y * width + x) + c]`; `None` for an empty or inconsistent image.
+    pub fn new(width: u32, height: u32, rgb: &[f32]) -> Option<EmissionImage> {
+        let n = width as usize * height as usize;
+        if n == 0 || rgb.len() != 3 * n {
+            return None;
+        }
+        let texels: Vec<Rgb> = rgb
+            .chunks_exact(3)
+            .map(|c| Rgb::new(c[0], c[1], c[2]))
+            .collect();
+        let mut sum = [0.0f64; 3];
+        for t in &texels {
+            for (c, s) in sum.iter_mut().enumerate() {
+                *s += t[c] as f64;
+            }
+        }
+        let average = Rgb::new(
+            (sum[0] / n as f64) as f32,
+            (sum[1] / n as f64) as f32,
+            (sum[2] / n as f64) as f32,
+        );
+        Some(EmissionImage {
+            texels: Level {
+                width: width as i32,
+                height: height as i32,
+                texels,
+            },
+            average,
+        })
+    }
+
+    /// pbrt-v4 `DiffuseAreaLight::L`: the image at (u, 1 − v), bilinear with clamp wrap,
+    /// negative values clamped to zero.
+    #[inline]
+    pub fn lookup(&self, uv: Vec2) -> Rgb {
+        self.texels
+            .bilerp(Vec2::new(uv.x, 1.0 - uv.y), WrapMode::Clamp)
+            .map(|c| c.max(0.0))
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct DiffuseAreaLight {
     pub shape: AreaShape,
+    /// The radiance, or with an image the factor it is multiplied by.
     pub l: Rgb,
     pub two_sided: bool,
+    pub image: Option<Arc<EmissionImage>>,
 }
 
 impl DiffuseAreaLight {
-    /// pbrt-v4: "power" sets the flux, Φ = L · area · π (· 2 if two-sided). `area` is the
-    /// whole shape's area (pbrt-v4 applies power per shape, so a mesh's triangles share it).
+    /// pbrt-v4: "power" sets the flux, Φ = L · area · π (· 2 if two-sided), where an image
+    /// counts with its average luminance. `area` is the whole shape's area (pbrt-v4 applies
+    /// power per shape, so a mesh's triangles share it). With an image, `l` is ignored.
     pub fn new(
         shape: AreaShape,
         l: Rgb,
@@ -46,27 +106,81 @@ impl DiffuseAreaLight {
         two_sided: bool,
         power: Option<f32>,
         shape_area: f32,
+        image: Option<Arc<EmissionImage>>,
     ) -> Self {
         let mut s = scale;
         if let Some(phi) = power.filter(|&p| p > 0.0) {
-            let k_e = (if two_sided { 2.0 } else { 1.0 }) * shape_area * PI;
+            let k_image = image.as_ref().map_or(1.0, |im| im.average.luminance());
+            let k_e = k_image * (if two_sided { 2.0 } else { 1.0 }) * shape_area * PI;
             if k_e > 0.0 {
                 s *= phi / k_e;
             }
         }
+        let l = if image.is_some() { Rgb::splat(1.0) } else { l };
         DiffuseAreaLight {
             shape,
             l: l * s,
             two_sided,
+            image,
         }
     }
 
+    /// Radiance leaving the surface point with normal `n` and surface coordinates `uv`
+    /// towards `w`.
     #[inline]
-    pub fn l(&self, n: Vec3, w: Vec3) -> Rgb {
+    pub fn l(&self, n: Vec3, uv: Vec2, w: Vec3) -> Rgb {
         if !self.two_sided && n.dot(w) < 0.0 {
             return Rgb::BLACK;
         }
-        self.l
+        match &self.image {
+            None => self.l,
+            Some(im) => self.l * im.lookup(uv),
+        }
+    }
+
+    /// The average radiance over the surface (the image's average with one).
+    pub fn average_l(&self) -> Rgb {
+        match &self.image {
+            None => self.l,
+            Some(im) => self.l * im.average,
+        }
+    }
+
+    /// The surface coordinates of point `p` on the shape, as a ray from `from` through it
+    /// sees them; `None` when that ray misses (numerically grazing).
+    fn uv_seen_from(&self, from: Vec3, p: Vec3, shapes: &Shapes) -> Option<Vec2> {
+        let d = p - from;
+        let len = d.length();
+        if len == 0.0 {
+            return None;
+        }
+        let ray = Ray::new(from, d / len);
+        let t_max = len * 1.001 + 1e-6;
+        let uv = match self.shape {
+            AreaShape::Triangle { mesh, tri } => {
+                let m = &shapes.meshes[mesh as usize];
+                let h = m.intersect(tri, &ray, t_max)?;
+                m.interaction(tri, &ray, &h).uv
+            }
+            AreaShape::Sphere(i) => {
+                let s = &shapes.spheres[i as usize];
+                s.interaction(&ray, &s.intersect(&ray, t_max)?).uv
+            }
+            AreaShape::Disk(i) => {
+                let s = &shapes.disks[i as usize];
+                s.interaction(&ray, &s.intersect(&ray, t_max)?).uv
+            }
+            AreaShape::Cylinder(i) => {
+                let s = &shapes.cylinders[i as usize];
+                s.interaction(&ray, &s.intersect(&ray, t_max)?).uv
+            }
+            AreaShape::Bilinear { mesh, patch } => {
+                let m = &shapes.bilinear_meshes[mesh as usize];
+                m.interaction(patch, &ray, &m.intersect(patch, &ray, t_max)?)
+                    .uv
+            }
+        };
+        Some(uv)
     }
 
     pub fn area(&self, shapes: &Shapes) -> f32 {
@@ -121,7 +235,11 @@ impl DiffuseAreaLight {
             return None;
         }
         let wi = d / dist;
-        let l = self.l(ss.n, -wi);
+        let uv = match self.image {
+            None => Vec2::ZERO,
+            Some(_) => self.uv_seen_from(ctx.p, ss.p, shapes)?,
+        };
+        let l = self.l(ss.n, uv, -wi);
         if l.is_black() {
             return None;
         }
@@ -171,7 +289,7 @@ impl DiffuseAreaLight {
     }
 
     pub fn phi(&self, shapes: &Shapes) -> Rgb {
-        self.l * (PI * (if self.two_sided { 2.0 } else { 1.0 }) * self.area(shapes))
+        self.average_l() * (PI * (if self.two_sided { 2.0 } else { 1.0 }) * self.area(shapes))
     }
 }
 

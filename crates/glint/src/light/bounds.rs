@@ -341,8 +341,13 @@ pub fn light_bounds(light: &Light, shapes: &Shapes) -> Option<LightBounds> {
         }
         Light::DiffuseArea(l) => {
             let (bounds, nb) = shape_bounds(l.shape, shapes);
-            let phi =
-                l.l.max_component() * (if l.two_sided { 2.0 } else { 1.0 }) * l.area(shapes) * PI;
+            // pbrt-v4 `DiffuseAreaLight::Bounds`: the largest component of L, or an image's
+            // average over texels and channels.
+            let l_bound = match &l.image {
+                None => l.l.max_component(),
+                Some(_) => l.average_l().average(),
+            };
+            let phi = l_bound * (if l.two_sided { 2.0 } else { 1.0 }) * l.area(shapes) * PI;
             Some(LightBounds::new(
                 bounds,
                 nb.w,

@@ -14,7 +14,7 @@ pub mod spot;
 #[cfg(test)]
 mod tests;
 
-pub use area::{AreaShape, DiffuseAreaLight};
+pub use area::{AreaShape, DiffuseAreaLight, EmissionImage};
 pub use distant::DistantLight;
 pub use image_infinite::{EnvMapping, ImageInfiniteLight};
 pub use infinite::UniformInfiniteLight;
@@ -169,11 +169,12 @@ impl Light {
         }
     }
 
-    /// Radiance leaving an area light's surface at `p` with normal `n` towards `w`.
+    /// Radiance leaving an area light's surface with normal `n` and surface coordinates
+    /// `uv` towards `w`.
     #[inline]
-    pub fn l(&self, n: Vec3, w: Vec3) -> Rgb {
+    pub fn l(&self, n: Vec3, uv: Vec2, w: Vec3) -> Rgb {
         match self {
-            Light::DiffuseArea(l) => l.l(n, w),
+            Light::DiffuseArea(l) => l.l(n, uv, w),
             _ => Rgb::BLACK,
         }
     }

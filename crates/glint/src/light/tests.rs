@@ -243,6 +243,7 @@ fn triangle_light(v: [Vec3; 3], two_sided: bool) -> (Light, Shapes) {
         two_sided,
         None,
         1.0,
+        None,
     ));
     (l, shapes)
 }
@@ -255,6 +256,7 @@ fn area_light(shape: AreaShape, two_sided: bool) -> Light {
         two_sided,
         None,
         1.0,
+        None,
     ))
 }
 
