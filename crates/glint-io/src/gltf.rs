@@ -9,8 +9,8 @@ use glam::{Mat4, Vec2, Vec3};
 use glint::desc::{
     AreaLightDesc, CameraDesc, CameraKind, FilterFunction, InstanceDesc, LightDesc, LightKind,
     MappingDesc, MaterialDesc, MaterialKind, MaterialTextures, ObjectDesc, Roughness, SceneDesc,
-    ShapeDesc, ShapeGeom, SourceLoc, TexImage, TexType, TextureDesc, TextureKind, TriangleMeshDesc,
-    WrapMode,
+    ShapeDesc, ShapeGeom, SourceLoc, TexImage, TexInput, TexType, TextureDesc, TextureKind,
+    TriangleMeshDesc, WrapMode,
 };
 use glint::math::{Rgb, Transform};
 use std::path::Path;
@@ -21,16 +21,27 @@ struct Ctx<'a> {
     desc: SceneDesc,
     warnings: Vec<Warning>,
     loc: SourceLoc,
-    /// glTF material index → glint material index (+ emission), filled lazily.
-    materials: Vec<Option<(u32, Option<Rgb>)>>,
+    /// glTF material index → glint material index (+ emission, + alpha), filled lazily.
+    materials: Vec<Option<MaterialUse>>,
     default_material: Option<u32>,
     camera: Option<CameraDesc>,
     /// The file lists KHR_texture_transform (which glint's normal maps cannot apply).
     uses_texture_transform: bool,
     /// Whether the TANGENT-is-not-read warning was given (once per file).
     tangent_warned: bool,
+    /// Whether the BLEND-is-stochastic note was given (once per file).
+    blend_noted: bool,
     /// How each mesh is drawn: set up front from the node count, settled at first use.
     mesh_sharing: Vec<MeshSharing>,
+}
+
+/// What a primitive takes from its glTF material.
+#[derive(Clone)]
+struct MaterialUse {
+    material: u32,
+    emission: Option<Rgb>,
+    /// The shape's pbrt-v4 "alpha" (`None`: opaque).
+    alpha: Option<TexInput>,
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -56,10 +67,14 @@ fn normal_texel(p: [f32; 4], scale: f32) -> [f32; 3] {
 }
 
 /// An 8-bit glTF image as `TexImage`, each pixel's (R, G, B, A) in [0, 1] (sRGB-decoded
-/// when `srgb`) mapped through `f`. `None` for other pixel formats.
+/// when `srgb`) mapped through `f`. `None` for other pixel formats. Two-channel images
+/// are grey+alpha PNGs (the `gltf` crate decodes `LumaA8` as `R8G8`). With `keep_alpha`
+/// the raw alpha (A/255: coverage, never sRGB-decoded) is kept as `TexImage::alpha`
+/// unless it is all ones.
 fn convert_image(
     img: &gltf::image::Data,
     srgb: bool,
+    keep_alpha: bool,
     f: impl Fn([f32; 4]) -> [f32; 3],
 ) -> Option<TexImage> {
     use gltf::image::Format;
@@ -84,17 +99,30 @@ fn convert_image(
             }
         })
         .collect();
+    // Colour channels per pixel: grey (1, 2) or RGB (3, 4); alpha is the last of 2 or 4.
+    let colour = if ch <= 2 { 1 } else { 3 };
+    let has_alpha = ch == 2 || ch == 4;
     let mut rgb = Vec::with_capacity(3 * n);
+    let mut alpha = Vec::with_capacity(if keep_alpha && has_alpha { n } else { 0 });
     for px in img.pixels.chunks_exact(ch).take(n) {
-        let g = |c: usize| table[px[c.min(ch - 1)] as usize];
+        let g = |c: usize| table[px[c.min(colour - 1)] as usize];
         // Alpha is never sRGB-encoded.
-        let a = if ch == 4 { px[3] as f32 / 255.0 } else { 1.0 };
+        let a = if has_alpha {
+            px[ch - 1] as f32 / 255.0
+        } else {
+            1.0
+        };
+        if keep_alpha && has_alpha {
+            alpha.push(a);
+        }
         rgb.extend_from_slice(&f([g(0), g(1), g(2), a]));
     }
+    let alpha = (!alpha.is_empty() && alpha.iter().any(|&a| a != 1.0)).then_some(alpha);
     Some(TexImage {
         width: img.width,
         height: img.height,
         rgb,
+        alpha,
     })
 }
 
@@ -112,6 +140,35 @@ impl Ctx<'_> {
         ty: TexType,
         what: &str,
     ) -> u32 {
+        let (mapping, wrap) = self.texture_mapping(info_tex, tex_coord, transform, what);
+        self.desc.textures.push(TextureDesc {
+            name: what.to_string(),
+            ty,
+            kind: TextureKind::ImageMap {
+                mapping,
+                filename: what.to_string(),
+                image: std::sync::Arc::new(image),
+                filter: FilterFunction::Bilinear,
+                max_anisotropy: 8.0,
+                wrap,
+                scale: 1.0,
+                invert: false,
+            },
+            world_from_texture: Transform::IDENTITY,
+            loc: self.loc.clone(),
+        });
+        self.desc.textures.len() as u32 - 1
+    }
+
+    /// The uv mapping and wrap mode of a texture reference (see `image_texture`), with
+    /// warnings for what glint does not support.
+    fn texture_mapping(
+        &mut self,
+        info_tex: gltf::Texture,
+        tex_coord: u32,
+        transform: Option<gltf::texture::TextureTransform>,
+        what: &str,
+    ) -> (MappingDesc, WrapMode) {
         if tex_coord != 0 {
             self.warnings.push(Warning::new(
                 self.loc.clone(),
@@ -141,28 +198,84 @@ impl Ctx<'_> {
                 WrapMode::Repeat
             }
         };
+        let mapping = MappingDesc::Uv {
+            su: sc[0],
+            sv: sc[1],
+            du: off[0],
+            dv: 1.0 - off[1] - sc[1],
+        };
+        (mapping, wrap)
+    }
+
+    /// The shape "alpha" of a material (glTF 2.0 §3.9.4 `alphaMode`; the alpha is
+    /// `baseColorFactor.a` × the base colour texture's alpha):
+    /// - OPAQUE (the default): alpha is ignored, `None`.
+    /// - MASK: a cut-out, opaque where alpha ≥ `alphaCutoff` (default 0.5) and absent
+    ///   below; the comparison follows the filtered lookup (`TextureKind::ImageAlpha`'s
+    ///   cutoff), so edges stay hard.
+    /// - BLEND: pbrt-v4's stochastic alpha (a hit is kept with probability alpha, shadow
+    ///   rays alike), an unbiased stand-in for compositing, noted once per file.
+    ///
+    /// The alpha texture shares the base colour texture's image (`base_tex`, whose
+    /// `TexImage::alpha` holds the raw texel alpha), uv set, KHR_texture_transform and wrap
+    /// mode.
+    fn material_alpha(
+        &mut self,
+        m: &gltf::Material,
+        name: &str,
+        base_tex: Option<u32>,
+    ) -> Option<TexInput> {
+        use gltf::material::AlphaMode;
+        let factor = m.pbr_metallic_roughness().base_color_factor()[3];
+        let cutoff = match m.alpha_mode() {
+            AlphaMode::Opaque => return None,
+            AlphaMode::Mask => Some(m.alpha_cutoff().unwrap_or(0.5)),
+            AlphaMode::Blend => {
+                if !self.blend_noted {
+                    self.blend_noted = true;
+                    self.warnings.push(Warning::new(
+                        self.loc.clone(),
+                        format!("material \"{name}\": alphaMode BLEND is approximated as stochastic transparency (a hit is kept with probability alpha)"),
+                    ));
+                }
+                None
+            }
+        };
+        let base = base_tex.and_then(|i| match &self.desc.textures.get(i as usize)?.kind {
+            TextureKind::ImageMap {
+                mapping,
+                image,
+                wrap,
+                ..
+            } if image.alpha.is_some() => Some((mapping.clone(), image.clone(), *wrap)),
+            _ => None,
+        });
+        let Some((mapping, image, wrap)) = base else {
+            // No texture alpha: a constant.
+            let a = match cutoff {
+                Some(c) => f32::from(factor >= c),
+                None => factor.clamp(0.0, 1.0),
+            };
+            return (a < 1.0).then(|| TexInput::float(a));
+        };
+        let what = format!("{name} alpha");
         self.desc.textures.push(TextureDesc {
-            name: what.to_string(),
-            ty,
-            kind: TextureKind::ImageMap {
-                mapping: MappingDesc::Uv {
-                    su: sc[0],
-                    sv: sc[1],
-                    du: off[0],
-                    dv: 1.0 - off[1] - sc[1],
-                },
-                filename: what.to_string(),
-                image: std::sync::Arc::new(image),
+            name: what.clone(),
+            ty: TexType::Float,
+            kind: TextureKind::ImageAlpha {
+                mapping,
+                filename: what,
+                image,
                 filter: FilterFunction::Bilinear,
                 max_anisotropy: 8.0,
                 wrap,
-                scale: 1.0,
-                invert: false,
+                scale: factor,
+                cutoff,
             },
             world_from_texture: Transform::IDENTITY,
             loc: self.loc.clone(),
         });
-        self.desc.textures.len() as u32 - 1
+        Some(TexInput::Texture(self.desc.textures.len() as u32 - 1))
     }
 
     /// `normalTexture` → glint's normal map (pbrt-v4 `NormalMap`, linear RGB, looked up at
@@ -218,7 +331,7 @@ impl Ctx<'_> {
         let img = self
             .images
             .get(nt.texture().source().index())
-            .and_then(|d| convert_image(d, false, |p| normal_texel(p, scale)));
+            .and_then(|d| convert_image(d, false, false, |p| normal_texel(p, scale)));
         if img.is_none() {
             self.warnings.push(Warning::new(
                 self.loc.clone(),
@@ -228,7 +341,7 @@ impl Ctx<'_> {
         img.map(std::sync::Arc::new)
     }
 
-    fn material(&mut self, m: gltf::Material) -> (u32, Option<Rgb>) {
+    fn material(&mut self, m: gltf::Material) -> MaterialUse {
         let Some(index) = m.index() else {
             let i = *self.default_material.get_or_insert_with(|| {
                 self.desc.materials.push(MaterialDesc {
@@ -243,10 +356,14 @@ impl Ctx<'_> {
                 });
                 self.desc.materials.len() as u32 - 1
             });
-            return (i, None);
+            return MaterialUse {
+                material: i,
+                emission: None,
+                alpha: None,
+            };
         };
         if let Some(Some(done)) = self.materials.get(index) {
-            return *done;
+            return done.clone();
         }
         let name = m
             .name()
@@ -258,11 +375,14 @@ impl Ctx<'_> {
         let mut base_tex = None;
         if let Some(info) = pbr.base_color_texture() {
             let img_index = info.texture().source().index();
-            // The factor multiplies the linear texel (glTF 2.0 §3.9.2).
-            let img = self
-                .images
-                .get(img_index)
-                .and_then(|d| convert_image(d, true, |p| [p[0] * f[0], p[1] * f[1], p[2] * f[2]]));
+            // The factor multiplies the linear texel (glTF 2.0 §3.9.2); the alpha plane is
+            // kept only when the alpha mode reads it.
+            let keep_alpha = m.alpha_mode() != gltf::material::AlphaMode::Opaque;
+            let img = self.images.get(img_index).and_then(|d| {
+                convert_image(d, true, keep_alpha, |p| {
+                    [p[0] * f[0], p[1] * f[1], p[2] * f[2]]
+                })
+            });
             match img {
                 Some(img) => {
                     base_tex = Some(self.image_texture(
@@ -288,10 +408,12 @@ impl Ctx<'_> {
             let (rf, mf) = (pbr.roughness_factor(), pbr.metallic_factor());
             let data = self.images.get(img_index);
             let rough = data.and_then(|d| {
-                convert_image(d, false, |p| [(rf * p[1]).clamp(0.0, 1.0).powi(2); 3])
+                convert_image(d, false, false, |p| {
+                    [(rf * p[1]).clamp(0.0, 1.0).powi(2); 3]
+                })
             });
-            let metal =
-                data.and_then(|d| convert_image(d, false, |p| [(mf * p[2]).clamp(0.0, 1.0); 3]));
+            let metal = data
+                .and_then(|d| convert_image(d, false, false, |p| [(mf * p[2]).clamp(0.0, 1.0); 3]));
             match (rough, metal) {
                 (Some(r), Some(m)) => {
                     alpha_tex = Some(self.image_texture(
@@ -318,6 +440,7 @@ impl Ctx<'_> {
             }
         }
         let normal_map = m.normal_texture().and_then(|nt| self.normal_map(nt, &name));
+        let cutout = self.material_alpha(&m, &name, base_tex);
         // glint's area lights emit a constant radiance: emissiveTexture stays unsupported.
         for (what, present) in [
             ("emissiveTexture", m.emissive_texture().is_some()),
@@ -413,11 +536,15 @@ impl Ctx<'_> {
         let e = m.emissive_factor();
         let strength = m.emissive_strength().unwrap_or(1.0);
         let emission = Rgb::new(e[0], e[1], e[2]) * strength;
-        let result = (id, (emission.max_component() > 0.0).then_some(emission));
+        let result = MaterialUse {
+            material: id,
+            emission: (emission.max_component() > 0.0).then_some(emission),
+            alpha: cutout,
+        };
         if self.materials.len() <= index {
             self.materials.resize(index + 1, None);
         }
-        self.materials[index] = Some(result);
+        self.materials[index] = Some(result.clone());
         result
     }
 
@@ -548,7 +675,11 @@ impl Ctx<'_> {
         }
         let normals = if normals.len() == nv { normals } else { vec![] };
         let uvs = if uvs.len() == nv { uvs } else { vec![] };
-        let (material, emission) = self.material(prim.material());
+        let MaterialUse {
+            material,
+            emission,
+            alpha,
+        } = self.material(prim.material());
         let area_light = emission.map(|l| AreaLightDesc {
             l,
             scale: 1.0,
@@ -568,7 +699,7 @@ impl Ctx<'_> {
             material,
             area_light,
             loc: self.loc.clone(),
-            alpha: None,
+            alpha,
         })
     }
 
@@ -675,6 +806,7 @@ pub fn load_gltf(path: &Path) -> Result<LoadedScene, SceneError> {
         camera: None,
         uses_texture_transform: doc.extensions_used().any(|e| e == "KHR_texture_transform"),
         tangent_warned: false,
+        blend_noted: false,
         mesh_sharing: Vec::new(),
     };
     let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {

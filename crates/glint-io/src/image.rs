@@ -6,7 +6,7 @@
 //! | ext    | write                                      | read                                          |
 //! |--------|--------------------------------------------|-----------------------------------------------|
 //! | `.exr` | float32 R, G, B, ZIP (16 lines) scanlines  | any compression the `exr` crate knows (PIZ, ZIP, RLE, …), half/float/uint, R,G,B or Y |
-//! | `.png` | 8-bit sRGB (transfer function, then clamp) | 8/16-bit grey, grey+alpha, RGB, RGBA; sRGB → linear, alpha dropped |
+//! | `.png` | 8-bit sRGB (transfer function, then clamp) | 8/16-bit grey, grey+alpha, RGB, RGBA; sRGB → linear, alpha dropped (kept, linear, by [`read_texture_image_with_alpha`]) |
 //! | `.pfm` | "PF", little endian, bottom row first      | "PF" (RGB) and "Pf" (grey), either endianness |
 //!
 //! Every write is atomic: the bytes go to a temporary file `.<name>.tmp-<pid>` in the same
@@ -379,6 +379,17 @@ pub fn read_exr_layer(path: &Path, layer: &str) -> Result<Image, ImageError> {
 }
 
 fn decode_exr_layer(path: &Path, bytes: &[u8], layer: &str) -> Result<Image, ImageError> {
+    decode_exr_layer_alpha(path, bytes, layer, false).map(|(img, _)| img)
+}
+
+/// [`decode_exr_layer`], plus the layer's `A` (or `layer.A`) channel when `want_alpha`
+/// and the part has one.
+fn decode_exr_layer_alpha(
+    path: &Path,
+    bytes: &[u8],
+    layer: &str,
+    want_alpha: bool,
+) -> Result<(Image, Option<Vec<f32>>), ImageError> {
     use exr::prelude::*;
     let decoded = std::panic::catch_unwind(|| {
         read()
@@ -462,11 +473,20 @@ fn decode_exr_layer(path: &Path, bytes: &[u8], layer: &str) -> Result<Image, Ima
                 data[3 * i + c] = v;
             }
         }
-        return Ok(crate::image::Image {
-            width,
-            height,
-            data,
-        });
+        let alpha = match find(&full("A")) {
+            Some(a) if want_alpha && a.sampling == Vec2(1, 1) && a.sample_data.len() == n => {
+                Some(a.sample_data.values_as_f32().collect::<Vec<f32>>())
+            }
+            _ => None,
+        };
+        return Ok((
+            crate::image::Image {
+                width,
+                height,
+                data,
+            },
+            alpha,
+        ));
     }
     let wanted = if layer.is_empty() {
         "R, G, B (or Y)".to_string()
@@ -755,8 +775,30 @@ impl ColorEncoding {
 pub const TEXTURE_EXTENSIONS: &str = ".png, .tga, .hdr, .exr, .pfm";
 
 /// Reads an image for a texture as linear RGB (grey images replicated), top row first:
-/// PNG and TGA through `encoding`, HDR (Radiance RGBE), EXR and PFM as stored.
+/// PNG and TGA through `encoding`, HDR (Radiance RGBE), EXR and PFM as stored. Any alpha
+/// channel is dropped (pbrt-v4's image textures never read it); see
+/// [`read_texture_image_with_alpha`].
 pub fn read_texture_image(path: &Path, encoding: ColorEncoding) -> Result<Image, ImageError> {
+    read_texture(path, encoding, false).map(|(img, _)| img)
+}
+
+/// [`read_texture_image`] and the file's alpha channel, `alpha[y * width + x]`: PNG
+/// grey+alpha and RGBA (8 and 16 bit, and palettes with transparency), 32-bit TGA, EXR `A`.
+/// Alpha is coverage, not colour: it is never passed through `encoding` (8-bit a/255,
+/// 16-bit a/65535, floats as stored). `None` when the file has no alpha channel; an
+/// all-ones alpha is returned as read (see [`is_opaque`]).
+pub fn read_texture_image_with_alpha(
+    path: &Path,
+    encoding: ColorEncoding,
+) -> Result<(Image, Option<Vec<f32>>), ImageError> {
+    read_texture(path, encoding, true)
+}
+
+fn read_texture(
+    path: &Path,
+    encoding: ColorEncoding,
+    want_alpha: bool,
+) -> Result<(Image, Option<Vec<f32>>), ImageError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -766,7 +808,11 @@ pub fn read_texture_image(path: &Path, encoding: ColorEncoding) -> Result<Image,
         "png" => ::image::ImageFormat::Png,
         "tga" => ::image::ImageFormat::Tga,
         "hdr" => ::image::ImageFormat::Hdr,
-        "exr" | "pfm" => return read_image(path),
+        "exr" => {
+            let bytes = fs::read(path).map_err(|e| ImageError::io(path, e))?;
+            return decode_exr_layer_alpha(path, &bytes, "", want_alpha);
+        }
+        "pfm" => return read_image(path).map(|img| (img, None)),
         _ => {
             return Err(ImageError::Malformed {
                 path: path.to_path_buf(),
@@ -819,9 +865,50 @@ pub fn read_texture_image(path: &Path, encoding: ColorEncoding) -> Result<Image,
             .map(|&v| encoding.to_linear(v as f32 / 65535.0))
             .collect(),
     };
-    Ok(Image {
-        width,
-        height,
-        data,
-    })
+    let alpha = if want_alpha && img.color().has_alpha() {
+        let every = |raw: &[u8], n: usize| -> Vec<f32> {
+            raw.iter()
+                .skip(n - 1)
+                .step_by(n)
+                .map(|&v| v as f32 / 255.0)
+                .collect()
+        };
+        let every16 = |raw: &[u16], n: usize| -> Vec<f32> {
+            raw.iter()
+                .skip(n - 1)
+                .step_by(n)
+                .map(|&v| v as f32 / 65535.0)
+                .collect()
+        };
+        let a = match &img {
+            D::ImageLumaA8(b) => every(b.as_raw(), 2),
+            D::ImageRgba8(b) => every(b.as_raw(), 4),
+            D::ImageLumaA16(b) => every16(b.as_raw(), 2),
+            D::ImageRgba16(b) => every16(b.as_raw(), 4),
+            _ => img
+                .to_rgba32f()
+                .into_raw()
+                .into_iter()
+                .skip(3)
+                .step_by(4)
+                .collect(),
+        };
+        Some(a)
+    } else {
+        None
+    };
+    Ok((
+        Image {
+            width,
+            height,
+            data,
+        },
+        alpha,
+    ))
+}
+
+/// Whether every alpha value is exactly 1: pbrt-v4's `MIPMap::CreateFromFile` drops such
+/// an alpha channel, and glint keeps no alpha plane for it.
+pub fn is_opaque(a: &[f32]) -> bool {
+    a.iter().all(|&v| v == 1.0)
 }

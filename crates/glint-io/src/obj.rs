@@ -7,14 +7,14 @@ use crate::pbrt::LoadedScene;
 use glam::{Vec2, Vec3};
 use glint::desc::{
     AreaLightDesc, FilterFunction, MappingDesc, MaterialDesc, MaterialKind, MaterialTextures,
-    Roughness, SceneDesc, ShapeDesc, ShapeGeom, SourceLoc, TexImage, TexType, TextureDesc,
-    TextureKind, TriangleMeshDesc, WrapMode,
+    Roughness, SceneDesc, ShapeDesc, ShapeGeom, SourceLoc, TexImage, TexInput, TexType,
+    TextureDesc, TextureKind, TriangleMeshDesc, WrapMode,
 };
 use glint::math::{Rgb, Transform};
 use std::path::Path;
 
 /// Maps an MTL material to glint's closest: emissive (Ke) surfaces get an area light,
-/// transparent ones (d < 1 or illum 4, 6, 7, 9) become dielectrics with index Ni, glossy ones
+/// glass (illum 4, 6, 7, 9) becomes a dielectric with index Ni, glossy ones
 /// (Ks > 0) a coated diffuse with Blinn–Phong exponent Ns turned into a GGX α, else diffuse Kd.
 /// MTL `map_Kd`: an sRGB image texture over the mesh uvs (OBJ's v already runs up, as
 /// pbrt's), multiplied by Kd; it drives the reflectance of diffuse and coated materials.
@@ -71,6 +71,7 @@ fn diffuse_map(
                 width: img.width,
                 height: img.height,
                 rgb,
+                alpha: None,
             }),
             filter: FilterFunction::Bilinear,
             max_anisotropy: 8.0,
@@ -177,6 +178,7 @@ fn bump_and_normal_maps(
                 width: img.width,
                 height: img.height,
                 rgb: img.data,
+                alpha: None,
             }));
         }
     }
@@ -206,6 +208,7 @@ fn bump_and_normal_maps(
                 width: img.width,
                 height: img.height,
                 rgb: img.data,
+                alpha: None,
             }),
             filter: FilterFunction::Bilinear,
             max_anisotropy: 8.0,
@@ -217,6 +220,116 @@ fn bump_and_normal_maps(
         loc: loc.clone(),
     });
     t.displacement = Some(desc.textures.len() as u32 - 1);
+}
+
+/// MTL dissolve → the shape's pbrt-v4 "alpha" (`None`: opaque). `d` (1 opaque, 0 gone;
+/// `Tr` = 1 − d where `d` is absent, `d` winning when both are given) is a constant
+/// alpha; `map_d` a float texture that the MTL spec says "is multiplied by the d value".
+/// The map's value is its own alpha channel where the image has one (as Blender's OBJ
+/// importer, which links the map_d image's Alpha output to the BSDF's alpha), otherwise
+/// its first (grey) channel (as three.js `MTLLoader`, whose `alphaMap` reads the
+/// texture's colour, never its alpha); either way read linearly, as data. On glass
+/// (illum 4, 6, 7, 9, a dielectric) `d` is the glass's see-through look, which the
+/// dielectric renders already: it is not applied as a cut-out there (map_d still is).
+fn material_alpha(
+    m: &tobj::Material,
+    kind: &MaterialKind,
+    obj_path: &Path,
+    loc: &SourceLoc,
+    desc: &mut SceneDesc,
+    w: &mut Vec<Warning>,
+) -> Option<TexInput> {
+    let tr = m
+        .unknown_param
+        .get("Tr")
+        .map(|v| (v, v.trim().parse::<f32>().map(|t| 1.0 - t)));
+    let d = match (m.dissolve, tr) {
+        (Some(d), _) => Some(d),
+        (None, Some((_, Ok(d)))) => Some(d),
+        (None, Some((v, Err(_)))) => {
+            w.push(Warning::new(
+                loc.clone(),
+                format!(
+                    "material \"{}\": Tr \"{v}\" is not a number; ignored",
+                    m.name
+                ),
+            ));
+            None
+        }
+        (None, None) => None,
+    };
+    let d = match d {
+        Some(d) if !d.is_finite() => {
+            w.push(Warning::new(
+                loc.clone(),
+                format!(
+                    "material \"{}\": dissolve {d} is not finite; ignored",
+                    m.name
+                ),
+            ));
+            1.0
+        }
+        Some(d) => d.clamp(0.0, 1.0),
+        None => 1.0,
+    };
+    let d = if matches!(kind, MaterialKind::Dielectric { .. }) {
+        1.0
+    } else {
+        d
+    };
+    let constant = (d < 1.0).then(|| TexInput::float(d));
+    let Some(arg) = &m.dissolve_texture else {
+        return constant;
+    };
+    let (file, _) = map_args(arg, "map_d", &m.name, loc, w);
+    let path = obj_path.parent().unwrap_or(Path::new(".")).join(&file);
+    let (img, alpha) = match crate::image::read_texture_image_with_alpha(
+        &path,
+        crate::image::ColorEncoding::Linear,
+    ) {
+        Ok(r) => r,
+        Err(e) => {
+            w.push(Warning::new(
+                loc.clone(),
+                format!(
+                    "material \"{}\": map_d \"{file}\" not loaded ({e}); ignored",
+                    m.name
+                ),
+            ));
+            return constant;
+        }
+    };
+    let plane = match alpha {
+        Some(a) if crate::image::is_opaque(&a) => return constant,
+        Some(a) => a,
+        None => img.data.iter().step_by(3).copied().collect(),
+    };
+    if crate::image::is_opaque(&plane) {
+        return constant;
+    }
+    desc.textures.push(TextureDesc {
+        name: format!("{} map_d", m.name),
+        ty: TexType::Float,
+        kind: TextureKind::ImageAlpha {
+            mapping: MappingDesc::default(),
+            filename: path.display().to_string(),
+            // Only the alpha plane is kept: one float per texel.
+            image: std::sync::Arc::new(TexImage {
+                width: img.width,
+                height: img.height,
+                rgb: Vec::new(),
+                alpha: Some(plane),
+            }),
+            filter: FilterFunction::Bilinear,
+            max_anisotropy: 8.0,
+            wrap: WrapMode::Repeat,
+            scale: d,
+            cutoff: None,
+        },
+        world_from_texture: Transform::IDENTITY,
+        loc: loc.clone(),
+    });
+    Some(TexInput::Texture(desc.textures.len() as u32 - 1))
 }
 
 fn map_material(
@@ -245,8 +358,8 @@ fn map_material(
         ));
     }
     let illum = m.illumination_model.unwrap_or(2);
-    let dissolve = m.dissolve.unwrap_or(1.0);
-    let kind = if dissolve < 1.0 || matches!(illum, 4 | 6 | 7 | 9) {
+    // `d` < 1 is a dissolve (a cut-out alpha, `material_alpha`), not glass.
+    let kind = if matches!(illum, 4 | 6 | 7 | 9) {
         MaterialKind::Dielectric {
             eta: m.optical_density.unwrap_or(1.5).max(1.0),
             roughness: Roughness {
@@ -299,12 +412,21 @@ pub fn load_obj(path: &Path) -> Result<LoadedScene, SceneError> {
         textures: Default::default(),
     });
     let mut emitters = vec![None];
+    let mut alphas = vec![None];
     match materials {
         Ok(ms) => {
             for m in &ms {
                 let (kind, ke) = map_material(m, &loc, &mut warnings);
                 let mut textures = diffuse_map(m, &kind, path, &loc, &mut desc, &mut warnings);
                 bump_and_normal_maps(m, path, &loc, &mut desc, &mut textures, &mut warnings);
+                alphas.push(material_alpha(
+                    m,
+                    &kind,
+                    path,
+                    &loc,
+                    &mut desc,
+                    &mut warnings,
+                ));
                 desc.materials.push(MaterialDesc {
                     name: Some(m.name.clone()),
                     kind,
@@ -385,7 +507,7 @@ pub fn load_obj(path: &Path) -> Result<LoadedScene, SceneError> {
             material,
             area_light,
             loc: loc.clone(),
-            alpha: None,
+            alpha: alphas[material as usize].clone(),
         });
     }
     if desc.shapes.is_empty() {

@@ -694,6 +694,12 @@ pub struct TexImage {
     pub width: u32,
     pub height: u32,
     pub rgb: Vec<f32>,
+    /// The file's alpha channel, `alpha[y * width + x]` in [0, 1], never colour-decoded:
+    /// `None` when the file has none or every texel is 1 (pbrt-v4 `MIPMap::CreateFromFile`
+    /// drops an all-ones alpha), and when no texture reads it (readers keep it only for
+    /// `TextureKind::ImageAlpha`). An image read only for `ImageAlpha` may leave `rgb`
+    /// empty.
+    pub alpha: Option<Vec<f32>>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -751,6 +757,21 @@ pub enum TextureKind {
         wrap: WrapMode,
         scale: f32,
         invert: bool,
+    },
+    /// Not a pbrt-v4 texture (pbrt-v4's float "imagemap" reads channel 0, never alpha): the
+    /// alpha channel of `image` (`TexImage::alpha`; an image without one is opaque) as a
+    /// float texture, for the cut-outs of glTF `alphaMode` and MTL `map_d`. The filtered
+    /// alpha times `scale`; with `cutoff` (glTF MASK) it becomes 1 where that is
+    /// ≥ `cutoff` and 0 below.
+    ImageAlpha {
+        mapping: MappingDesc,
+        filename: String,
+        image: Arc<TexImage>,
+        filter: FilterFunction,
+        max_anisotropy: f32,
+        wrap: WrapMode,
+        scale: f32,
+        cutoff: Option<f32>,
     },
     /// "octaves" 8, "roughness" 0.5, "scale" 1, "variation" 0.2.
     Marble {

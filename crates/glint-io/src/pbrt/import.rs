@@ -336,6 +336,7 @@ fn remap_texture(t: &mut TextureDesc, tex: &impl Fn(u32) -> u32) {
         TextureKind::Constant { .. }
         | TextureKind::Bilerp { .. }
         | TextureKind::ImageMap { .. }
+        | TextureKind::ImageAlpha { .. }
         | TextureKind::Marble { .. }
         | TextureKind::Fbm { .. }
         | TextureKind::Wrinkled { .. }

@@ -1739,6 +1739,8 @@ impl Parser {
             width: img.width,
             height: img.height,
             rgb: img.data,
+            // pbrt-v4's "imagemap" never reads alpha (MIPMap::Texel<Float> is channel 0).
+            alpha: None,
         });
         self.image_cache.insert(key, img.clone());
         Ok(img)

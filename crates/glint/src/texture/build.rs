@@ -4,9 +4,9 @@
 
 use super::checkerboard::CheckerMapping;
 use super::{
-    fbm, marble, windy, wrinkled, BilerpTexture, CheckerboardTexture, DirectionMixTexture,
-    DotsTexture, FloatTexture, ImageTexture, MipMap, MixTexture, ScaleTexture, SpectrumTexture,
-    TexValue, Texture, TextureMapping2D, TextureMapping3D,
+    fbm, marble, windy, wrinkled, AlphaImageTexture, BilerpTexture, CheckerboardTexture,
+    DirectionMixTexture, DotsTexture, FloatTexture, ImageTexture, MipMap, MixTexture, ScaleTexture,
+    SpectrumTexture, TexValue, Texture, TextureMapping2D, TextureMapping3D,
 };
 use crate::desc::{
     FilterFunction, MappingDesc, SourceLoc, TexImage, TexInput, TexType, TextureDesc, TextureKind,
@@ -23,6 +23,8 @@ pub struct SceneTextures {
     pub float: Vec<Option<Arc<FloatTexture>>>,
     pub spectrum: Vec<Option<Arc<SpectrumTexture>>>,
     mipmaps: HashMap<(usize, WrapMode, FilterFunction, u32), Arc<MipMap>>,
+    /// The same for images' alpha channels (one float per texel).
+    alpha_mipmaps: HashMap<(usize, WrapMode, FilterFunction, u32), Arc<MipMap<f32>>>,
 }
 
 pub type BuildResult<T> = Result<T, (SourceLoc, String)>;
@@ -113,6 +115,42 @@ impl SceneTextures {
                 ))
             })
             .clone()
+    }
+
+    /// The MIP map of an image's alpha channel, shared between textures; `None` if the
+    /// image has no alpha (or one of the wrong length).
+    pub fn alpha_mipmap(
+        &mut self,
+        image: &Arc<TexImage>,
+        wrap: WrapMode,
+        filter: FilterFunction,
+        max_anisotropy: f32,
+    ) -> Option<Arc<MipMap<f32>>> {
+        let alpha = image.alpha.as_ref()?;
+        if alpha.len() != image.width as usize * image.height as usize || alpha.is_empty() {
+            return None;
+        }
+        let key = (
+            Arc::as_ptr(image) as usize,
+            wrap,
+            filter,
+            max_anisotropy.to_bits(),
+        );
+        Some(
+            self.alpha_mipmaps
+                .entry(key)
+                .or_insert_with(|| {
+                    Arc::new(MipMap::new(
+                        image.width,
+                        image.height,
+                        alpha.clone(),
+                        wrap,
+                        filter,
+                        max_anisotropy,
+                    ))
+                })
+                .clone(),
+        )
     }
 
     fn make<T: TexValue + Input>(
@@ -228,6 +266,31 @@ impl SceneTextures {
                     invert: *invert,
                 }))
             }
+            TextureKind::ImageAlpha {
+                mapping,
+                image,
+                filter,
+                max_anisotropy,
+                wrap,
+                scale,
+                cutoff,
+                ..
+            } => match self.alpha_mipmap(image, *wrap, *filter, *max_anisotropy) {
+                Some(mipmap) => Texture::ImageAlpha(Box::new(AlphaImageTexture {
+                    mapping: mapping_2d(mapping, texture_from_render),
+                    mipmap,
+                    scale: *scale,
+                    cutoff: *cutoff,
+                })),
+                // An image without alpha is opaque: alpha 1 × scale, through the cutoff.
+                None => {
+                    let a = match cutoff {
+                        Some(c) => f32::from(*scale >= *c),
+                        None => scale.clamp(0.0, 1.0),
+                    };
+                    Texture::Constant(T::value(Rgb::splat(a)))
+                }
+            },
             TextureKind::Marble {
                 octaves,
                 roughness,

@@ -1,26 +1,49 @@
 //! MIP-mapped images for texture lookup (pbrt-v4 `MIPMap`, util/mipmap.cpp; Williams 1983,
 //! "Pyramidal Parametrics"): a pyramid of box-filtered levels and the point, bilinear,
 //! trilinear and EWA (Heckbert 1989, Greene & Heckbert 1986) filters, with pbrt-v4's level
-//! selection from the screen-space footprint.
+//! selection from the screen-space footprint. The texels are RGB (`MipMap<Rgb>`, the
+//! default) or single floats (`MipMap<f32>`: an image's alpha channel, a third of the
+//! memory of the RGB pyramid).
 
 use crate::math::Rgb;
 use glam::{IVec2, Vec2};
+use std::ops::{Add, AddAssign, Div, Mul};
 
 pub use crate::desc::{FilterFunction, WrapMode};
 
-/// One pyramid level: RGB texels, row-major, top row first.
-#[derive(Clone, Debug)]
-pub struct Level {
-    pub width: i32,
-    pub height: i32,
-    pub texels: Vec<Rgb>,
+/// What a pyramid stores per texel: anything that can be averaged.
+pub trait Texel:
+    Copy
+    + Add<Output = Self>
+    + AddAssign
+    + Mul<f32, Output = Self>
+    + Div<f32, Output = Self>
+    + std::fmt::Debug
+{
+    const ZERO: Self;
 }
 
-impl Level {
+impl Texel for Rgb {
+    const ZERO: Rgb = Rgb::BLACK;
+}
+
+impl Texel for f32 {
+    const ZERO: f32 = 0.0;
+}
+
+/// One pyramid level: texels, row-major, top row first.
+#[derive(Clone, Debug)]
+pub struct Level<T: Texel = Rgb> {
+    pub width: i32,
+    pub height: i32,
+    pub texels: Vec<T>,
+}
+
+impl<T: Texel> Level<T> {
     /// The texel at integer coordinates with the wrap mode applied; `None` outside for
     /// `Black` (pbrt-v4 `RemapPixelCoords`).
     #[inline]
-    fn texel(&self, p: IVec2, wrap: WrapMode) -> Rgb {
+    fn texel(&self, p: IVec2, wrap: WrapMode) -> T {
         let (w, h) = (self.width, self.height);
         let (mut x, mut y) = (p.x, p.y);
         match wrap {
@@ -34,7 +57,7 @@ impl Level {
             }
             WrapMode::Black => {
                 if x < 0 || x >= w || y < 0 || y >= h {
-                    return Rgb::BLACK;
+                    return T::ZERO;
                 }
             }
             WrapMode::OctahedralSphere => {
@@ -68,11 +91,11 @@ impl Level {
     /// Bilinear interpolation at continuous st ∈ [0, 1]² (texel centres at half-integers;
     /// pbrt-v4 `Image::Bilerp`).
     #[inline]
-    pub fn bilerp(&self, st: Vec2, wrap: WrapMode) -> Rgb {
+    pub fn bilerp(&self, st: Vec2, wrap: WrapMode) -> T {
         let x = st.x * self.width as f32 - 0.5;
         let y = st.y * self.height as f32 - 0.5;
         if !(x.is_finite() && y.is_finite()) {
-            return Rgb::BLACK;
+            return T::ZERO;
         }
         let (xf, yf) = (x.floor(), y.floor());
         let (dx, dy) = (x - xf, y - yf);
@@ -95,8 +118,8 @@ fn clamp_i32(v: f32) -> i32 {
 
 /// The MIP pyramid with its filter settings.
 #[derive(Clone, Debug)]
-pub struct MipMap {
-    pub levels: Vec<Level>,
+pub struct MipMap<T: Texel = Rgb> {
+    pub levels: Vec<Level<T>>,
     pub wrap: WrapMode,
     pub filter: FilterFunction,
     /// "maxanisotropy" 8 (EWA only).
@@ -112,25 +135,25 @@ fn ewa_weight(r2: f32) -> f32 {
     (-2.0 * r2q).exp() - (-2.0f32).exp()
 }
 
-impl MipMap {
-    /// Builds the pyramid from a `width`×`height` RGB image (top row first). Images whose
+impl<T: Texel> MipMap<T> {
+    /// Builds the pyramid from a `width`×`height` image (top row first). Images whose
     /// sides are not powers of two are first resampled up to the next powers of two
     /// (bilinearly; pbrt-v4 uses a windowed-sinc resampler), then each level is the 2×2
     /// box-filtered previous one (pbrt-v4 `Image::GeneratePyramid`).
     pub fn new(
         width: u32,
         height: u32,
-        texels: Vec<Rgb>,
+        texels: Vec<T>,
         wrap: WrapMode,
         filter: FilterFunction,
         max_anisotropy: f32,
-    ) -> MipMap {
+    ) -> MipMap<T> {
         assert_eq!(texels.len(), width as usize * height as usize);
         let mut base = Level {
             width: width.max(1) as i32,
             height: height.max(1) as i32,
             texels: if texels.is_empty() {
-                vec![Rgb::BLACK]
+                vec![T::ZERO]
             } else {
                 texels
             },
@@ -162,7 +185,7 @@ impl MipMap {
             let mut texels = Vec::with_capacity((w * h) as usize);
             for y in 0..h {
                 for x in 0..w {
-                    let mut sum = Rgb::BLACK;
+                    let mut sum = T::ZERO;
                     let mut n = 0.0;
                     for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
                         let (sx, sy) = (2 * x + dx, 2 * y + dy);
@@ -193,18 +216,18 @@ impl MipMap {
     }
 
     #[inline]
-    fn texel(&self, level: usize, p: IVec2) -> Rgb {
+    fn texel(&self, level: usize, p: IVec2) -> T {
         self.levels[level].texel(p, self.wrap)
     }
 
     #[inline]
-    pub fn bilerp(&self, level: usize, st: Vec2) -> Rgb {
+    pub fn bilerp(&self, level: usize, st: Vec2) -> T {
         self.levels[level].bilerp(st, self.wrap)
     }
 
     /// Filtered lookup at st with the footprint given by the screen-space derivative
     /// vectors dst0 = (ds/dx, dt/dx) and dst1 = (ds/dy, dt/dy) (pbrt-v4 `MIPMap::Filter`).
-    pub fn filter(&self, st: Vec2, mut dst0: Vec2, mut dst1: Vec2) -> Rgb {
+    pub fn filter(&self, st: Vec2, mut dst0: Vec2, mut dst1: Vec2) -> T {
         let n_levels = self.n_levels();
         if self.filter != FilterFunction::Ewa {
             let width = 2.0
@@ -261,7 +284,7 @@ impl MipMap {
     }
 
     /// The elliptically weighted average over one level (pbrt-v4 `MIPMap::EWA`).
-    fn ewa(&self, level: usize, st: Vec2, mut dst0: Vec2, mut dst1: Vec2) -> Rgb {
+    fn ewa(&self, level: usize, st: Vec2, mut dst0: Vec2, mut dst1: Vec2) -> T {
         if level >= self.n_levels() {
             return self.texel(self.n_levels() - 1, IVec2::ZERO);
         }
@@ -290,7 +313,7 @@ impl MipMap {
         if !(st.is_finite() && inv_det.is_finite()) {
             return self.bilerp(level, (st + Vec2::splat(0.5)) / res);
         }
-        let mut sum = Rgb::BLACK;
+        let mut sum = T::ZERO;
         let mut sum_w = 0.0f32;
         // maxanisotropy bounds the ellipse, so the loop is bounded too; cap it regardless.
         let cap = 1 << 16;

@@ -4,6 +4,7 @@
 //! textures that feed others hold them by `Arc`, so named textures are shared, and evaluation
 //! allocates nothing.
 
+pub mod alpha;
 pub mod bilerp;
 pub mod build;
 pub mod bump;
@@ -24,6 +25,7 @@ pub mod wrinkled;
 #[cfg(test)]
 mod tests;
 
+pub use alpha::AlphaImageTexture;
 pub use bilerp::BilerpTexture;
 pub use build::SceneTextures;
 pub use checkerboard::CheckerboardTexture;
@@ -31,7 +33,7 @@ pub use differentials::CameraDifferentials;
 pub use dots::DotsTexture;
 pub use image::ImageTexture;
 pub use mapping::{TexCoord2D, TexCoord3D, TextureMapping2D, TextureMapping3D};
-pub use mipmap::{FilterFunction, MipMap, WrapMode};
+pub use mipmap::{FilterFunction, MipMap, Texel, WrapMode};
 pub use mix::{DirectionMixTexture, MixTexture};
 pub use scale::ScaleTexture;
 
@@ -169,6 +171,8 @@ pub enum Texture<T: TexValue> {
     Dots(Box<DotsTexture<T>>),
     Bilerp(Box<BilerpTexture<T>>),
     Image(Box<ImageTexture>),
+    /// An image's alpha channel (glTF/MTL cut-outs; a spectrum use is grey).
+    ImageAlpha(Box<AlphaImageTexture>),
     /// pbrt-v4 `marble` (a spectrum texture; a float use takes the channel mean).
     Marble(Box<marble::MarbleTexture>),
     Fbm(Box<fbm::FbmTexture>),
@@ -191,6 +195,7 @@ impl<T: TexValue> Texture<T> {
             Texture::Dots(t) => t.evaluate(ctx),
             Texture::Bilerp(t) => t.evaluate(ctx),
             Texture::Image(t) => T::from_texel(t.evaluate(ctx)),
+            Texture::ImageAlpha(t) => T::splat(t.evaluate(ctx)),
             Texture::Marble(t) => T::from_rgb(t.evaluate(ctx)),
             Texture::Fbm(t) => T::splat(t.evaluate(ctx)),
             Texture::Wrinkled(t) => T::splat(t.evaluate(ctx)),
