@@ -399,3 +399,55 @@ fn textured_material_parameters_override_the_constants() {
         "{e}"
     );
 }
+
+/// The one-float pyramid of an alpha channel filters exactly as the RGB pyramid does on a
+/// grey image with the same values (same levels, bilinear weights and wraps), and the
+/// MASK cutoff applies after the filtered lookup.
+#[test]
+fn alpha_pyramid_matches_grey_rgb_and_cutoff_follows_the_lookup() {
+    let vals = [0.0f32, 1.0, 0.25, 0.75, 0.5, 0.125];
+    for wrap in [WrapMode::Repeat, WrapMode::Clamp, WrapMode::Black] {
+        for filter in [
+            FilterFunction::Point,
+            FilterFunction::Bilinear,
+            FilterFunction::Trilinear,
+            FilterFunction::Ewa,
+        ] {
+            let a = MipMap::new(3, 2, vals.to_vec(), wrap, filter, 8.0);
+            let g = MipMap::new(3, 2, vals.map(Rgb::splat).to_vec(), wrap, filter, 8.0);
+            assert_eq!(a.n_levels(), g.n_levels());
+            for (s, t, w) in [(0.3, 0.7, 0.0), (0.9, 0.1, 0.02), (-0.2, 1.3, 0.3)] {
+                let (st, d0, d1) = (Vec2::new(s, t), Vec2::new(w, 0.0), Vec2::new(0.0, w));
+                let (x, y) = (a.filter(st, d0, d1), g.filter(st, d0, d1));
+                assert!(
+                    (x - y.r).abs() < 1e-6,
+                    "{wrap:?} {filter:?} at {st}: {x} vs {y:?}"
+                );
+            }
+        }
+    }
+    // Texels 0 | 1 across u: at u = 0.5 bilinear gives 0.5; × scale 0.8 = 0.4.
+    let mip = Arc::new(MipMap::new(
+        2,
+        1,
+        vec![0.0f32, 1.0],
+        WrapMode::Clamp,
+        FilterFunction::Bilinear,
+        8.0,
+    ));
+    let tex = |cutoff| AlphaImageTexture {
+        mapping: TextureMapping2D::Uv {
+            su: 1.0,
+            sv: 1.0,
+            du: 0.0,
+            dv: 0.0,
+        },
+        mipmap: mip.clone(),
+        scale: 0.8,
+        cutoff,
+    };
+    let at = uv_ctx(0.5, 0.5);
+    assert!((tex(None).evaluate(&at) - 0.4).abs() < 1e-6);
+    assert_eq!(tex(Some(0.4)).evaluate(&at), 1.0);
+    assert_eq!(tex(Some(0.41)).evaluate(&at), 0.0);
+}
