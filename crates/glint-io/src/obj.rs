@@ -228,7 +228,8 @@ fn bump_and_normal_maps(
 /// The map's value is its own alpha channel where the image has one (as Blender's OBJ
 /// importer, which links the map_d image's Alpha output to the BSDF's alpha), otherwise
 /// its first (grey) channel (as three.js `MTLLoader`, whose `alphaMap` reads the
-/// texture's colour, never its alpha); either way read linearly, as data. On glass
+/// texture's colour — its green channel, the same for grey maps — never its alpha; the
+/// first channel is what pbrt-v4's float lookups read); either way linearly, as data. On glass
 /// (illum 4, 6, 7, 9, a dielectric) `d` is the glass's see-through look, which the
 /// dielectric renders already: it is not applied as a cut-out there (map_d still is).
 fn material_alpha(

@@ -454,6 +454,13 @@ fn mtl_d_zero_and_tr_one_remove_the_surface() {
     assert_halves(&build(l.desc), false, false, "d 1");
     let l = obj_scene("d03", "d 0.3", None);
     assert_eq!(l.desc.shapes[0].alpha, Some(TexInput::float(0.3)));
+    // On glass (illum 7: a dielectric) d is the glass's look, not a cut-out.
+    let l = obj_scene("glass", "illum 7\nd 0.3", None);
+    assert!(matches!(
+        l.desc.materials[1].kind,
+        MaterialKind::Dielectric { .. }
+    ));
+    assert_eq!(l.desc.shapes[0].alpha, None);
 }
 
 #[test]
