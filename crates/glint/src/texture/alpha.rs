@@ -1,9 +1,15 @@
 //! An image's alpha channel as a float texture: the cut-outs of glTF `alphaMode` and MTL
-//! `map_d`. Not a pbrt-v4 texture: pbrt-v4's float `imagemap` reads channel 0 of an RGBA
-//! image (util/mipmap.cpp `MIPMap::Texel<Float>` / `Bilerp<Float>` take channel 0), so the
-//! pbrt reader keeps building `ImageTexture`s and this type exists for the formats that
-//! define alpha. The lookup is the same MIP-mapped filter as `ImageTexture`, on a
-//! one-float-per-texel pyramid.
+//! `map_d`. Not a pbrt-v4 texture. What pbrt-v4 does with an RGBA file (src/pbrt/util/
+//! mipmap.cpp, image.cpp): `MIPMap::CreateFromFile` keeps R, G, B, A only when some alpha
+//! is not 1 (else R, G, B); a float `imagemap` (`FloatImageTexture`) filters through
+//! `MIPMap::Texel<Float>` / `Bilerp<Float>`, which read channel 0, i.e. red (Y for grey
+//! files). (`ReadPNG` keeps A for RGBA PNGs in current pbrt-v4 and drops it in older
+//! revisions; grey+alpha PNGs are read as grey.) So pbrt-v4 never cuts out by an image's
+//! alpha: the pbrt reader keeps building `ImageTexture`s (channel 0), and this type
+//! exists for the formats that define alpha. pbrt-v4 passes 8-bit alpha
+//! through the image's colour encoding like the colour channels (`Image::GetChannels`);
+//! glint does not: alpha is coverage, read as a/255. The lookup is the same MIP-mapped
+//! filter as `ImageTexture`, on a one-float-per-texel pyramid.
 
 use super::{MipMap, TextureEvalContext, TextureMapping2D};
 use glam::Vec2;
