@@ -40,6 +40,9 @@ struct Ctx<'a> {
 struct MaterialUse {
     material: u32,
     emission: Option<Rgb>,
+    /// emissiveTexture × emissiveFactor (linear), the area light's emission image; the
+    /// light's scale is then the emissive strength.
+    emission_image: Option<std::sync::Arc<TexImage>>,
     /// The shape's pbrt-v4 "alpha" (`None`: opaque).
     alpha: Option<TexInput>,
 }
@@ -341,6 +344,43 @@ impl Ctx<'_> {
         img.map(std::sync::Arc::new)
     }
 
+    /// `KHR_materials_emissive_strength` (1 without it).
+    fn emissive_strength(&self, m: gltf::Material) -> f32 {
+        m.emissive_strength().unwrap_or(1.0)
+    }
+
+    /// emissiveTexture × emissiveFactor as an area light's emission image (sRGB-decoded).
+    /// The light reads it at the mesh's TEXCOORD_0 with pbrt-v4's clamp wrap; another uv
+    /// set or a KHR_texture_transform is warned about and not applied.
+    fn emission_image(
+        &mut self,
+        info: gltf::texture::Info,
+        factor: [f32; 3],
+        name: &str,
+    ) -> Option<std::sync::Arc<TexImage>> {
+        if info.tex_coord() != 0 || info.texture_transform().is_some() {
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!("material \"{name}\": emissiveTexture's TEXCOORD_{} / KHR_texture_transform is not applied to emission (TEXCOORD_0 is used)", info.tex_coord()),
+            ));
+        }
+        let img = self
+            .images
+            .get(info.texture().source().index())
+            .and_then(|d| {
+                convert_image(d, true, false, |p| {
+                    [p[0] * factor[0], p[1] * factor[1], p[2] * factor[2]]
+                })
+            });
+        if img.is_none() {
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!("material \"{name}\": emissiveTexture in an unsupported pixel format is ignored (emissiveFactor alone is used)"),
+            ));
+        }
+        img.map(std::sync::Arc::new)
+    }
+
     fn material(&mut self, m: gltf::Material) -> MaterialUse {
         let Some(index) = m.index() else {
             let i = *self.default_material.get_or_insert_with(|| {
@@ -359,6 +399,7 @@ impl Ctx<'_> {
             return MaterialUse {
                 material: i,
                 emission: None,
+                emission_image: None,
                 alpha: None,
             };
         };
@@ -441,18 +482,16 @@ impl Ctx<'_> {
         }
         let normal_map = m.normal_texture().and_then(|nt| self.normal_map(nt, &name));
         let cutout = self.material_alpha(&m, &name, base_tex);
-        // glint's area lights emit a constant radiance: emissiveTexture stays unsupported.
-        for (what, present) in [
-            ("emissiveTexture", m.emissive_texture().is_some()),
-            ("occlusionTexture", m.occlusion_texture().is_some()),
-        ] {
-            if present {
-                self.warnings.push(Warning::new(
-                    self.loc.clone(),
-                    format!("material \"{name}\": {what} ignored (not supported yet)"),
-                ));
-            }
+        if m.occlusion_texture().is_some() {
+            // Ambient occlusion is baked shadowing; a path tracer computes its own.
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!("material \"{name}\": occlusionTexture ignored (a path tracer computes occlusion)"),
+            ));
         }
+        let emission_image = m
+            .emissive_texture()
+            .and_then(|info| self.emission_image(info, m.emissive_factor(), &name));
         let base = base.map(|x| x.clamp(0.0, 1.0));
         let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
         // glTF roughness is perceptual: α = roughness².
@@ -539,6 +578,7 @@ impl Ctx<'_> {
         let result = MaterialUse {
             material: id,
             emission: (emission.max_component() > 0.0).then_some(emission),
+            emission_image,
             alpha: cutout,
         };
         if self.materials.len() <= index {
@@ -678,14 +718,20 @@ impl Ctx<'_> {
         let MaterialUse {
             material,
             emission,
+            emission_image,
             alpha,
         } = self.material(prim.material());
+        // emissive = emissiveFactor × emissiveTexture × strength (glTF 2.0 §3.9.5,
+        // KHR_materials_emissive_strength); the factor is baked into the image.
+        let strength = emission_image
+            .as_ref()
+            .map_or(1.0, |_| self.emissive_strength(prim.material()));
         let area_light = emission.map(|l| AreaLightDesc {
             l,
-            scale: 1.0,
+            scale: strength,
             two_sided: false,
             power: None,
-            image: None,
+            image: emission_image,
             loc: self.loc.clone(),
         });
         Some(ShapeDesc {

@@ -413,3 +413,44 @@ fn obj_map_options_and_missing_images_are_warnings() {
     assert!(the_material(&l).textures.displacement.is_none());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn gltf_emissive_texture_is_the_area_lights_image() {
+    // emissive = emissiveFactor × emissiveTexture (sRGB) × emissiveStrength, per texel:
+    // top row (glTF v = 0, at y = 1) and bottom row of a 2×2 image differ.
+    let dir = temp_dir("emissive");
+    let (top, bottom) = ([200u8, 40, 90], [10u8, 160, 250]);
+    image::RgbImage::from_fn(2, 2, |_, y| image::Rgb(if y == 0 { top } else { bottom }))
+        .save(dir.join("normal.png"))
+        .unwrap();
+    let material = r#"{"name": "glow", "emissiveFactor": [1.0, 0.5, 0.25],
+        "emissiveTexture": {"index": 0},
+        "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 4.0}}}"#;
+    let extra = r#""extensionsUsed": ["KHR_materials_emissive_strength"],"#;
+    let p = write_quad_gltf(&dir, material, extra, false);
+    let l = glint_io::gltf::load_gltf(&p).unwrap();
+    assert!(
+        !l.warnings.iter().any(|w| w.message.contains("emissive")),
+        "{:?}",
+        l.warnings
+    );
+    let (scene, _) = Scene::build(&l.desc, &Default::default()).unwrap();
+    let factor = [1.0, 0.5, 0.25];
+    let srgb = |b: u8| glint_io::image::srgb_decode(b as f32 / 255.0);
+    // Points where bilinear clamping returns one texel: near the top and bottom corners.
+    for (x, y, texel) in [(0.1, 0.9, top), (0.9, 0.1, bottom), (0.1, 0.1, bottom)] {
+        let ray = Ray::new(Vec3::new(x, y, 2.0), Vec3::new(0.0, 0.0, -1.0));
+        let si = scene.intersect(&ray, f32::INFINITY, None).expect("hit");
+        assert_ne!(si.area_light, u32::MAX, "the quad emits");
+        let le = scene.lights[si.area_light as usize].l(si.n, si.uv, si.wo);
+        for c in 0..3 {
+            let want = 4.0 * factor[c] * srgb(texel[c]);
+            assert!(
+                (le[c] - want).abs() < 1e-5 * want.max(1.0),
+                "({x}, {y}) channel {c}: {} vs {want}",
+                le[c]
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
