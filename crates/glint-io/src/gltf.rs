@@ -8,9 +8,9 @@ use crate::pbrt::LoadedScene;
 use glam::{Mat4, Vec2, Vec3};
 use glint::desc::{
     AreaLightDesc, CameraDesc, CameraKind, FilterFunction, InstanceDesc, LightDesc, LightKind,
-    MappingDesc, MaterialDesc, MaterialKind, MaterialTextures, ObjectDesc, Roughness, SceneDesc,
-    ShapeDesc, ShapeGeom, SourceLoc, TexImage, TexInput, TexType, TextureDesc, TextureKind,
-    TriangleMeshDesc, WrapMode,
+    MappingDesc, MaterialDesc, MaterialKind, MaterialTextures, NormalMapLookup, ObjectDesc,
+    Roughness, SceneDesc, ShapeDesc, ShapeGeom, SourceLoc, TexImage, TexInput, TexType,
+    TextureDesc, TextureKind, TriangleMeshDesc, WrapMode,
 };
 use glint::math::{Rgb, Transform};
 use std::path::Path;
@@ -25,8 +25,6 @@ struct Ctx<'a> {
     materials: Vec<Option<MaterialUse>>,
     default_material: Option<u32>,
     camera: Option<CameraDesc>,
-    /// The file lists KHR_texture_transform (which glint's normal maps cannot apply).
-    uses_texture_transform: bool,
     /// Whether the TANGENT-is-not-read warning was given (once per file).
     tangent_warned: bool,
     /// Whether the BLEND-is-stochastic note was given (once per file).
@@ -178,19 +176,31 @@ impl Ctx<'_> {
                 format!("{what}: TEXCOORD_{tex_coord} is not supported; TEXCOORD_0 is used"),
             ));
         }
-        let (mut off, mut sc) = ([0.0f32, 0.0], [1.0f32, 1.0]);
-        if let Some(t) = transform {
-            off = t.offset();
-            sc = t.scale();
-            if t.rotation() != 0.0 {
-                self.warnings.push(Warning::new(
-                    self.loc.clone(),
-                    format!("{what}: KHR_texture_transform rotation is not supported; ignored"),
-                ));
-            }
+        let (off, sc, rot) = transform.map_or(([0.0, 0.0], [1.0, 1.0], 0.0), |t| {
+            (t.offset(), t.scale(), t.rotation())
+        });
+        let [su, sv, du, dv] = self.uv_transform(off, sc, rot, what);
+        let wrap = self.sampler_wrap(info_tex.sampler(), what);
+        (MappingDesc::Uv { su, sv, du, dv }, wrap)
+    }
+
+    /// KHR_texture_transform (offset o, scale s, applied to glTF's uv) as a pbrt uv mapping
+    /// [su, sv, du, dv]: st = (o.x + s.x u, 1 − o.y − s.y + s.y v) on pbrt's v (rotation is
+    /// warned about).
+    fn uv_transform(&mut self, off: [f32; 2], sc: [f32; 2], rotation: f32, what: &str) -> [f32; 4] {
+        if rotation != 0.0 {
+            self.warnings.push(Warning::new(
+                self.loc.clone(),
+                format!("{what}: KHR_texture_transform rotation is not supported; ignored"),
+            ));
         }
+        [sc[0], sc[1], off[0], 1.0 - off[1] - sc[1]]
+    }
+
+    /// The sampler's wrap mode (mirrored or mixed modes are read as repeat, with a warning).
+    fn sampler_wrap(&mut self, sampler: gltf::texture::Sampler, what: &str) -> WrapMode {
         use gltf::texture::WrappingMode as W;
-        let wrap = match (info_tex.sampler().wrap_s(), info_tex.sampler().wrap_t()) {
+        match (sampler.wrap_s(), sampler.wrap_t()) {
             (W::ClampToEdge, W::ClampToEdge) => WrapMode::Clamp,
             (W::Repeat, W::Repeat) => WrapMode::Repeat,
             _ => {
@@ -200,14 +210,7 @@ impl Ctx<'_> {
                 ));
                 WrapMode::Repeat
             }
-        };
-        let mapping = MappingDesc::Uv {
-            su: sc[0],
-            sv: sc[1],
-            du: off[0],
-            dv: 1.0 - off[1] - sc[1],
-        };
-        (mapping, wrap)
+        }
     }
 
     /// The shape "alpha" of a material (glTF 2.0 §3.9.4 `alphaMode`; the alpha is
@@ -293,12 +296,12 @@ impl Ctx<'_> {
     /// TANGENT attribute is not read), and the bitangent is always n × t, never
     /// w·(n × t) — on mirrored uvs (w = −1) the green channel acts flipped, and across
     /// smooth-shaded triangles the frame is piecewise constant rather than interpolated.
-    /// KHR_texture_transform cannot be applied (the map reads the uvs directly).
+    /// A KHR_texture_transform scales and offsets its uvs, and its sampler's wrap applies.
     fn normal_map(
         &mut self,
         nt: gltf::material::NormalTexture,
         name: &str,
-    ) -> Option<std::sync::Arc<TexImage>> {
+    ) -> Option<(std::sync::Arc<TexImage>, NormalMapLookup)> {
         let what = format!("material \"{name}\": normalTexture");
         if nt.tex_coord() != 0 {
             self.warnings.push(Warning::new(
@@ -309,20 +312,36 @@ impl Ctx<'_> {
                 ),
             ));
         }
-        if self.uses_texture_transform {
-            self.warnings.push(Warning::new(
-                self.loc.clone(),
-                format!("{what}: a KHR_texture_transform on it is not applied (normal maps read the mesh uvs directly)"),
-            ));
-        }
-        use gltf::texture::WrappingMode as W;
-        let s = nt.texture().sampler();
-        if (s.wrap_s(), s.wrap_t()) != (W::Repeat, W::Repeat) {
-            self.warnings.push(Warning::new(
-                self.loc.clone(),
-                format!("{what}: clamped or mirrored wrap modes are read as repeat"),
-            ));
-        }
+        // The gltf crate exposes KHR_texture_transform on normal textures only as JSON.
+        let (off, sc, rot) = match nt.extension_value("KHR_texture_transform") {
+            None => ([0.0, 0.0], [1.0, 1.0], 0.0),
+            Some(t) => {
+                let pair = |key: &str, default: [f32; 2]| {
+                    t.get(key)
+                        .and_then(|v| v.as_array())
+                        .and_then(|a| {
+                            Some([a.first()?.as_f64()? as f32, a.get(1)?.as_f64()? as f32])
+                        })
+                        .unwrap_or(default)
+                };
+                if t.get("texCoord").is_some() {
+                    self.warnings.push(Warning::new(
+                        self.loc.clone(),
+                        format!("{what}: KHR_texture_transform texCoord is not supported; TEXCOORD_0 is used"),
+                    ));
+                }
+                let rot = t.get("rotation").and_then(|v| v.as_f64()).unwrap_or(0.0) as f32;
+                (pair("offset", [0.0, 0.0]), pair("scale", [1.0, 1.0]), rot)
+            }
+        };
+        let [su, sv, du, dv] = self.uv_transform(off, sc, rot, &what);
+        let lookup = NormalMapLookup {
+            su,
+            sv,
+            du,
+            dv,
+            wrap: self.sampler_wrap(nt.texture().sampler(), &what),
+        };
         let scale = nt.scale();
         if !scale.is_finite() {
             self.warnings.push(Warning::new(
@@ -341,7 +360,7 @@ impl Ctx<'_> {
                 format!("{what}: unsupported pixel format; ignored"),
             ));
         }
-        img.map(std::sync::Arc::new)
+        img.map(|img| (std::sync::Arc::new(img), lookup))
     }
 
     /// `KHR_materials_emissive_strength` (1 without it).
@@ -546,8 +565,11 @@ impl Ctx<'_> {
                 textures.params.push(("amount".into(), t));
             }
             // A mix takes no normal map of its own: its two parts carry it.
-            if !matches!(kind, MaterialKind::Mix { .. }) {
-                textures.normal_map = normal_map.clone();
+            if let (false, Some((img, lookup))) =
+                (matches!(kind, MaterialKind::Mix { .. }), &normal_map)
+            {
+                textures.normal_map = Some(img.clone());
+                textures.normal_map_lookup = *lookup;
             }
             self.desc.materials.push(MaterialDesc {
                 name: Some(format!("{name}{suffix}")),
@@ -851,7 +873,6 @@ pub fn load_gltf(path: &Path) -> Result<LoadedScene, SceneError> {
         materials: Vec::new(),
         default_material: None,
         camera: None,
-        uses_texture_transform: doc.extensions_used().any(|e| e == "KHR_texture_transform"),
         tangent_warned: false,
         blend_noted: false,
         mesh_sharing: Vec::new(),

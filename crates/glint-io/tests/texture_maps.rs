@@ -232,25 +232,56 @@ fn gltf_normal_texture_reaches_both_parts_of_a_metal_mix() {
 }
 
 #[test]
-fn gltf_normal_texture_with_texture_transform_warns() {
+fn gltf_normal_texture_takes_its_texture_transform_and_wrap() {
+    // Left texel column tilts towards +x, right towards −x. KHR_texture_transform's offset
+    // 0.5 in u swaps them; at u = 1/4 and 3/4 (texel centres) the lookup is one texel.
     let dir = temp_dir("xform");
-    write_png(&dir.join("normal.png"), [128, 128, 255]);
-    let mat = r#"{"name": "moved", "normalTexture": {"index": 0,
-        "extensions": {"KHR_texture_transform": {"offset": [0.5, 0]}}}}"#;
-    let p = write_quad_gltf(
-        &dir,
-        mat,
-        r#""extensionsUsed": ["KHR_texture_transform"],"#,
-        false,
-    );
-    let l = glint_io::gltf::load_gltf(&p).unwrap();
-    assert!(
-        l.warnings.iter().any(|w| w.message.contains("moved")
-            && w.message.contains("normalTexture")
-            && w.message.contains("KHR_texture_transform")),
-        "{:?}",
-        l.warnings
-    );
+    let (left, right) = ([200u8, 128, 255], [56u8, 128, 255]);
+    image::RgbImage::from_fn(2, 2, |x, _| image::Rgb(if x == 0 { left } else { right }))
+        .save(dir.join("normal.png"))
+        .unwrap();
+    let n_of = |c: [u8; 3]| Vec3::new(decode(c[0]), decode(c[1]), decode(c[2])).normalize();
+    let mat = |ext: &str| format!(r#"{{"name": "moved", "normalTexture": {{"index": 0 {ext}}}}}"#);
+    let top = r#""extensionsUsed": ["KHR_texture_transform"],"#;
+    for (ext, at_quarter, at_three_quarters) in [
+        ("", left, right),
+        (
+            r#", "extensions": {"KHR_texture_transform": {"offset": [0.5, 0]}}"#,
+            right,
+            left,
+        ),
+    ] {
+        let p = write_quad_gltf(&dir, &mat(ext), top, false);
+        let l = glint_io::gltf::load_gltf(&p).unwrap();
+        assert!(
+            !l.warnings
+                .iter()
+                .any(|w| w.message.contains("normalTexture")),
+            "{:?}",
+            l.warnings
+        );
+        let (scene, _) = Scene::build(&l.desc, &Default::default()).unwrap();
+        assert_close(shading_normal_at(&scene, 0.25, 0.5), n_of(at_quarter), ext);
+        assert_close(
+            shading_normal_at(&scene, 0.75, 0.5),
+            n_of(at_three_quarters),
+            ext,
+        );
+    }
+    // Scale 2 maps u = 0.625 to s = 1.25: repeat wraps it to the left column's centre; a
+    // clamping sampler holds the right column.
+    for (sampler, want) in [("{}", left), (r#"{"wrapS": 33071, "wrapT": 33071}"#, right)] {
+        let ext = r#", "extensions": {"KHR_texture_transform": {"scale": [2, 1]}}"#;
+        let p = write_quad_gltf(&dir, &mat(ext), top, false);
+        let json = std::fs::read_to_string(&p).unwrap().replace(
+            r#""samplers": [{}]"#,
+            &format!(r#""samplers": [{sampler}]"#),
+        );
+        std::fs::write(&p, json).unwrap();
+        let l = glint_io::gltf::load_gltf(&p).unwrap();
+        let (scene, _) = Scene::build(&l.desc, &Default::default()).unwrap();
+        assert_close(shading_normal_at(&scene, 0.625, 0.5), n_of(want), sampler);
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -323,6 +323,33 @@ pub struct MaterialTextures {
     pub displacement: Option<u32>,
     /// "normalmap": a tangent-space normal map image (linear RGB).
     pub normal_map: Option<Arc<TexImage>>,
+    /// How `normal_map` is looked up.
+    pub normal_map_lookup: NormalMapLookup,
+}
+
+/// Where a normal map is read: pbrt-v4 reads it at the surface's (u, v), repeating
+/// (`NormalMap`, materials.h); glTF's KHR_texture_transform scales and offsets the uvs
+/// first, s = su·u + du, t = sv·v + dv (the image is then read at (s, 1 − t), as image
+/// textures are), and its sampler may clamp.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NormalMapLookup {
+    pub su: f32,
+    pub sv: f32,
+    pub du: f32,
+    pub dv: f32,
+    pub wrap: WrapMode,
+}
+
+impl Default for NormalMapLookup {
+    fn default() -> Self {
+        NormalMapLookup {
+            su: 1.0,
+            sv: 1.0,
+            du: 0.0,
+            dv: 0.0,
+            wrap: WrapMode::Repeat,
+        }
+    }
 }
 
 impl MaterialTextures {

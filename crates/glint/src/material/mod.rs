@@ -141,13 +141,10 @@ impl Material {
             ),
             None => None,
         };
+        let lookup = t.normal_map_lookup;
         let normal_map = t.normal_map.as_ref().map(|img| {
-            textures.mipmap(
-                img,
-                crate::desc::WrapMode::Repeat,
-                crate::desc::FilterFunction::Bilinear,
-                8.0,
-            )
+            let map = textures.mipmap(img, lookup.wrap, crate::desc::FilterFunction::Bilinear, 8.0);
+            (map, lookup)
         });
         Ok(Material::Textured(Box::new(TexturedMaterial {
             kind: d.kind.clone(),

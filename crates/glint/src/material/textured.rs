@@ -80,7 +80,7 @@ pub struct TexturedMaterial {
     pub kind: MaterialKind,
     pub slots: Vec<Slot>,
     pub displacement: Option<Arc<FloatTexture>>,
-    pub normal_map: Option<Arc<MipMap>>,
+    pub normal_map: Option<(Arc<MipMap>, crate::desc::NormalMapLookup)>,
     pub loc: SourceLoc,
 }
 
@@ -89,8 +89,8 @@ impl TexturedMaterial {
     /// pbrt-v4).
     #[inline]
     pub fn shade(&self, si: &mut SurfaceInteraction) {
-        if let Some(nm) = &self.normal_map {
-            let (dpdu, dpdv) = bump::normal_map(nm, si);
+        if let Some((nm, lookup)) = &self.normal_map {
+            let (dpdu, dpdv) = bump::normal_map(nm, lookup, si);
             bump::apply_shading(si, dpdu, dpdv);
         } else if let Some(d) = &self.displacement {
             let (dpdu, dpdv) = bump::bump_map(d, si);

@@ -32,9 +32,18 @@ pub fn bump_map(disp: &FloatTexture, si: &SurfaceInteraction) -> (Vec3, Vec3) {
 }
 
 /// pbrt-v4 `NormalMap`: the map's RGB in [0, 1] is a tangent-space normal 2·rgb − 1 in the
-/// frame (∂p/∂u, n × ∂p/∂u, n); t is flipped for the image lookup, which wraps.
-pub fn normal_map(map: &MipMap, si: &SurfaceInteraction) -> (Vec3, Vec3) {
-    let uv = Vec2::new(si.uv.x, 1.0 - si.uv.y);
+/// frame (∂p/∂u, n × ∂p/∂u, n); the uvs go through `lookup`'s scale and offset and t is
+/// flipped for the image lookup, which wraps as the map was built.
+pub fn normal_map(
+    map: &MipMap,
+    lookup: &crate::desc::NormalMapLookup,
+    si: &SurfaceInteraction,
+) -> (Vec3, Vec3) {
+    let (s, t) = (
+        lookup.su * si.uv.x + lookup.du,
+        lookup.sv * si.uv.y + lookup.dv,
+    );
+    let uv = Vec2::new(s, 1.0 - t);
     let c = map.bilerp(0, uv);
     let local = Vec3::new(2.0 * c.r - 1.0, 2.0 * c.g - 1.0, 2.0 * c.b - 1.0).normalize_or_zero();
     if local == Vec3::ZERO {
