@@ -196,6 +196,42 @@ fn cut_out_sphere_shows_its_far_side() {
 }
 
 #[test]
+fn bump_mapping_on_an_instance_matches_the_same_geometry_in_the_world() {
+    // d = 0.3 u + 0.2 v on a 2×2 quad: object-space normal ∝ (−0.15, −0.1, 1); rotated 90°
+    // about z it is ∝ (0.1, −0.15, 1). The instance's ∂p/∂v and ∂n/∂u, ∂n/∂v must reach the
+    // bump map in world space, as pbrt-v4 transforms a SurfaceInteraction.
+    let quad = "Texture \"h\" \"float\" \"bilerp\" \"float v00\" 0 \"float v10\" 0.3 \"float v01\" 0.2 \"float v11\" 0.5\n\
+        Material \"diffuse\" \"texture displacement\" \"h\"\n\
+        Shape \"trianglemesh\" \"point3 P\" [-1 -1 0  1 -1 0  1 1 0  -1 1 0] \"point2 uv\" [0 0 1 0 1 1 0 1] \"integer indices\" [0 1 2 0 2 3]\n";
+    let direct = format!("{HEAD}AttributeBegin\nRotate 90 0 0 1\n{quad}AttributeEnd\n");
+    let instanced = format!(
+        "{HEAD}ObjectBegin \"q\"\n{quad}ObjectEnd\nAttributeBegin\nRotate 90 0 0 1\nObjectInstance \"q\"\nAttributeEnd\n"
+    );
+    let want = Vec3::new(0.1, -0.15, 1.0).normalize();
+    for src in [direct, instanced] {
+        let loaded = glint_io::parse_pbrt_str(&src, "t.pbrt", Path::new(".")).unwrap();
+        let (scene, _) = Scene::build(&loaded.desc, &Default::default()).unwrap();
+        for (x, y) in [(0.3, -0.4), (-0.5, 0.6)] {
+            let ray = Ray {
+                o: Vec3::new(x, y, 2.0),
+                d: -Vec3::Z,
+                time: 0.0,
+            };
+            let mut si = scene.intersect(&ray, f32::INFINITY, None).expect("hit");
+            match &scene.materials[si.material as usize] {
+                glint::material::Material::Textured(t) => t.shade(&mut si),
+                m => panic!("not a textured material: {m:?}"),
+            }
+            assert!(
+                (si.ns - want).abs().max_element() < 1e-4,
+                "({x}, {y}): {} vs {want}",
+                si.ns
+            );
+        }
+    }
+}
+
+#[test]
 fn checkerboard_textured_floor_renders_the_pattern() {
     let src = format!(
         "{HEAD}LightSource \"distant\" \"point3 from\" [0 0 10] \"point3 to\" [0 0 0]\n\

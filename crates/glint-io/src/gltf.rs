@@ -25,8 +25,6 @@ struct Ctx<'a> {
     materials: Vec<Option<MaterialUse>>,
     default_material: Option<u32>,
     camera: Option<CameraDesc>,
-    /// Whether the TANGENT-is-not-read warning was given (once per file).
-    tangent_warned: bool,
     /// Whether the BLEND-is-stochastic note was given (once per file).
     blend_noted: bool,
     /// How each mesh is drawn: set up front from the node count, settled at first use.
@@ -291,11 +289,10 @@ impl Ctx<'_> {
     /// glint (as pbrt-v4) uses the frame x = ∂p/∂u made orthogonal to n, y = n × x, z = n,
     /// with v running up the image (the mesh reader flips glTF's v), so for uvs laid out
     /// without mirroring y points up the image as glTF's bitangent does and the channels
-    /// mean the same thing. Where the frames differ from glTF's MikkTSpace: the tangent is
-    /// ∂p/∂u of each triangle (not a per-vertex, smoothed MikkTSpace tangent, and the
-    /// TANGENT attribute is not read), and the bitangent is always n × t, never
-    /// w·(n × t) — on mirrored uvs (w = −1) the green channel acts flipped, and across
-    /// smooth-shaded triangles the frame is piecewise constant rather than interpolated.
+    /// mean the same thing. With a TANGENT attribute the frame is glTF's own: x is the
+    /// interpolated tangent made orthogonal to n and y = w·(n × x), so mirrored uvs and
+    /// MikkTSpace-baked maps read as authored. Without one, x is ∂p/∂u of each triangle
+    /// (glint does not generate MikkTSpace tangents) and y = n × x.
     /// A KHR_texture_transform scales and offsets its uvs, and its sampler's wrap applies.
     fn normal_map(
         &mut self,
@@ -692,16 +689,6 @@ impl Ctx<'_> {
             ));
             return None;
         }
-        if !self.tangent_warned
-            && prim.get(&gltf::Semantic::Tangents).is_some()
-            && prim.material().normal_texture().is_some()
-        {
-            self.tangent_warned = true;
-            self.warnings.push(Warning::new(
-                self.loc.clone(),
-                format!("{mname}: TANGENT attributes are not read; normal maps use each triangle's uv-derivative frame (pbrt-v4), which can differ from MikkTSpace"),
-            ));
-        }
         let buffers = self.buffers;
         let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
         let Some(positions) = reader.read_positions() else {
@@ -737,6 +724,20 @@ impl Ctx<'_> {
         }
         let normals = if normals.len() == nv { normals } else { vec![] };
         let uvs = if uvs.len() == nv { uvs } else { vec![] };
+        // TANGENT (glTF 2.0 §3.7.2.1: xyz tangent, w = ±1 bitangent sign) frames the normal
+        // map, as MikkTSpace-baked maps expect; only with normals, as the spec requires.
+        let tangents: Vec<[f32; 4]> = reader
+            .read_tangents()
+            .map(|t| t.collect())
+            .unwrap_or_default();
+        let tangents = if tangents.len() == nv
+            && !normals.is_empty()
+            && tangents.iter().all(|t| t.iter().all(|c| c.is_finite()))
+        {
+            tangents
+        } else {
+            vec![]
+        };
         let MaterialUse {
             material,
             emission,
@@ -758,6 +759,7 @@ impl Ctx<'_> {
         });
         Some(ShapeDesc {
             geom: ShapeGeom::TriangleMesh(TriangleMeshDesc {
+                tangents,
                 positions,
                 normals,
                 uvs,
@@ -873,7 +875,6 @@ pub fn load_gltf(path: &Path) -> Result<LoadedScene, SceneError> {
         materials: Vec::new(),
         default_material: None,
         camera: None,
-        tangent_warned: false,
         blend_noted: false,
         mesh_sharing: Vec::new(),
     };

@@ -499,6 +499,7 @@ pub fn load_obj(path: &Path) -> Result<LoadedScene, SceneError> {
         });
         desc.shapes.push(ShapeDesc {
             geom: ShapeGeom::TriangleMesh(TriangleMeshDesc {
+                tangents: Vec::new(),
                 positions,
                 normals,
                 uvs,

@@ -149,6 +149,7 @@ impl PlyMesh {
             indices.extend_from_slice(&[q[0], q[1], q[3], q[0], q[3], q[2]]);
         }
         TriangleMeshDesc {
+            tangents: Vec::new(),
             positions: self.positions,
             normals: self.normals,
             uvs: self.uvs,

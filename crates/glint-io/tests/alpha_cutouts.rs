@@ -74,6 +74,7 @@ fn assert_halves(scene: &Scene, left_passes: bool, right_passes: bool, what: &st
 fn back_quad(loc: &SourceLoc) -> ShapeDesc {
     ShapeDesc {
         geom: ShapeGeom::TriangleMesh(TriangleMeshDesc {
+            tangents: Vec::new(),
             positions: vec![
                 Vec3::new(-2.0, -2.0, -1.0),
                 Vec3::new(2.0, -2.0, -1.0),

@@ -34,9 +34,14 @@ fn write_png(path: &Path, rgb: [u8; 3]) {
 
 /// A unit quad in z = 0 facing +z whose glTF uvs put the image's top row at y = 1 (glTF's v
 /// runs down the image): +u is +x and "up the image" is +y, so glTF's tangent space is
-/// (x, y, z) itself. `material` is the JSON of its one material; `tangents` adds a
-/// TANGENT attribute (+x, w = 1).
-fn write_quad_gltf(dir: &Path, material: &str, extra_top: &str, tangents: bool) -> PathBuf {
+/// (x, y, z) itself. `material` is the JSON of its one material; `tangent` adds a TANGENT
+/// attribute with that value at every vertex.
+fn write_quad_gltf(
+    dir: &Path,
+    material: &str,
+    extra_top: &str,
+    tangent: Option<[f32; 4]>,
+) -> PathBuf {
     let pos: [[f32; 3]; 4] = [[0., 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]];
     let uv: [[f32; 2]; 4] = [[0., 1.], [1., 1.], [1., 0.], [0., 0.]];
     let idx: [u16; 6] = [0, 1, 2, 0, 2, 3];
@@ -61,11 +66,15 @@ fn write_quad_gltf(dir: &Path, material: &str, extra_top: &str, tangents: bool) 
     }
     assert_eq!(bin.len(), 140);
     for _ in 0..4 {
-        for c in [1f32, 0., 0., 1.] {
+        for c in tangent.unwrap_or([1.0, 0.0, 0.0, 1.0]) {
             bin.extend_from_slice(&c.to_le_bytes());
         }
     }
-    let tangent = if tangents { r#", "TANGENT": 4"# } else { "" };
+    let tangent = if tangent.is_some() {
+        r#", "TANGENT": 4"#
+    } else {
+        ""
+    };
     std::fs::write(dir.join("quad.bin"), &bin).unwrap();
     let json = format!(
         r#"{{
@@ -134,7 +143,7 @@ fn gltf_normal(name: &str, rgb: [u8; 3], scale: f32, metallic: f32) -> [Vec3; 2]
         r#"{{"name": "bumpy", "pbrMetallicRoughness": {{"metallicFactor": {metallic}}},
              "normalTexture": {{"index": 0, "scale": {scale}}}}}"#
     );
-    let p = write_quad_gltf(&dir, &mat, "", false);
+    let p = write_quad_gltf(&dir, &mat, "", None);
     let l = glint_io::gltf::load_gltf(&p).unwrap();
     assert!(
         !l.warnings
@@ -201,15 +210,13 @@ fn gltf_normal_texture_reaches_both_parts_of_a_metal_mix() {
     write_png(&dir.join("normal.png"), rgb);
     let mat = r#"{"name": "half", "pbrMetallicRoughness": {"metallicFactor": 0.5},
                   "normalTexture": {"index": 0}}"#;
-    let p = write_quad_gltf(&dir, mat, "", true);
+    let p = write_quad_gltf(&dir, mat, "", Some([1.0, 0.0, 0.0, 1.0]));
     let l = glint_io::gltf::load_gltf(&p).unwrap();
-    // The TANGENT attribute is said to be unread, once.
-    let said = l
-        .warnings
-        .iter()
-        .filter(|w| w.message.contains("TANGENT"))
-        .count();
-    assert_eq!(said, 1, "{:?}", l.warnings);
+    assert!(
+        !l.warnings.iter().any(|w| w.message.contains("TANGENT")),
+        "{:?}",
+        l.warnings
+    );
     let mats = &l.desc.materials;
     let mix = &mats[l.desc.shapes[0].material as usize];
     let MaterialKind::Mix { materials, .. } = mix.kind else {
@@ -251,7 +258,7 @@ fn gltf_normal_texture_takes_its_texture_transform_and_wrap() {
             left,
         ),
     ] {
-        let p = write_quad_gltf(&dir, &mat(ext), top, false);
+        let p = write_quad_gltf(&dir, &mat(ext), top, None);
         let l = glint_io::gltf::load_gltf(&p).unwrap();
         assert!(
             !l.warnings
@@ -272,7 +279,7 @@ fn gltf_normal_texture_takes_its_texture_transform_and_wrap() {
     // clamping sampler holds the right column.
     for (sampler, want) in [("{}", left), (r#"{"wrapS": 33071, "wrapT": 33071}"#, right)] {
         let ext = r#", "extensions": {"KHR_texture_transform": {"scale": [2, 1]}}"#;
-        let p = write_quad_gltf(&dir, &mat(ext), top, false);
+        let p = write_quad_gltf(&dir, &mat(ext), top, None);
         let json = std::fs::read_to_string(&p).unwrap().replace(
             r#""samplers": [{}]"#,
             &format!(r#""samplers": [{sampler}]"#),
@@ -458,7 +465,7 @@ fn gltf_emissive_texture_is_the_area_lights_image() {
         "emissiveTexture": {"index": 0},
         "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 4.0}}}"#;
     let extra = r#""extensionsUsed": ["KHR_materials_emissive_strength"],"#;
-    let p = write_quad_gltf(&dir, material, extra, false);
+    let p = write_quad_gltf(&dir, material, extra, None);
     let l = glint_io::gltf::load_gltf(&p).unwrap();
     assert!(
         !l.warnings.iter().any(|w| w.message.contains("emissive")),
@@ -482,6 +489,40 @@ fn gltf_emissive_texture_is_the_area_lights_image() {
                 le[c]
             );
         }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn gltf_tangents_frame_the_normal_map_with_their_bitangent_sign() {
+    // glTF 2.0 §3.7.2.1: bitangent = w · (normal × tangent.xyz). A texel tilted by a
+    // towards +X (red) or +Y (green) of tangent space turns the normal towards the given
+    // tangent or that bitangent.
+    let a = 0.5f32;
+    let dir = temp_dir("tangents");
+    let mat = r#"{"name": "t", "normalTexture": {"index": 0}}"#;
+    let red = [encode(a.sin()), 128, encode(a.cos())];
+    let green = [128, encode(a.sin()), encode(a.cos())];
+    let tilt = |c: [u8; 3]| Vec3::new(decode(c[0]), decode(c[1]), decode(c[2]));
+    for (texel, tangent, frame) in [
+        // (texel, TANGENT, (x, y) axes of tangent space in the world)
+        (red, [1.0, 0.0, 0.0, 1.0], (Vec3::X, Vec3::Y)),
+        (red, [0.0, 1.0, 0.0, 1.0], (Vec3::Y, -Vec3::X)),
+        (green, [1.0, 0.0, 0.0, 1.0], (Vec3::X, Vec3::Y)),
+        (green, [1.0, 0.0, 0.0, -1.0], (Vec3::X, -Vec3::Y)),
+        (green, [0.0, -1.0, 0.0, -1.0], (-Vec3::Y, -Vec3::X)),
+    ] {
+        write_png(&dir.join("normal.png"), texel);
+        let p = write_quad_gltf(&dir, mat, "", Some(tangent));
+        let l = glint_io::gltf::load_gltf(&p).unwrap();
+        let (scene, _) = Scene::build(&l.desc, &Default::default()).unwrap();
+        let t = tilt(texel);
+        let want = (frame.0 * t.x + frame.1 * t.y + Vec3::Z * t.z).normalize();
+        assert_close(
+            shading_normal_at(&scene, 0.3, 0.6),
+            want,
+            &format!("TANGENT {tangent:?}, texel {texel:?}"),
+        );
     }
     std::fs::remove_dir_all(&dir).ok();
 }

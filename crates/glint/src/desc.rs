@@ -534,6 +534,9 @@ pub struct TriangleMeshDesc {
     pub normals: Vec<Vec3>,
     pub uvs: Vec<Vec2>,
     pub indices: Vec<u32>,
+    /// Per-vertex tangent frames (glTF TANGENT): xyz the tangent, w = ±1 the sign of the
+    /// bitangent w·(n × t); empty or one per vertex, and only with normals.
+    pub tangents: Vec<[f32; 4]>,
 }
 
 /// `AreaLightSource "diffuse"`: "L" (illuminant), "scale" 1, "twosided" false, "power",

@@ -86,12 +86,31 @@ impl Instance {
         if ns.dot(n) < 0.0 {
             ns = -ns;
         }
+        // A mirroring instance flips n × t against the (vector) bitangent: w changes sign.
+        let tangent = if si.tangent.w == 0.0 {
+            si.tangent
+        } else {
+            let w_sign = if w.swaps_handedness() {
+                -si.tangent.w
+            } else {
+                si.tangent.w
+            };
+            w.vector(si.tangent.truncate())
+                .normalize_or_zero()
+                .extend(w_sign)
+        };
+        // As pbrt-v4's Transform of a SurfaceInteraction: ∂p/∂u, ∂p/∂v as vectors,
+        // ∂n/∂u, ∂n/∂v as normals.
         SurfaceInteraction {
             p,
             p_error,
             n,
             ns,
             dpdu: w.vector(si.dpdu),
+            dpdv: w.vector(si.dpdv),
+            dndu: w.normal(si.dndu),
+            dndv: w.normal(si.dndv),
+            tangent,
             wo: -world_ray.d.normalize(),
             t: si.t + dt,
             ..*si

@@ -399,6 +399,7 @@ mod tests {
                 .collect();
             let indices = (0..n).flat_map(|i| [i, i + 1, i + 2]).collect();
             ShapeGeom::TriangleMesh(TriangleMeshDesc {
+                tangents: Vec::new(),
                 positions,
                 indices,
                 ..Default::default()

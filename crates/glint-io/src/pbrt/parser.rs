@@ -2537,6 +2537,7 @@ fn triangle_mesh(p: &ParamList, loc: &SourceLoc) -> R<TriangleMeshDesc> {
         None => Vec::new(),
     };
     Ok(TriangleMeshDesc {
+        tangents: Vec::new(),
         positions,
         normals,
         uvs,
@@ -2604,6 +2605,7 @@ fn loop_subdiv_mesh(
         Ok(mesh) => Ok((mesh, None)),
         Err(m) => Ok((
             TriangleMeshDesc {
+                tangents: Vec::new(),
                 positions,
                 normals: Vec::new(),
                 uvs: Vec::new(),

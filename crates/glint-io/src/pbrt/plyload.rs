@@ -50,6 +50,7 @@ fn split(mesh: PlyMesh, displaced: bool) -> (ShapeGeom, Option<ShapeGeom>) {
         return (ShapeGeom::BilinearMesh(patches), None);
     }
     let tris = TriangleMeshDesc {
+        tangents: Vec::new(),
         positions: mesh.positions,
         normals: mesh.normals,
         uvs: mesh.uvs,

@@ -37,6 +37,9 @@ pub struct SurfaceInteraction {
     pub dvdx: f32,
     pub dudy: f32,
     pub dvdy: f32,
+    /// The mesh's tangent frame for normal maps (glTF TANGENT): unit tangent and, in w,
+    /// the bitangent sign; zero when the shape has none.
+    pub tangent: glam::Vec4,
 }
 
 impl SurfaceInteraction {
@@ -74,6 +77,7 @@ impl SurfaceInteraction {
             dvdx: 0.0,
             dudy: 0.0,
             dvdy: 0.0,
+            tangent: glam::Vec4::ZERO,
         }
     }
 

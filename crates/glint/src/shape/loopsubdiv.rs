@@ -362,6 +362,7 @@ pub fn loop_subdivide(
         })
         .collect();
     Ok(TriangleMeshDesc {
+        tangents: Vec::new(),
         positions: limit,
         normals,
         uvs: Vec::new(),
@@ -404,6 +405,7 @@ mod tests {
     fn control_meshes_are_outward_wound() {
         for (p, idx) in [tetrahedron(), octahedron()] {
             let m = TriangleMeshDesc {
+                tangents: Vec::new(),
                 positions: p,
                 indices: idx,
                 ..Default::default()

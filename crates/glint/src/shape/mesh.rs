@@ -5,7 +5,7 @@ use super::ShapeSample;
 use crate::desc::TriangleMeshDesc;
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
 use crate::math::{gamma, sampling, Frame, Transform};
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 #[derive(Clone, Debug, Default)]
 pub struct Mesh {
@@ -13,6 +13,9 @@ pub struct Mesh {
     pub normals: Vec<Vec3>,
     pub uvs: Vec<Vec2>,
     pub indices: Vec<u32>,
+    /// Per-vertex tangent frames in world space (xyz unit tangent, w = ±1 bitangent sign),
+    /// empty or one per vertex (glTF TANGENT).
+    pub tangents: Vec<Vec4>,
     /// ReverseOrientation xor a handedness-swapping transform: flips geometric normals
     /// (only used when the mesh has no per-vertex normals, as in pbrt-v4).
     pub flip_normals: bool,
@@ -45,6 +48,13 @@ impl Mesh {
                 d.positions.len()
             ));
         }
+        if !d.tangents.is_empty() && d.tangents.len() != d.positions.len() {
+            return Err(format!(
+                "{} tangents for {} vertices",
+                d.tangents.len(),
+                d.positions.len()
+            ));
+        }
         if !d.uvs.is_empty() && d.uvs.len() != d.positions.len() {
             return Err(format!(
                 "{} uvs for {} vertices",
@@ -66,9 +76,27 @@ impl Mesh {
                 n.normalize_or_zero()
             })
             .collect();
+        // The bitangent w·(n × t) is a vector of the surface: a mirroring transform or a
+        // reversed normal flips n × t against it, so w changes sign.
+        let w_flip = if reverse ^ world_from_object.swaps_handedness() {
+            -1.0
+        } else {
+            1.0
+        };
+        let tangents = d
+            .tangents
+            .iter()
+            .map(|t| {
+                let v = world_from_object
+                    .vector(Vec3::new(t[0], t[1], t[2]))
+                    .normalize_or_zero();
+                v.extend(if t[3] < 0.0 { -w_flip } else { w_flip })
+            })
+            .collect();
         Ok(Mesh {
             positions,
             normals,
+            tangents,
             uvs: d.uvs.clone(),
             indices: d.indices.clone(),
             flip_normals: reverse ^ world_from_object.swaps_handedness(),
@@ -79,6 +107,7 @@ impl Mesh {
     pub fn memory_bytes(&self) -> usize {
         self.positions.len() * 12
             + self.normals.len() * 12
+            + self.tangents.len() * 16
             + self.uvs.len() * 8
             + self.indices.len() * 4
     }
@@ -220,8 +249,30 @@ impl Mesh {
             dpdv = n.cross(dpdu);
         }
         let (dndu, dndv) = self.normal_derivatives(i, duv02, duv12);
-        SurfaceInteraction::new(ray, hit.t, (p_hit, p_error), (n, ns), uv_hit, dpdu)
-            .with_derivatives(dpdv, dndu, dndv)
+        let mut si = SurfaceInteraction::new(ray, hit.t, (p_hit, p_error), (n, ns), uv_hit, dpdu)
+            .with_derivatives(dpdv, dndu, dndv);
+        si.tangent = self.tangent_at(i, b);
+        si
+    }
+
+    /// The interpolated tangent frame at barycentrics `b` (zero without tangents): the
+    /// tangent direction and, in w, the sign of its first vertex's bitangent (glTF's w is
+    /// constant over a triangle; MikkTSpace splits vertices where it changes).
+    #[inline]
+    fn tangent_at(&self, i: usize, b: [f32; 3]) -> Vec4 {
+        if self.tangents.is_empty() {
+            return Vec4::ZERO;
+        }
+        let t = [
+            self.tangents[self.indices[i] as usize],
+            self.tangents[self.indices[i + 1] as usize],
+            self.tangents[self.indices[i + 2] as usize],
+        ];
+        let dir = b[0] * t[0].truncate() + b[1] * t[1].truncate() + b[2] * t[2].truncate();
+        match dir.try_normalize() {
+            Some(d) => d.extend(t[0].w),
+            None => Vec4::ZERO,
+        }
     }
 
     /// ∂n/∂u and ∂n/∂v of the interpolated vertex normal (pbrt-v4
@@ -289,6 +340,7 @@ mod tests {
             normals,
             uvs,
             indices: vec![0, 1, 2],
+            tangents: Vec::new(),
             flip_normals: false,
         };
         let target = 0.2 * Vec3::ZERO + 0.3 * Vec3::X + 0.5 * Vec3::Y;

@@ -49,12 +49,19 @@ pub fn normal_map(
     if local == Vec3::ZERO {
         return (si.dpdu, si.dpdv);
     }
+    // The frame is (∂p/∂u ⊥ n, n × x, n), or with a mesh tangent frame glTF's
+    // (t ⊥ n, w·(n × x), n).
     let z = si.ns;
-    let x = (si.dpdu - z * z.dot(si.dpdu)).normalize_or_zero();
+    let (t, w) = if si.tangent.w != 0.0 {
+        (si.tangent.truncate(), si.tangent.w)
+    } else {
+        (si.dpdu, 1.0)
+    };
+    let x = (t - z * z.dot(t)).normalize_or_zero();
     if x == Vec3::ZERO {
         return (si.dpdu, si.dpdv);
     }
-    let y = z.cross(x);
+    let y = w * z.cross(x);
     let ns = (x * local.x + y * local.y + z * local.z).normalize();
     let (ulen, vlen) = (si.dpdu.length(), si.dpdv.length());
     // Gram–Schmidt ∂p/∂u against the new normal.
