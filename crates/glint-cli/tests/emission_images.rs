@@ -10,13 +10,7 @@ use glint::light::LightSampleContext;
 use glint::scene::Scene;
 use std::path::{Path, PathBuf};
 
-const HEAD: &str = "LookAt 0 0 5  0 0 0  0 1 0\n\
-    Camera \"orthographic\" \"float screenwindow\" [-1 1 -1 1]\n\
-    Film \"rgb\" \"integer xresolution\" 16 \"integer yresolution\" 16\n\
-    Sampler \"independent\" \"integer pixelsamples\" 4\n\
-    PixelFilter \"box\"\n\
-    Integrator \"path\" \"integer maxdepth\" 1\n\
-    WorldBegin\n";
+const HEAD: &str = ORTHO_HEAD;
 
 /// A 2×2 quad at z = 0 facing the camera (+z), uv (0,0) at (−1,−1) and (1,1) at (1,1).
 const QUAD: &str = "Shape \"trianglemesh\" \"point3 P\" [-1 -1 0  1 -1 0  1 1 0  -1 1 0] \"point2 uv\" [0 0 1 0 1 1 0 1] \"integer indices\" [0 1 2 0 2 3]\n";

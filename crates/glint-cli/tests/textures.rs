@@ -10,13 +10,7 @@ use glint::integrator::RayCastAov;
 use glint::scene::Scene;
 use std::path::Path;
 
-const HEAD: &str = "LookAt 0 0 5  0 0 0  0 1 0\n\
-    Camera \"orthographic\" \"float screenwindow\" [-1 1 -1 1]\n\
-    Film \"rgb\" \"integer xresolution\" 16 \"integer yresolution\" 16\n\
-    Sampler \"independent\" \"integer pixelsamples\" 4\n\
-    PixelFilter \"box\"\n\
-    Integrator \"path\" \"integer maxdepth\" 1\n\
-    WorldBegin\n";
+const HEAD: &str = ORTHO_HEAD;
 
 const FLOOR: &str = "Material \"diffuse\" \"rgb reflectance\" [0.5 0.5 0.5]\n\
     Shape \"trianglemesh\" \"point3 P\" [-2 -2 0  2 -2 0  2 2 0  -2 2 0] \"integer indices\" [0 1 2 0 2 3]\n";

@@ -360,11 +360,6 @@ impl Ctx<'_> {
         img.map(|img| (std::sync::Arc::new(img), lookup))
     }
 
-    /// `KHR_materials_emissive_strength` (1 without it).
-    fn emissive_strength(&self, m: gltf::Material) -> f32 {
-        m.emissive_strength().unwrap_or(1.0)
-    }
-
     /// emissiveTexture × emissiveFactor as an area light's emission image (sRGB-decoded).
     /// The light reads it at the mesh's TEXCOORD_0 with pbrt-v4's clamp wrap; another uv
     /// set or a KHR_texture_transform is warned about and not applied.
@@ -748,7 +743,7 @@ impl Ctx<'_> {
         // KHR_materials_emissive_strength); the factor is baked into the image.
         let strength = emission_image
             .as_ref()
-            .map_or(1.0, |_| self.emissive_strength(prim.material()));
+            .map_or(1.0, |_| prim.material().emissive_strength().unwrap_or(1.0));
         let area_light = emission.map(|l| AreaLightDesc {
             l,
             scale: strength,

@@ -300,11 +300,7 @@ fn material_alpha(
             return constant;
         }
     };
-    let plane = match alpha {
-        Some(a) if crate::image::is_opaque(&a) => return constant,
-        Some(a) => a,
-        None => img.data.iter().step_by(3).copied().collect(),
-    };
+    let plane = alpha.unwrap_or_else(|| img.data.iter().step_by(3).copied().collect());
     if crate::image::is_opaque(&plane) {
         return constant;
     }

@@ -107,29 +107,7 @@ fn build(mut desc: SceneDesc) -> Scene {
 /// image column i covers x ∈ [i/8, (i+1)/8]. `material` is its material's JSON; the
 /// texture is `tex.png`.
 fn write_quad_gltf(dir: &Path, material: &str) -> PathBuf {
-    let pos: [[f32; 3]; 4] = [[0., 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]];
-    let uv: [[f32; 2]; 4] = [[0., 1.], [1., 1.], [1., 0.], [0., 0.]];
-    let idx: [u16; 6] = [0, 1, 2, 0, 2, 3];
-    let mut bin = Vec::new();
-    for p in pos {
-        for c in p {
-            bin.extend_from_slice(&c.to_le_bytes());
-        }
-    }
-    for _ in 0..4 {
-        for c in [0f32, 0., 1.] {
-            bin.extend_from_slice(&c.to_le_bytes());
-        }
-    }
-    for t in uv {
-        for c in t {
-            bin.extend_from_slice(&c.to_le_bytes());
-        }
-    }
-    for i in idx {
-        bin.extend_from_slice(&i.to_le_bytes());
-    }
-    assert_eq!(bin.len(), 140);
+    let bin = common::quad_gltf_buffer();
     std::fs::write(dir.join("quad.bin"), &bin).unwrap();
     let json = format!(
         r#"{{

@@ -2,6 +2,8 @@
 //! that encode a known normal or height; the loaded scene's shading normal at a ray hit is
 //! checked against the normal decoded by hand from those bytes.
 
+mod common;
+
 use glint::desc::*;
 use glint::geometry::Ray;
 use glint::glam::Vec3;
@@ -42,29 +44,7 @@ fn write_quad_gltf(
     extra_top: &str,
     tangent: Option<[f32; 4]>,
 ) -> PathBuf {
-    let pos: [[f32; 3]; 4] = [[0., 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]];
-    let uv: [[f32; 2]; 4] = [[0., 1.], [1., 1.], [1., 0.], [0., 0.]];
-    let idx: [u16; 6] = [0, 1, 2, 0, 2, 3];
-    let mut bin = Vec::new();
-    for p in pos {
-        for c in p {
-            bin.extend_from_slice(&c.to_le_bytes());
-        }
-    }
-    for _ in 0..4 {
-        for c in [0f32, 0., 1.] {
-            bin.extend_from_slice(&c.to_le_bytes());
-        }
-    }
-    for t in uv {
-        for c in t {
-            bin.extend_from_slice(&c.to_le_bytes());
-        }
-    }
-    for i in idx {
-        bin.extend_from_slice(&i.to_le_bytes());
-    }
-    assert_eq!(bin.len(), 140);
+    let mut bin = common::quad_gltf_buffer();
     for _ in 0..4 {
         for c in tangent.unwrap_or([1.0, 0.0, 0.0, 1.0]) {
             bin.extend_from_slice(&c.to_le_bytes());

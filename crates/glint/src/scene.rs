@@ -578,13 +578,18 @@ fn intersect_prim_alpha(
     let two_sided = !matches!(prim.shape, AreaShape::Triangle { .. } | AreaShape::Disk(_));
     let (mut r, mut t_before) = (*ray, 0.0f32);
     for _ in 0..4 {
-        if alpha_passes(shapes, alphas, prim, &r, hit) {
+        // The interaction record serves the alpha lookup and, when rejected, the spawn.
+        // A hit without one (a shape/hit mismatch) is kept.
+        let Some(si) = prim_interaction(shapes, prim, hit, &r) else {
+            return Some(hit.with_t(t_before + hit.t()));
+        };
+        if alpha_passes(&alphas[prim.alpha as usize], &r, &si) {
             return Some(hit.with_t(t_before + hit.t()));
         }
         if !two_sided {
             return None;
         }
-        let next = prim_interaction(shapes, prim, hit, &r)?.spawn_ray(r.d);
+        let next = si.spawn_ray(r.d);
         // `next` starts where `r` hit (up to the offset), and has the same direction.
         t_before += hit.t();
         hit = intersect_prim(shapes, prim, &next, t_max - t_before)?;
@@ -597,22 +602,9 @@ fn intersect_prim_alpha(
 /// in between the hit is kept with probability alpha, decided by a hash of the ray so that a
 /// ray and its shadow rays agree.
 #[inline]
-fn alpha_passes(
-    shapes: &Shapes,
-    alphas: &[Arc<FloatTexture>],
-    prim: Prim,
-    ray: &Ray,
-    hit: Hit,
-) -> bool {
-    let a_idx = prim.alpha;
-    if a_idx == u32::MAX {
-        return true;
-    }
-    let Some(si) = prim_interaction(shapes, prim, hit, ray) else {
-        return true;
-    };
+fn alpha_passes(alpha: &FloatTexture, ray: &Ray, si: &SurfaceInteraction) -> bool {
     let ctx = TextureEvalContext::at(si.p, si.n, si.uv);
-    let a = alphas[a_idx as usize].evaluate(&ctx);
+    let a = alpha.evaluate(&ctx);
     if a >= 1.0 {
         return true;
     }

@@ -137,3 +137,13 @@ pub fn render_str(src: &str, o: &Opts) -> Rendered {
         .unwrap_or_else(|e| panic!("{e}"));
     render_desc(&loaded.desc, o)
 }
+
+/// A 16×16 orthographic view of [−1, 1]² from z = 5 down −z (picture right is world −x),
+/// 4 spp, box filter, path tracing to depth 1, up to `WorldBegin`.
+pub const ORTHO_HEAD: &str = "LookAt 0 0 5  0 0 0  0 1 0\n\
+    Camera \"orthographic\" \"float screenwindow\" [-1 1 -1 1]\n\
+    Film \"rgb\" \"integer xresolution\" 16 \"integer yresolution\" 16\n\
+    Sampler \"independent\" \"integer pixelsamples\" 4\n\
+    PixelFilter \"box\"\n\
+    Integrator \"path\" \"integer maxdepth\" 1\n\
+    WorldBegin\n";

@@ -37,3 +37,34 @@ end_header
 4 0 1 2 3
 3 1 4 2
 ";
+
+/// The binary buffer of a unit quad in z = 0 facing +z, as glTF accessors read it:
+/// positions (0, 0, 0) (1, 0, 0) (1, 1, 0) (0, 1, 0) at byte 0, normals +z at 48, uvs
+/// (x, 1 − y) in glTF's convention (v down the image) at 96, u16 indices [0 1 2 0 2 3] at
+/// 128; 140 bytes.
+pub fn quad_gltf_buffer() -> Vec<u8> {
+    let pos: [[f32; 3]; 4] = [[0., 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]];
+    let uv: [[f32; 2]; 4] = [[0., 1.], [1., 1.], [1., 0.], [0., 0.]];
+    let idx: [u16; 6] = [0, 1, 2, 0, 2, 3];
+    let mut bin = Vec::new();
+    for p in pos {
+        for c in p {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for _ in 0..4 {
+        for c in [0f32, 0., 1.] {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for t in uv {
+        for c in t {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for i in idx {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    assert_eq!(bin.len(), 140);
+    bin
+}
