@@ -12,9 +12,9 @@
 //! a light sample finds the (u, v) of its point by tracing the shape from the receiver, so
 //! it sees the same texel a ray hitting that point does.
 
-use super::{LightLiSample, LightSampleContext};
+use super::{LightLeSample, LightLiSample, LightSampleContext};
 use crate::geometry::Ray;
-use crate::math::{gamma, sampling, Rgb, PI};
+use crate::math::{gamma, sampling, Rgb, ONE_MINUS_EPSILON, PI};
 use crate::scene::Shapes;
 use crate::shape::{area_to_solid_angle_pdf, ShapeSample};
 use crate::texture::mipmap::{Level, WrapMode};
@@ -286,6 +286,58 @@ impl DiffuseAreaLight {
             }
             _ => area_to_solid_angle_pdf(1.0 / self.area(shapes), ctx.p, p_hit, n_hit),
         }
+    }
+
+    /// pbrt-v4 `DiffuseAreaLight::SampleLe`: a point by area on the shape (`u1`) and a
+    /// cosine-distributed direction about its normal (`u2`), on a side chosen by `u2.x`
+    /// when the light is two-sided.
+    pub fn sample_le(&self, u1: Vec2, u2: Vec2, shapes: &Shapes) -> Option<LightLeSample> {
+        let ss = match self.shape {
+            AreaShape::Triangle { mesh, tri } => shapes.meshes[mesh as usize].sample_area(tri, u1),
+            AreaShape::Sphere(i) => shapes.spheres[i as usize].sample_area(u1),
+            AreaShape::Disk(i) => shapes.disks[i as usize].sample_area(u1),
+            AreaShape::Cylinder(i) => shapes.cylinders[i as usize].sample_area(u1),
+            AreaShape::Bilinear { mesh, patch } => {
+                shapes.bilinear_meshes[mesh as usize].sample_area(patch, u1)
+            }
+        };
+        let mut u = u2;
+        let mut flip = false;
+        let mut side_pdf = 1.0;
+        if self.two_sided {
+            flip = u.x >= 0.5;
+            u.x = if flip { (u.x - 0.5) * 2.0 } else { u.x * 2.0 }.min(ONE_MINUS_EPSILON);
+            side_pdf = 0.5;
+        }
+        let mut wl = sampling::sample_cosine_hemisphere(u);
+        let pdf_dir = sampling::cosine_hemisphere_pdf(wl.z) * side_pdf;
+        if flip {
+            wl.z = -wl.z;
+        }
+        if !(pdf_dir > 0.0 && ss.pdf > 0.0) {
+            return None;
+        }
+        let w = crate::math::Frame::from_z(ss.n).from_local(wl);
+        let uv = match self.image {
+            None => Vec2::ZERO,
+            // The uv of the sampled point as a ray from just off the surface sees it.
+            Some(_) => {
+                let off = ss
+                    .p_error
+                    .max_element()
+                    .max(1e-4 * (1.0 + ss.p.abs().max_element()));
+                self.uv_seen_from(ss.p + ss.n * (8.0 * off), ss.p, shapes)?
+            }
+        };
+        let l = self.l(ss.n, uv, w);
+        let o = crate::geometry::offset_ray_origin(ss.p, ss.p_error, ss.n, w);
+        Some(LightLeSample {
+            l,
+            ray: Ray::new(o, w),
+            n: ss.n,
+            pdf_pos: ss.pdf,
+            pdf_dir,
+        })
     }
 
     pub fn phi(&self, shapes: &Shapes) -> Rgb {

@@ -1,8 +1,8 @@
 //! Directional lights (pbrt-v4 `DistantLight`): radiance arriving from one direction.
 
-use super::{LightLiSample, LightSampleContext};
+use super::{LightLeSample, LightLiSample, LightSampleContext, SceneSphere};
 use crate::math::{Rgb, PI};
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 #[derive(Clone, Debug)]
 pub struct DistantLight {
@@ -35,6 +35,20 @@ impl DistantLight {
             p_light_error: Vec3::ZERO,
             n_light: Vec3::ZERO,
             at_infinity: true,
+        })
+    }
+
+    /// pbrt-v4 `DistantLight::SampleLe`: parallel rays through the disk of the scene's
+    /// radius facing the light.
+    #[inline]
+    pub fn sample_le(&self, u: Vec2, scene: &SceneSphere) -> Option<LightLeSample> {
+        let (ray, pdf_pos) = scene.ray_through_disk(-self.w_light, u);
+        Some(LightLeSample {
+            l: self.l,
+            ray,
+            n: Vec3::ZERO,
+            pdf_pos,
+            pdf_dir: 1.0,
         })
     }
 

@@ -16,7 +16,7 @@
 //! are lowered to almost zero, since BSDF sampling covers them) is used when the caller
 //! combines light and BSDF samples with MIS.
 
-use super::LightLiSample;
+use super::{LightLeSample, LightLiSample, SceneSphere};
 use crate::desc::EnvImage;
 use crate::math::distrib::PiecewiseConstant2D;
 use crate::math::{sampling, Rgb, Transform, PI};
@@ -75,11 +75,30 @@ impl ImageInfiniteLight {
                 EnvMapping::Equirect => (PI * (y as f32 + 0.5) / h as f32).sin(),
             }
         };
+        // Equirect maps are looked up bilinearly, so a pixel's share is the average of the
+        // bilinear function over it, the [1 6 1]/8 kernel in each axis (with the lookup's
+        // repeat in u and clamp in v): a black pixel next to a bright one is then still
+        // sampled where its interpolated radiance is not zero.
+        let average_over_pixel = |x: usize, y: usize| -> f32 {
+            let k = [1.0f32, 6.0, 1.0];
+            let mut acc = 0.0f32;
+            for (j, ky) in k.iter().enumerate() {
+                let yy = (y as i64 + j as i64 - 1).clamp(0, h as i64 - 1) as usize;
+                for (i, kx) in k.iter().enumerate() {
+                    let xx = (x as i64 + i as i64 - 1).rem_euclid(w as i64) as usize;
+                    acc += kx * ky * pixel(xx, yy).average();
+                }
+            }
+            acc / 64.0
+        };
         let mut d = vec![0.0f32; w * h];
         let mut radiance = vec![0.0f32; w * h];
         for y in 0..h {
             for x in 0..w {
-                let a = pixel(x, y).average();
+                let a = match mapping {
+                    EnvMapping::EqualArea => pixel(x, y).average(),
+                    EnvMapping::Equirect => average_over_pixel(x, y),
+                };
                 radiance[y * w + x] = a;
                 d[y * w + x] = a * row_weight(y);
             }
@@ -317,6 +336,20 @@ impl ImageInfiniteLight {
 
     /// pbrt-v4 `ImageInfiniteLight::Phi`: π r² · ∫ L dω (4π² r² times the mean radiance
     /// for the equal-area map).
+    /// pbrt-v4 `ImageInfiniteLight::SampleLe`: a direction by the image's distribution
+    /// (the uncompensated one), entering through the disk of the scene's radius facing it.
+    pub fn sample_le(&self, u1: Vec2, u2: Vec2, scene: &SceneSphere) -> Option<LightLeSample> {
+        let s = self.sample_li(u1, false)?;
+        let (ray, pdf_pos) = scene.ray_through_disk(-s.wi, u2);
+        Some(LightLeSample {
+            l: s.l,
+            ray,
+            n: Vec3::ZERO,
+            pdf_pos,
+            pdf_dir: s.pdf,
+        })
+    }
+
     pub fn phi(&self, scene_radius: f32) -> Rgb {
         let (w, h) = (self.image.width as usize, self.image.height as usize);
         if w == 0 || h == 0 {

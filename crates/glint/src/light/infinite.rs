@@ -1,6 +1,6 @@
 //! Uniform environment light (pbrt-v4 `UniformInfiniteLight`).
 
-use super::LightLiSample;
+use super::{LightLeSample, LightLiSample, SceneSphere};
 use crate::math::{sampling, Rgb, PI};
 use glam::{Vec2, Vec3};
 
@@ -41,6 +41,21 @@ impl UniformInfiniteLight {
     #[inline]
     pub fn le(&self, _d: Vec3) -> Rgb {
         self.l
+    }
+
+    /// pbrt-v4 `UniformInfiniteLight::SampleLe`: a uniform direction, entering through
+    /// the disk of the scene's radius facing it.
+    #[inline]
+    pub fn sample_le(&self, u1: Vec2, u2: Vec2, scene: &SceneSphere) -> Option<LightLeSample> {
+        let wi = sampling::sample_uniform_sphere(u1);
+        let (ray, pdf_pos) = scene.ray_through_disk(-wi, u2);
+        Some(LightLeSample {
+            l: self.l,
+            ray,
+            n: Vec3::ZERO,
+            pdf_pos,
+            pdf_dir: sampling::uniform_sphere_pdf(),
+        })
     }
 
     pub fn phi(&self, scene_radius: f32) -> Rgb {

@@ -61,6 +61,56 @@ pub struct LightLiSample {
     pub at_infinity: bool,
 }
 
+/// A ray of light leaving a light (pbrt-v4 `LightLeSample`), for tracing from the lights.
+#[derive(Clone, Copy, Debug)]
+pub struct LightLeSample {
+    pub l: Rgb,
+    pub ray: crate::geometry::Ray,
+    /// The surface normal at the ray's origin on an area light; zero for the others.
+    pub n: Vec3,
+    /// Density of the origin: per unit area of the light's surface (area lights) or of the
+    /// disk the scene is seen through (distant and infinite lights); 1 for point lights.
+    pub pdf_pos: f32,
+    /// Solid-angle density of the direction; 1 for distant lights.
+    pub pdf_dir: f32,
+}
+
+impl LightLeSample {
+    /// The flux a light path starting with this sample carries, given the probability
+    /// `p_light` of having chosen the light: L |cos θ| / (p_light · pdf_pos · pdf_dir).
+    #[inline]
+    pub fn flux(&self, p_light: f32) -> Rgb {
+        let cos = if self.n == Vec3::ZERO {
+            1.0
+        } else {
+            self.n.dot(self.ray.d).abs()
+        };
+        self.l * (cos / (p_light * self.pdf_pos * self.pdf_dir))
+    }
+}
+
+/// The sphere bounding the scene, which distant and infinite lights shoot their rays
+/// through.
+#[derive(Clone, Copy, Debug)]
+pub struct SceneSphere {
+    pub center: Vec3,
+    pub radius: f32,
+}
+
+impl SceneSphere {
+    /// A ray arriving from direction −`d` (travelling along `d`) through a uniformly chosen
+    /// point of the disk of the scene's radius facing it, and that point's density
+    /// (pbrt-v4 `DistantLight::SampleLe`).
+    #[inline]
+    fn ray_through_disk(&self, d: Vec3, u: Vec2) -> (crate::geometry::Ray, f32) {
+        let frame = crate::math::Frame::from_z(d);
+        let cd = crate::math::sampling::sample_uniform_disk_concentric(u);
+        let p_disk = self.center + self.radius * frame.from_local(Vec3::new(cd.x, cd.y, 0.0));
+        let ray = crate::geometry::Ray::new(p_disk - self.radius * d, d);
+        (ray, 1.0 / (crate::math::PI * self.radius * self.radius))
+    }
+}
+
 #[derive(Clone, Debug)]
 pub enum Light {
     Point(PointLight),
@@ -187,6 +237,27 @@ impl Light {
             Light::ImageInfinite(l) => l.le(d),
             _ => Rgb::BLACK,
         }
+    }
+
+    /// Samples a ray leaving the light (pbrt-v4 `Light::SampleLe`): `u1` places its
+    /// origin, `u2` its direction. `None` when the sample carries no light.
+    pub fn sample_le(
+        &self,
+        u1: Vec2,
+        u2: Vec2,
+        shapes: &Shapes,
+        scene: &SceneSphere,
+    ) -> Option<LightLeSample> {
+        let s = match self {
+            Light::Point(l) => l.sample_le(u1),
+            Light::Spot(l) => l.sample_le(u1),
+            Light::Distant(l) => l.sample_le(u1, scene),
+            Light::DiffuseArea(l) => l.sample_le(u1, u2, shapes),
+            Light::UniformInfinite(l) => l.sample_le(u1, u2, scene),
+            Light::ImageInfinite(l) => l.sample_le(u1, u2, scene),
+        }?;
+        let ok = s.pdf_pos > 0.0 && s.pdf_dir > 0.0 && !s.l.is_black() && s.l.is_finite();
+        ok.then_some(s)
     }
 
     /// Emitted power, for the power light sampler.

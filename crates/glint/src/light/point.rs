@@ -1,8 +1,9 @@
 //! Isotropic point lights (pbrt-v4 `PointLight`): radiant intensity I, falling off as 1/r².
 
-use super::{LightLiSample, LightSampleContext};
-use crate::math::{Rgb, PI};
-use glam::Vec3;
+use super::{LightLeSample, LightLiSample, LightSampleContext};
+use crate::geometry::Ray;
+use crate::math::{sampling, Rgb, PI};
+use glam::{Vec2, Vec3};
 
 #[derive(Clone, Debug)]
 pub struct PointLight {
@@ -36,6 +37,18 @@ impl PointLight {
             p_light_error: Vec3::ZERO,
             n_light: Vec3::ZERO,
             at_infinity: false,
+        })
+    }
+
+    /// pbrt-v4 `PointLight::SampleLe`: a uniformly distributed direction.
+    #[inline]
+    pub fn sample_le(&self, u: Vec2) -> Option<LightLeSample> {
+        Some(LightLeSample {
+            l: self.i,
+            ray: Ray::new(self.p, sampling::sample_uniform_sphere(u)),
+            n: Vec3::ZERO,
+            pdf_pos: 1.0,
+            pdf_dir: sampling::uniform_sphere_pdf(),
         })
     }
 

@@ -1,9 +1,10 @@
 //! Spot lights (pbrt-v4 `SpotLight`): a point light restricted to a cone with a smooth
 //! falloff between `coneangle − conedelta` and `coneangle`.
 
-use super::{LightLiSample, LightSampleContext};
-use crate::math::{Rgb, PI};
-use glam::Vec3;
+use super::{LightLeSample, LightLiSample, LightSampleContext};
+use crate::geometry::Ray;
+use crate::math::{sampling, Frame, Rgb, PI};
+use glam::{Vec2, Vec3};
 
 #[derive(Clone, Debug)]
 pub struct SpotLight {
@@ -78,6 +79,21 @@ impl SpotLight {
             p_light_error: Vec3::ZERO,
             n_light: Vec3::ZERO,
             at_infinity: false,
+        })
+    }
+
+    /// pbrt-v4 `SpotLight::SampleLe`: a direction uniform in the whole cone, weighted by
+    /// the falloff.
+    #[inline]
+    pub fn sample_le(&self, u: Vec2) -> Option<LightLeSample> {
+        let w = Frame::from_z(self.axis)
+            .from_local(sampling::sample_uniform_cone(u, self.cos_falloff_end));
+        Some(LightLeSample {
+            l: self.intensity(w),
+            ray: Ray::new(self.p, w),
+            n: Vec3::ZERO,
+            pdf_pos: 1.0,
+            pdf_dir: sampling::uniform_cone_pdf(self.cos_falloff_end),
         })
     }
 

@@ -749,3 +749,216 @@ fn chi2_bilinear_patches() {
         );
     }
 }
+
+/// Mean luminance of the flux `sample_le` samples carry (light chosen with probability 1),
+/// with its standard error; also checks each ray against `check`.
+fn mean_flux(
+    light: &Light,
+    shapes: &Shapes,
+    scene: &SceneSphere,
+    n: usize,
+    seed: u64,
+    mut check: impl FnMut(&LightLeSample),
+) -> (f64, f64) {
+    let mut rng = Rng(seed);
+    let (mut s, mut s2) = (0.0f64, 0.0f64);
+    for _ in 0..n {
+        let (u1, u2) = (rng.u2(), rng.u2());
+        let v = match light.sample_le(u1, u2, shapes, scene) {
+            Some(les) => {
+                check(&les);
+                les.flux(1.0).luminance() as f64
+            }
+            None => 0.0,
+        };
+        s += v;
+        s2 += v * v;
+    }
+    let mean = s / n as f64;
+    (
+        mean,
+        ((s2 / n as f64 - mean * mean).max(0.0) / n as f64).sqrt(),
+    )
+}
+
+/// E[flux] = Φ. Where every sample carries the same flux (se = 0) the two agree up to the
+/// f32 round-off of one sample's L |cos| / (pdf_pos pdf_dir), a few ulps.
+fn assert_flux(name: &str, (mean, se): (f64, f64), phi: f64) {
+    println!("{name}: E[flux] = {mean:.6} ± {se:.6}, Φ = {phi:.6}");
+    assert!(
+        (mean - phi).abs() <= 4.0 * se + 4e-6 * phi.abs(),
+        "{name}: E[flux] = {mean} ± {se}, Φ = {phi}"
+    );
+}
+
+#[test]
+fn sample_le_carries_each_lights_power() {
+    let scene = SceneSphere {
+        center: Vec3::new(0.5, -1.0, 2.0),
+        radius: 3.0,
+    };
+    let no_shapes = Shapes::default();
+    let n = 200_000;
+
+    let p = Vec3::new(1.0, 2.0, 3.0);
+    let point = Light::Point(PointLight::new(p, Rgb::splat(2.0), 1.0, None));
+    let est = mean_flux(&point, &no_shapes, &scene, n, 1, |s| {
+        assert_eq!(s.ray.o, p);
+        assert!((s.ray.d.length() - 1.0).abs() < 1e-5);
+    });
+    assert_flux("point", est, point.phi(&no_shapes, 3.0).luminance() as f64);
+
+    // A smooth-stepped cone: the flux varies over the sampled cone.
+    let axis = Vec3::new(0.3, -0.5, 1.0).normalize();
+    let spot = Light::Spot(SpotLight::new(
+        p,
+        axis,
+        Rgb::splat(3.0),
+        1.0,
+        None,
+        40.0,
+        15.0,
+    ));
+    let cos_end = 40f32.to_radians().cos();
+    let est = mean_flux(&spot, &no_shapes, &scene, n, 2, |s| {
+        assert!(s.ray.d.dot(axis) >= cos_end - 1e-5, "outside the cone");
+    });
+    assert_flux("spot", est, spot.phi(&no_shapes, 3.0).luminance() as f64);
+
+    // Parallel rays through the disk facing the light, from its far side of the scene.
+    let w_light = Vec3::new(-1.0, 0.5, 2.0).normalize();
+    let distant = Light::Distant(DistantLight::new(w_light, Rgb::splat(1.5), 1.0, None));
+    let est = mean_flux(&distant, &no_shapes, &scene, n, 3, |s| {
+        assert!((s.ray.d + w_light).length() < 1e-5);
+        let rel = s.ray.o - scene.center;
+        assert!((rel.dot(w_light) - scene.radius).abs() < 1e-4);
+        assert!((rel - rel.dot(w_light) * w_light).length() <= scene.radius * (1.0 + 1e-5));
+    });
+    assert_flux(
+        "distant",
+        est,
+        distant.phi(&no_shapes, 3.0).luminance() as f64,
+    );
+
+    let uniform = Light::UniformInfinite(UniformInfiniteLight::new(Rgb::splat(0.7), 1.0, None));
+    let est = mean_flux(&uniform, &no_shapes, &scene, n, 4, |s| {
+        // The ray enters the scene sphere: it passes within the radius of its centre.
+        let rel = scene.center - s.ray.o;
+        assert!((rel - rel.dot(s.ray.d) * s.ray.d).length() <= scene.radius * (1.0 + 1e-5));
+    });
+    assert_flux(
+        "uniform infinite",
+        est,
+        uniform.phi(&no_shapes, 3.0).luminance() as f64,
+    );
+
+    // Area lights: one- and two-sided triangles, an annulus, a cylinder and a partial
+    // sphere, all L A π (· 2), each ray leaving its surface on an emitting side.
+    let mut shapes = Shapes::default();
+    shapes.meshes.push(Mesh {
+        positions: vec![
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(2.0, 0.1, 1.2),
+            Vec3::new(0.4, 1.5, 0.8),
+        ],
+        indices: vec![0, 1, 2],
+        ..Default::default()
+    });
+    let t = Transform::translate(Vec3::new(0.3, -0.2, 2.0)) * Transform::rotate(30.0, Vec3::X);
+    shapes.disks.push(Disk::new(t, 0.0, 1.0, 0.3, 300.0, false));
+    shapes.cylinders.push(Cylinder::new(
+        Transform::rotate(70.0, Vec3::Y),
+        0.6,
+        -1.0,
+        1.0,
+        270.0,
+        false,
+    ));
+    shapes.spheres.push(Sphere::new(
+        Transform::translate(Vec3::new(0.0, 1.0, 0.0)),
+        0.8,
+        -0.4,
+        0.7,
+        360.0,
+        false,
+    ));
+    let cases = [
+        ("triangle", AreaShape::Triangle { mesh: 0, tri: 0 }, false),
+        (
+            "two-sided triangle",
+            AreaShape::Triangle { mesh: 0, tri: 0 },
+            true,
+        ),
+        ("annulus", AreaShape::Disk(0), true),
+        ("cylinder", AreaShape::Cylinder(0), false),
+        ("partial sphere", AreaShape::Sphere(0), false),
+    ];
+    for (k, (name, shape, two_sided)) in cases.into_iter().enumerate() {
+        let light = area_light(shape, two_sided);
+        let Light::DiffuseArea(al) = &light else {
+            unreachable!()
+        };
+        let mut sides = [0usize; 2];
+        let est = mean_flux(&light, &shapes, &scene, n, 10 + k as u64, |s| {
+            assert!(s.n.dot(s.ray.d).abs() > 0.0);
+            sides[usize::from(s.n.dot(s.ray.d) < 0.0)] += 1;
+            // The origin is on the surface: the reverse ray finds it there.
+            let back = hit_light(al, &shapes, s.ray.o + s.ray.d * 1e-2, -s.ray.d);
+            if let Some((q, _)) = back {
+                assert!(
+                    (q - s.ray.o).length() < 1e-3,
+                    "{name}: origin off the surface"
+                );
+            }
+        });
+        assert_flux(name, est, light.phi(&shapes, 3.0).luminance() as f64);
+        if two_sided {
+            // Each side half the time, within 4 standard deviations of n/2.
+            let d = (sides[0] as f64 - n as f64 / 2.0).abs();
+            assert!(
+                d <= 4.0 * (n as f64 / 4.0).sqrt(),
+                "{name}: sides {sides:?}"
+            );
+        } else {
+            assert_eq!(
+                sides[1], 0,
+                "{name}: rays leave the back of a one-sided light"
+            );
+        }
+    }
+}
+
+#[test]
+fn image_infinite_sample_le_flux_matches_its_radiance_integral() {
+    // E[flux] = π r² ∫ L(ω) dω, the integral by a midpoint rule over the equal-area
+    // square (uniform in solid angle) through `le`; its error is bounded by comparing
+    // two grid sizes.
+    let scene = SceneSphere {
+        center: Vec3::ZERO,
+        radius: 2.0,
+    };
+    let shapes = Shapes::default();
+    let rot = Transform::rotate(35.0, Vec3::new(1.0, 1.0, 0.0));
+    let integral = |l: &Light, n: usize| -> f64 {
+        let mut acc = 0.0f64;
+        for y in 0..n {
+            for x in 0..n {
+                let p = Vec2::new((x as f32 + 0.5) / n as f32, (y as f32 + 0.5) / n as f32);
+                acc += l.le(sampling::equal_area_square_to_sphere(p)).luminance() as f64;
+            }
+        }
+        4.0 * std::f64::consts::PI * acc / (n * n) as f64
+    };
+    for img in [synthetic_env(64, 64), synthetic_env(128, 64)] {
+        let l = Light::ImageInfinite(Box::new(ImageInfiniteLight::new(rot, img, 1.5, None)));
+        let (mf, se) = mean_flux(&l, &shapes, &scene, 400_000, 31, |_| {});
+        let k = (PI * scene.radius * scene.radius) as f64;
+        let (q_fine, q_coarse) = (k * integral(&l, 1024), k * integral(&l, 512));
+        let quad_err = (q_fine - q_coarse).abs();
+        println!("image infinite: E[flux] = {mf} ± {se}, π r² ∫L = {q_fine} (± {quad_err})");
+        assert!(
+            (mf - q_fine).abs() <= 4.0 * se + quad_err,
+            "{mf} ± {se} vs {q_fine} ± {quad_err}"
+        );
+    }
+}

@@ -156,9 +156,19 @@ impl Sphere {
         (c, rw)
     }
 
-    /// Uniform sampling by area (pdf per area).
+    /// Uniform sampling by area (pdf per area). A partial sphere is sampled on its zone
+    /// and wedge only, uniform in z and φ (Archimedes: equal heights, equal areas); pbrt-v4
+    /// samples the whole sphere there with the partial area's pdf, which puts light on the
+    /// missing part.
     pub fn sample_area(&self, u: Vec2) -> ShapeSample {
-        let p_obj = self.radius * sampling::sample_uniform_sphere(u);
+        let p_obj = if self.is_full() {
+            self.radius * sampling::sample_uniform_sphere(u)
+        } else {
+            let z = self.z_min + u.x * (self.z_max - self.z_min);
+            let phi = u.y * self.phi_max;
+            let rho = safe_sqrt(self.radius * self.radius - z * z);
+            Vec3::new(rho * phi.cos(), rho * phi.sin(), z)
+        };
         let (p, p_error) = self
             .world_from_object
             .point_with_error(p_obj, gamma(5) * p_obj.abs());
