@@ -47,7 +47,8 @@ pub struct RenderArgs {
     /// Samples per pixel (overrides the scene's sampler).
     #[arg(long)]
     pub spp: Option<u32>,
-    /// Integrator: raycast, whitted, ambientocclusion, path (overrides the scene's).
+    /// Integrator: raycast, whitted, ambientocclusion, path, simplepath, volpath, sppm
+    /// (overrides the scene's).
     #[arg(long)]
     pub integrator: Option<String>,
     /// Debug view for the raycast integrator: shaded, normal, depth or albedo.

@@ -766,6 +766,7 @@ impl Ctx<'_> {
             area_light,
             loc: self.loc.clone(),
             alpha,
+            media: Default::default(),
         })
     }
 

@@ -507,6 +507,7 @@ pub fn load_obj(path: &Path) -> Result<LoadedScene, SceneError> {
             area_light,
             loc: loc.clone(),
             alpha: alphas[material as usize].clone(),
+            media: Default::default(),
         });
     }
     if desc.shapes.is_empty() {
@@ -535,6 +536,7 @@ pub fn load_ply_scene(path: &Path) -> Result<LoadedScene, SceneError> {
         area_light: None,
         loc: loc.clone(),
         alpha: None,
+        media: Default::default(),
     });
     let mut warnings = Vec::new();
     defaults::complete(&mut desc, false, &mut warnings, &loc);

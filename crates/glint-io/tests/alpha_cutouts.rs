@@ -91,6 +91,7 @@ fn back_quad(loc: &SourceLoc) -> ShapeDesc {
         area_light: None,
         loc: loc.clone(),
         alpha: None,
+        media: Default::default(),
     }
 }
 

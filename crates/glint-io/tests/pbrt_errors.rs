@@ -387,3 +387,32 @@ fn non_positive_radii_are_errors_at_the_shape() {
         "\"radius\" must be positive",
     );
 }
+
+#[test]
+fn media_errors_name_the_directive() {
+    assert_err_at(
+        "WorldBegin\nMediumInterface \"fog\" \"\"\nShape \"sphere\"\n",
+        "2:1",
+        "medium \"fog\" is not defined",
+    );
+    assert_err_at(
+        "MediumInterface \"\" \"fog\"\nCamera \"perspective\"\nWorldBegin\n",
+        "1:1",
+        "the camera's medium \"fog\" is never defined",
+    );
+    assert_err_at(
+        "WorldBegin\nMakeNamedMedium \"m\" \"string type\" \"smoke\"\n",
+        "2:21",
+        "unknown medium type \"smoke\"",
+    );
+    assert_err_at(
+        "WorldBegin\nMakeNamedMedium \"m\" \"string type\" \"homogeneous\" \"float g\" 1\n",
+        "2:49",
+        "\"g\" must be in (-1, 1)",
+    );
+    assert_err_at(
+        "Integrator \"sppm\" \"float radius\" 0\nWorldBegin\n",
+        "1:19",
+        "\"radius\" must be a positive number",
+    );
+}

@@ -614,7 +614,11 @@ fn unsupported_directives_are_consumed_and_warned() {
     assert_eq!(s.desc.shapes[0].alpha, Some(TexInput::Texture(0)));
     // EndTime-only transforms do not change the (start-time) CTM.
     assert!(s.desc.shapes[0].world_from_object.is_identity());
-    for at in ["1:1", "2:1", "3:1", "4:1", "6:1", "7:1", "12:1"] {
+    // Media are supported now: the sphere has the fog inside.
+    assert_eq!(s.desc.media.len(), 1);
+    assert_eq!(s.desc.shapes[0].media.inside, Some(0));
+    assert_eq!(s.desc.shapes[0].media.outside, None);
+    for at in ["1:1", "2:1", "4:1", "7:1", "12:1"] {
         assert!(
             s.warnings
                 .iter()
@@ -686,4 +690,72 @@ fn spectrum_files_are_read_relative_to_the_scene_directory() {
         assert!(e.contains(want), "{f}: {e}");
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn media_follow_pbrt_v4() {
+    let s = parse(
+        "MediumInterface \"\" \"air\"\nCamera \"perspective\"\n\
+         Integrator \"sppm\" \"float radius\" 0.05 \"integer photonsperiteration\" 1000 \"integer seed\" 7\n\
+         WorldBegin\n\
+         MakeNamedMedium \"air\" \"string type\" \"homogeneous\" \"rgb sigma_a\" [0.1 0.2 0.3]\n\
+           \"rgb sigma_s\" [1 2 3] \"float scale\" 2 \"float g\" 0.5 \"rgb Le\" [1 1 1] \"float Lescale\" 3\n\
+         MakeNamedMedium \"dflt\" \"string type\" \"homogeneous\"\n\
+         MakeNamedMedium \"vdb\" \"string type\" \"nanovdb\" \"string filename\" \"x.nvdb\"\n\
+         MediumInterface \"dflt\"\nShape \"sphere\"\n\
+         AttributeBegin MediumInterface \"air\" \"vdb\" Shape \"disk\" AttributeEnd\n\
+         Shape \"cylinder\"\n",
+    );
+    let d = &s.desc;
+    assert_eq!(d.media.len(), 2);
+    let MediumKind::Homogeneous {
+        sigma_a,
+        sigma_s,
+        g,
+        le,
+    } = d.media[0].kind;
+    assert_eq!(
+        (sigma_a, sigma_s, g),
+        (Rgb::new(0.2, 0.4, 0.6), Rgb::new(2.0, 4.0, 6.0), 0.5)
+    );
+    assert_eq!(le, Rgb::splat(3.0));
+    // pbrt-v4's defaults: σ_a = σ_s = 1, no emission.
+    let MediumKind::Homogeneous {
+        sigma_a,
+        sigma_s,
+        le,
+        ..
+    } = d.media[1].kind;
+    assert_eq!(
+        (sigma_a, sigma_s, le),
+        (Rgb::splat(1.0), Rgb::splat(1.0), Rgb::BLACK)
+    );
+    // The camera's medium is named before it is defined; one name is both sides; a
+    // NanoVDB medium is vacuum, with a warning where it is defined.
+    assert_eq!(d.camera.medium, Some(0));
+    assert_eq!(
+        d.shapes[0].media,
+        MediumInterfaceDesc {
+            inside: Some(1),
+            outside: Some(1)
+        }
+    );
+    assert!(!d.shapes[0].media.is_transition());
+    assert_eq!(
+        d.shapes[1].media,
+        MediumInterfaceDesc {
+            inside: Some(0),
+            outside: None
+        }
+    );
+    assert_eq!(
+        d.shapes[2].media.inside,
+        Some(1),
+        "AttributeEnd restores the interface"
+    );
+    assert!(has_warning(&s, "8:1", "rendered as vacuum"));
+    // SPPM's parameters.
+    assert_eq!(d.integrator.radius, 0.05);
+    assert_eq!(d.integrator.photons_per_iteration, 1000);
+    assert_eq!(d.integrator.seed, 7);
 }

@@ -51,6 +51,48 @@ pub struct SceneDesc {
     /// `Texture` definitions; materials and other textures refer to them by index (a
     /// texture only refers to textures before it).
     pub textures: Vec<TextureDesc>,
+    /// Participating media (`MakeNamedMedium`); shapes and the camera refer to them by
+    /// index.
+    pub media: Vec<MediumDesc>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Media
+
+/// A participating medium (pbrt-v4 `MakeNamedMedium`).
+#[derive(Clone, Debug)]
+pub struct MediumDesc {
+    pub name: String,
+    pub kind: MediumKind,
+    pub loc: SourceLoc,
+}
+
+#[derive(Clone, Debug)]
+pub enum MediumKind {
+    /// pbrt-v4 `homogeneous`: "sigma_a" 1, "sigma_s" 1 (per unit length, times "scale" 1),
+    /// Henyey–Greenstein "g" 0, emitted radiance "Le" 0 (times "Lescale" 1).
+    Homogeneous {
+        sigma_a: Rgb,
+        sigma_s: Rgb,
+        g: f32,
+        le: Rgb,
+    },
+}
+
+/// Which media lie on either side of a surface (pbrt-v4 `MediumInterface`): `inside` is
+/// the side the surface normal points away from. `None` is vacuum.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct MediumInterfaceDesc {
+    pub inside: Option<u32>,
+    pub outside: Option<u32>,
+}
+
+impl MediumInterfaceDesc {
+    /// Whether crossing the surface changes the medium (pbrt-v4 `IsMediumTransition`);
+    /// other surfaces leave a ray in the medium it was in.
+    pub fn is_transition(&self) -> bool {
+        self.inside != self.outside
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -71,6 +113,9 @@ pub struct CameraDesc {
     pub screen_window: Option<[f32; 4]>,
     /// "frameaspectratio"; `None` = film x/y resolution.
     pub frame_aspect_ratio: Option<f32>,
+    /// The medium the camera sits in (pbrt-v4: the outside medium of the
+    /// `MediumInterface` in effect at `Camera`); `None` is vacuum.
+    pub medium: Option<u32>,
     pub loc: SourceLoc,
 }
 
@@ -85,6 +130,7 @@ impl Default for CameraDesc {
             focal_distance: 1e6,
             screen_window: None,
             frame_aspect_ratio: None,
+            medium: None,
             loc: SourceLoc::default(),
         }
     }
@@ -279,6 +325,13 @@ pub struct IntegratorDesc {
     pub light_samples: u32,
     /// simplepath: "samplelights" true (and "samplebsdf", which glint always does).
     pub sample_lights: bool,
+    /// sppm: "radius" 1, the initial photon search radius.
+    pub radius: f32,
+    /// sppm: "photonsperiteration" −1 (one photon per pixel).
+    pub photons_per_iteration: i64,
+    /// sppm: "seed" (the Halton permutations of its photons); pbrt-v4's default is the
+    /// global seed, which the reader puts here.
+    pub seed: u32,
     pub loc: SourceLoc,
 }
 
@@ -293,6 +346,9 @@ impl Default for IntegratorDesc {
             max_distance: f32::INFINITY,
             light_samples: 4,
             sample_lights: true,
+            radius: 1.0,
+            photons_per_iteration: -1,
+            seed: 0,
             loc: SourceLoc::default(),
         }
     }
@@ -484,6 +540,8 @@ pub struct ShapeDesc {
     /// "alpha": a float texture (index into `SceneDesc::textures`) or constant; `None` is
     /// opaque (alpha 1).
     pub alpha: Option<TexInput>,
+    /// The media on either side (the `MediumInterface` in effect at `Shape`).
+    pub media: MediumInterfaceDesc,
     pub loc: SourceLoc,
 }
 

@@ -25,6 +25,9 @@ pub struct Prim {
     pub light: u32,
     /// Index into `Scene::alphas` of this primitive's alpha texture, or `u32::MAX`.
     pub alpha: u32,
+    /// Index into `Scene::medium_interfaces` when the primitive separates two media, else
+    /// `u32::MAX`.
+    pub medium: u32,
 }
 
 /// What a run's primitives are: element `k` of the run is triangle/patch `k` of a mesh, or
@@ -72,6 +75,7 @@ struct Run {
     shape: RunShape,
     material: u32,
     alpha: u32,
+    medium: u32,
     /// Light of the run's element 0; element `k` has light `light_base + k`. [`NONE`] when
     /// the run does not emit.
     light_base: u32,
@@ -107,6 +111,7 @@ impl PrimTable {
         material: u32,
         alpha: u32,
         light_base: u32,
+        medium: u32,
     ) -> Result<(), TooManyPrimitives> {
         if count == 0 {
             return Ok(());
@@ -126,6 +131,7 @@ impl PrimTable {
             if last.shape.continued(n) == Some(shape)
                 && last.material == material
                 && last.alpha == alpha
+                && last.medium == medium
                 && light_continues
             {
                 return Ok(());
@@ -136,6 +142,7 @@ impl PrimTable {
             shape,
             material,
             alpha,
+            medium,
             light_base,
         });
         Ok(())
@@ -190,6 +197,7 @@ impl PrimTable {
                 run.light_base + k
             },
             alpha: run.alpha,
+            medium: run.medium,
         }
     }
 
@@ -248,6 +256,7 @@ mod tests {
                     material: s.material,
                     light,
                     alpha: s.alpha,
+                    medium: NONE,
                 });
             }
         }
@@ -262,7 +271,8 @@ mod tests {
             if s.emissive {
                 lights += s.count;
             }
-            t.push(s.shape, s.count, s.material, s.alpha, base).unwrap();
+            t.push(s.shape, s.count, s.material, s.alpha, base, NONE)
+                .unwrap();
         }
         t
     }
@@ -325,9 +335,15 @@ mod tests {
         assert_eq!(t.run_count(), 6);
         // Lights that do not follow on from the previous run's.
         let mut t = PrimTable::new();
-        t.push(Sphere(0), 1, 0, NONE, 0).unwrap();
-        t.push(Sphere(1), 1, 0, NONE, 2).unwrap();
-        assert_eq!(t.run_count(), 2);
+        t.push(Sphere(0), 1, 0, NONE, 0, NONE).unwrap();
+        t.push(Sphere(1), 1, 0, NONE, 2, NONE).unwrap();
+        // A different medium interface starts a new run too.
+        t.push(Sphere(2), 1, 0, NONE, NONE, 0).unwrap();
+        t.push(Sphere(3), 1, 0, NONE, NONE, 1).unwrap();
+        assert_eq!(t.get(3).medium, 1);
+        assert_eq!(t.get(2).medium, 0);
+        assert_eq!(t.get(1).medium, NONE);
+        assert_eq!(t.run_count(), 4);
         assert_eq!(t.get(1).light, 2);
     }
 
@@ -343,7 +359,8 @@ mod tests {
                 shape: AreaShape::Triangle { mesh: 0, tri: 999 },
                 material: 4,
                 light: 999,
-                alpha: NONE
+                alpha: NONE,
+                medium: NONE,
             }
         );
     }
@@ -351,10 +368,10 @@ mod tests {
     #[test]
     fn index_overflow_is_an_error() {
         let mut t = PrimTable::new();
-        t.push(RunShape::Mesh(0), u32::MAX - 1, 0, NONE, NONE)
+        t.push(RunShape::Mesh(0), u32::MAX - 1, 0, NONE, NONE, NONE)
             .unwrap();
         assert_eq!(
-            t.push(RunShape::Sphere(0), 1, 0, NONE, NONE),
+            t.push(RunShape::Sphere(0), 1, 0, NONE, NONE, NONE),
             Err(TooManyPrimitives)
         );
         assert_eq!(t.len(), (u32::MAX - 1) as usize);
@@ -446,6 +463,7 @@ mod tests {
             material,
             area_light: if emits { light.clone() } else { None },
             alpha: alpha.map(TexInput::float),
+            media: Default::default(),
             loc: Default::default(),
         };
         let shapes = vec![
@@ -535,6 +553,7 @@ mod tests {
                         material: s.material,
                         light,
                         alpha,
+                        medium: NONE,
                     });
                 }
             }

@@ -9,6 +9,7 @@
 use crate::camera::CameraSample;
 use crate::film::{clamp_max_component, Film, Tile};
 use crate::integrator::{Integrator, RayCounters, Tracer};
+use crate::math::Rgb;
 use crate::scene::Scene;
 use glam::{IVec2, Vec2};
 use rayon::prelude::*;
@@ -80,6 +81,9 @@ pub fn render(
     cancel: &AtomicBool,
     cb: Callbacks,
 ) -> (Film, RenderStats) {
+    if let Integrator::Sppm(sppm) = integrator {
+        return sppm.render(scene, opts, cancel, cb);
+    }
     let start_time = Instant::now();
     let full = (
         scene.film.x_resolution.max(1),
@@ -136,6 +140,20 @@ pub fn render(
     (film, stats)
 }
 
+/// Radiance as the film's sensor records it: pbrt-v4's imaging ratio, then its white
+/// balance.
+#[inline]
+pub fn sensor_rgb(scene: &Scene, l: Rgb) -> Rgb {
+    let l = l * scene.film.imaging_ratio;
+    match &scene.film.white_balance {
+        None => l,
+        Some(m) => {
+            let row = |r: &[f32; 3]| r[0] * l.r + r[1] * l.g + r[2] * l.b;
+            Rgb::new(row(&m[0]), row(&m[1]), row(&m[2]))
+        }
+    }
+}
+
 /// Renders sample indices [s0, s1) of every pixel in `tile`; returns the number of
 /// non-finite samples discarded.
 fn render_tile(
@@ -167,12 +185,7 @@ fn render_tile(
                     continue;
                 }
                 // pbrt-v4 RGBFilm: sensor RGB (imaging ratio applied) is clamped, then added.
-                let mut l = l * scene.film.imaging_ratio;
-                if let Some(m) = &scene.film.white_balance {
-                    let v = [l.r, l.g, l.b];
-                    let row = |r: &[f32; 3]| r[0] * v[0] + r[1] * v[1] + r[2] * v[2];
-                    l = crate::math::Rgb::new(row(&m[0]), row(&m[1]), row(&m[2]));
-                }
+                let l = sensor_rgb(scene, l);
                 tile.pixel_mut(x, y)
                     .add(clamp_max_component(l, max_cv), fs.weight);
             }

@@ -4,7 +4,10 @@
 
 use crate::accel::{Accel, AccelKind, TraversalStats, TriangleRef};
 use crate::camera::Camera;
-use crate::desc::{FilmDesc, IntegratorDesc, LightKind, SceneDesc, ShapeGeom, SourceLoc, TexImage};
+use crate::desc::{
+    FilmDesc, IntegratorDesc, LightKind, MediumInterfaceDesc, SceneDesc, ShapeGeom, SourceLoc,
+    TexImage,
+};
 use crate::filter::Filter;
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
 use crate::instance::{Instance, ObjectGeometry};
@@ -13,6 +16,7 @@ use crate::light::{
     SpotLight, UniformInfiniteLight,
 };
 use crate::material::Material;
+use crate::medium::{Medium, MediumInterface, VACUUM};
 use crate::sampler::Sampler;
 use crate::shape::{BilinearMesh, Cylinder, Disk, Mesh, ShapeHit, Sphere};
 use crate::texture::{CameraDifferentials, FloatTexture, SceneTextures, TextureEvalContext};
@@ -101,6 +105,61 @@ pub struct Scene {
     pub filter: Filter,
     pub sampler: Sampler,
     pub integrator: IntegratorDesc,
+    /// Participating media, and the medium interfaces of the surfaces that separate them
+    /// (`SurfaceInteraction::medium_interface` indexes these).
+    pub media: Vec<Medium>,
+    pub medium_interfaces: Vec<MediumInterface>,
+    /// The medium camera rays start in ([`VACUUM`] for none).
+    pub camera_medium: u32,
+}
+
+/// The scene's media and the distinct transitions between them that shapes name.
+struct MediaTable {
+    media: Vec<Medium>,
+    interfaces: Vec<MediumInterface>,
+    index: std::collections::HashMap<MediumInterfaceDesc, u32>,
+}
+
+impl MediaTable {
+    fn build(desc: &SceneDesc) -> Result<MediaTable, BuildError> {
+        let media: Vec<Medium> = desc.media.iter().map(Medium::from_desc).collect();
+        let mut t = MediaTable {
+            media,
+            interfaces: Vec::new(),
+            index: Default::default(),
+        };
+        let n = desc.media.len() as u32;
+        let shapes = desc
+            .shapes
+            .iter()
+            .chain(desc.objects.iter().flat_map(|o| o.shapes.iter()));
+        let check = |m: Option<u32>, loc: &SourceLoc| match m {
+            Some(i) if i >= n => Err(BuildError::Invalid {
+                loc: loc.clone(),
+                message: format!("medium #{i} does not exist"),
+            }),
+            Some(i) => Ok(i),
+            None => Ok(VACUUM),
+        };
+        check(desc.camera.medium, &desc.camera.loc)?;
+        for s in shapes {
+            let inside = check(s.media.inside, &s.loc)?;
+            let outside = check(s.media.outside, &s.loc)?;
+            if s.media.is_transition() && !t.index.contains_key(&s.media) {
+                t.index.insert(s.media, t.interfaces.len() as u32);
+                t.interfaces.push(MediumInterface { inside, outside });
+            }
+        }
+        Ok(t)
+    }
+
+    /// The interface index for a shape's media, `u32::MAX` when it is no transition.
+    fn index_of(&self, m: &MediumInterfaceDesc) -> u32 {
+        if !m.is_transition() {
+            return u32::MAX;
+        }
+        self.index.get(m).copied().unwrap_or(u32::MAX)
+    }
 }
 
 impl Scene {
@@ -151,11 +210,14 @@ impl Scene {
         // Shapes, transformed to world space in parallel.
         let mut lights = Vec::new();
         let mut alphas: Vec<Arc<FloatTexture>> = Vec::new();
+        // Media, and the interfaces between them that shapes name.
+        let media = MediaTable::build(desc)?;
         let (shapes, prims) = build_shapes(
             &desc.shapes,
             materials.len(),
             Some(&mut lights),
             &textures,
+            &media,
             &mut alphas,
         )?;
 
@@ -165,6 +227,7 @@ impl Scene {
             materials.len(),
             opts.accel,
             &textures,
+            &media,
             &mut alphas,
             &mut warnings,
         )?;
@@ -317,6 +380,9 @@ impl Scene {
             None
         };
         let mut integrator = desc.integrator.clone();
+        if let Some(s) = opts.seed {
+            integrator.seed = s as u32;
+        }
         if let Some(name) = &opts.integrator {
             integrator.name = name.clone();
         }
@@ -344,6 +410,9 @@ impl Scene {
                 filter,
                 sampler,
                 integrator,
+                camera_medium: desc.camera.medium.unwrap_or(VACUUM),
+                media: media.media,
+                medium_interfaces: media.interfaces,
             },
             warnings,
         ))
@@ -662,6 +731,7 @@ fn prim_interaction(shapes: &Shapes, p: Prim, hit: Hit, ray: &Ray) -> Option<Sur
     };
     si.material = p.material;
     si.area_light = p.light;
+    si.medium_interface = p.medium;
     Some(si)
 }
 
@@ -673,6 +743,7 @@ fn build_instances(
     material_count: usize,
     accel: AccelKind,
     textures: &SceneTextures,
+    media: &MediaTable,
     alphas: &mut Vec<Arc<FloatTexture>>,
     warnings: &mut Vec<BuildWarning>,
 ) -> Result<(Vec<ObjectGeometry>, Vec<Instance>), BuildError> {
@@ -699,7 +770,8 @@ fn build_instances(
         .iter()
         .map(|&o| {
             let od = &desc.objects[o];
-            let (shapes, prims) = build_shapes(&od.shapes, material_count, None, textures, alphas)?;
+            let (shapes, prims) =
+                build_shapes(&od.shapes, material_count, None, textures, media, alphas)?;
             let bounds: Vec<Aabb> = prims
                 .iter()
                 .map(|p| prim_bounds(&shapes, p.shape))
@@ -750,6 +822,7 @@ fn build_shapes(
     material_count: usize,
     mut lights: Option<&mut Vec<Light>>,
     textures: &SceneTextures,
+    media: &MediaTable,
     alphas: &mut Vec<Arc<FloatTexture>>,
 ) -> Result<(Shapes, PrimTable), BuildError> {
     let built: Vec<Result<BuiltShape, BuildError>> = descs
@@ -924,8 +997,9 @@ fn build_shapes(
                 (RunShape::Cylinder(i), 1)
             }
         };
+        let medium = media.index_of(&s.media);
         prims
-            .push(run, count, material, alpha, light_base)
+            .push(run, count, material, alpha, light_base, medium)
             .map_err(|_| BuildError::Invalid {
                 loc: s.loc.clone(),
                 message: format!(

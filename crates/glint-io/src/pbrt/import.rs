@@ -18,7 +18,7 @@
 //!   `ReverseOrientation`, `AreaLightSource` or `Attribute` inside the imported file does not
 //!   affect the importing file after the `Import`.
 //! - What it defines is global, as if written in place: shapes, lights, object definitions
-//!   and instance uses, named materials, textures and media (glint ignores media). pbrt-v4 adds them to the shared
+//!   and instance uses, named materials and textures. pbrt-v4 adds them to the shared
 //!   `BasicScene` and resolves names when the scene is created, so the importing file may use
 //!   a named material, texture or object that an imported file defines. A name defined both
 //!   in an imported file and elsewhere is an error ("multiply defined").
@@ -34,7 +34,8 @@
 //! The first error in file order is reported, with the location inside the imported file.
 //! Decisions: an unclosed `AttributeBegin` in an imported file is a warning (as in the main
 //! file; pbrt-v4 stops); `Option "seed"` given in an imported file counts when the importing
-//! file gives none.
+//! file gives none; media an imported file uses must be defined before the `Import`, and
+//! `MakeNamedMedium` inside an imported file is an error (`Include` it instead).
 
 use super::{Parser, ShapeRef, R};
 use crate::error::SceneError;
@@ -425,6 +426,7 @@ impl Parser {
             objects: self.base.objects + self.desc.objects.len() as u32,
         };
         kid.named_materials = self.named_materials.clone();
+        kid.named_media = self.named_media.clone();
         kid.default_material = self.default_material;
         kid.float_textures = self.float_textures.clone();
         kid.spectrum_textures = self.spectrum_textures.clone();

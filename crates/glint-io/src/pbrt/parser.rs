@@ -44,6 +44,8 @@ struct GraphicsState {
     material: MatRef,
     area_light: Option<AreaLightDesc>,
     reverse_orientation: bool,
+    /// `MediumInterface` names (inside, outside; "" is vacuum) and where it was given.
+    media: (String, String, SourceLoc),
     /// `Attribute` defaults per target (shape, light, material, medium, texture).
     attributes: [Vec<Param>; 5],
 }
@@ -57,6 +59,7 @@ impl Default for GraphicsState {
             material: MatRef::Default,
             area_light: None,
             reverse_orientation: false,
+            media: Default::default(),
             attributes: Default::default(),
         }
     }
@@ -92,6 +95,11 @@ pub struct Parser {
     in_world: bool,
     named_coord_sys: HashMap<String, Transform>,
     named_materials: HashMap<String, u32>,
+    /// `MakeNamedMedium` names: the medium's index, or `None` for a medium type glint
+    /// renders as vacuum (warned where it was defined).
+    named_media: HashMap<String, Option<u32>>,
+    /// The camera's medium name and the `MediumInterface` that gave it.
+    camera_medium: (String, SourceLoc),
     default_material: Option<u32>,
     /// NamedMaterial directives, checked once the whole scene is read.
     named_material_uses: Vec<(String, SourceLoc)>,
@@ -107,6 +115,8 @@ pub struct Parser {
     pending_instances: Vec<(String, Transform, SourceLoc)>,
     option_seed: Option<i64>,
     sampler_seed: Option<i32>,
+    /// sppm's own "seed", which pbrt-v4 defaults to the global seed.
+    integrator_seed: Option<i64>,
     warned_transform_begin: bool,
     /// Named textures (pbrt-v4 keeps float and spectrum names apart): index into
     /// `desc.textures`.
@@ -174,6 +184,8 @@ impl Parser {
             in_world: false,
             named_coord_sys: HashMap::new(),
             named_materials: HashMap::new(),
+            named_media: HashMap::new(),
+            camera_medium: Default::default(),
             default_material: None,
             named_material_uses: Vec::new(),
             pending_shape_materials: Vec::new(),
@@ -183,6 +195,7 @@ impl Parser {
             pending_instances: Vec::new(),
             option_seed: None,
             sampler_seed: None,
+            integrator_seed: None,
             warned_transform_begin: false,
             float_textures: HashMap::new(),
             spectrum_textures: HashMap::new(),
@@ -711,14 +724,7 @@ impl Parser {
                     format!("Accelerator \"{n}\": ignored (glint always builds its own BVH)"),
                 );
             }
-            "MakeNamedMedium" => {
-                let (n, _) = self.expect_string("a medium name", name)?;
-                self.param_list(name)?;
-                self.warn(
-                    loc,
-                    format!("MakeNamedMedium \"{n}\": participating media are not supported yet; ignored"),
-                );
-            }
+            "MakeNamedMedium" => self.make_named_medium(loc)?,
             "MediumInterface" => {
                 let (inside, _) = self.expect_string("a medium name", name)?;
                 let mut outside = inside.clone();
@@ -728,12 +734,7 @@ impl Parser {
                         outside = decode_string(self.text(&t), escaped);
                     }
                 }
-                if !inside.is_empty() || !outside.is_empty() {
-                    self.warn(
-                        loc,
-                        "MediumInterface: participating media are not supported yet; ignored",
-                    );
-                }
+                self.gs.media = (inside, outside, loc);
             }
             "WorldBegin" => {
                 self.verify_options(name, &loc)?;
@@ -969,6 +970,9 @@ impl Parser {
         self.verify_options("Camera", &loc)?;
         let (ty, _) = self.expect_string("a camera type", "Camera")?;
         let p = self.param_list("Camera")?;
+        // Resolved when the scene ends: the camera usually comes before the media, which
+        // pbrt-v4 files define in the world block.
+        self.camera_medium = (self.gs.media.1.clone(), self.gs.media.2.clone());
         let w = &mut self.warnings;
         let mut cam = CameraDesc {
             camera_from_world: self.gs.ctm,
@@ -1303,6 +1307,118 @@ impl Parser {
         Ok(())
     }
 
+    /// pbrt-v4 `MakeNamedMedium`: homogeneous media are built; grid, cloud and NanoVDB
+    /// media are warned about and rendered as vacuum.
+    fn make_named_medium(&mut self, loc: SourceLoc) -> R<()> {
+        let (name, _) = self.expect_string("a medium name", "MakeNamedMedium")?;
+        let p = self.param_list("MakeNamedMedium")?;
+        if self.import_depth > 0 {
+            // Imported files are parsed in parallel and merged by index; media defined in
+            // one would need renumbering that glint does not do.
+            return Err(SceneError::parse(
+                loc,
+                format!(
+                    "MakeNamedMedium \"{name}\" inside an Import'ed file is not supported; \
+                     define it before the Import or Include the file"
+                ),
+            ));
+        }
+        let ty = p.string("type")?.unwrap_or_default();
+        let w = &mut self.warnings;
+        let index = match ty.as_str() {
+            "homogeneous" => {
+                if let Some(preset) = p.string("preset")? {
+                    w.push(Warning::new(
+                        p.take("preset").unwrap_or(loc.clone()),
+                        format!(
+                            "MakeNamedMedium \"{name}\": \"preset\" \"{preset}\" (measured \
+                             scattering data) is not supported; using sigma_a and sigma_s"
+                        ),
+                    ));
+                }
+                let sigma_a = p.spectrum("sigma_a", SpecKind::Unbounded, false, w)?;
+                let sigma_s = p.spectrum("sigma_s", SpecKind::Unbounded, false, w)?;
+                let scale = p.float("scale", 1.0)?;
+                let g = p.float("g", 0.0)?;
+                let le = p.spectrum("Le", SpecKind::Illuminant, false, w)?;
+                let le_scale = p.float("Lescale", 1.0)?;
+                if !(scale >= 0.0 && scale.is_finite()) {
+                    return Err(SceneError::parse(
+                        p.take("scale").unwrap_or(loc),
+                        format!("MakeNamedMedium \"{name}\": \"scale\" must be ≥ 0, got {scale}"),
+                    ));
+                }
+                if !(g > -1.0 && g < 1.0) {
+                    return Err(SceneError::parse(
+                        p.take("g").unwrap_or(loc),
+                        format!("MakeNamedMedium \"{name}\": \"g\" must be in (-1, 1), got {g}"),
+                    ));
+                }
+                let one = Rgb::splat(1.0);
+                self.desc.media.push(MediumDesc {
+                    name: name.clone(),
+                    kind: MediumKind::Homogeneous {
+                        sigma_a: sigma_a.unwrap_or(one) * scale,
+                        sigma_s: sigma_s.unwrap_or(one) * scale,
+                        g,
+                        le: le.unwrap_or(Rgb::BLACK) * le_scale,
+                    },
+                    loc: loc.clone(),
+                });
+                Some((self.desc.media.len() - 1) as u32)
+            }
+            "uniformgrid" | "rgbgrid" | "cloud" | "nanovdb" => {
+                w.push(Warning::new(
+                    loc.clone(),
+                    format!(
+                        "MakeNamedMedium \"{name}\": \"{ty}\" media are not supported yet; \
+                         rendered as vacuum"
+                    ),
+                ));
+                None
+            }
+            "" => {
+                return Err(SceneError::parse(
+                    loc,
+                    format!("MakeNamedMedium \"{name}\": no \"string type\" given"),
+                ))
+            }
+            other => {
+                return Err(SceneError::parse(
+                    p.take("type").unwrap_or(loc),
+                    format!(
+                        "MakeNamedMedium \"{name}\": unknown medium type \"{other}\" \
+                         (expected homogeneous, uniformgrid, rgbgrid, cloud or nanovdb)"
+                    ),
+                ))
+            }
+        };
+        if self.named_media.insert(name.clone(), index).is_some() {
+            self.warn(
+                loc,
+                format!("MakeNamedMedium \"{name}\" redefined; the new one is used from here on"),
+            );
+        }
+        p.report_unused(&format!("MakeNamedMedium \"{name}\""), &mut self.warnings)
+    }
+
+    /// The medium a `MediumInterface` name stands for ("" is vacuum).
+    fn medium_index(&self, name: &str) -> R<Option<u32>> {
+        if name.is_empty() {
+            return Ok(None);
+        }
+        match self.named_media.get(name) {
+            Some(&i) => Ok(i),
+            None => Err(SceneError::parse(
+                self.gs.media.2.clone(),
+                format!(
+                    "MediumInterface: medium \"{name}\" is not defined (MakeNamedMedium must \
+                     come before the shapes and camera that use it)"
+                ),
+            )),
+        }
+    }
+
     fn integrator(&mut self, loc: SourceLoc) -> R<()> {
         self.verify_options("Integrator", &loc)?;
         let (ty, _) = self.expect_string("an integrator type", "Integrator")?;
@@ -1315,6 +1431,7 @@ impl Parser {
                 format!("Integrator: \"lightsamples\" must be at least 1, got {light_samples}"),
             ));
         }
+        let sppm = ty == "sppm";
         // `..d` keeps this compiling when IntegratorDesc gains fields.
         #[allow(clippy::needless_update)]
         let integrator = IntegratorDesc {
@@ -1326,6 +1443,17 @@ impl Parser {
             max_distance: p.float("maxdistance", d.max_distance)?,
             light_samples: light_samples as u32,
             sample_lights: p.bool("samplelights", d.sample_lights)?,
+            // sppm's parameters; for the others pbrt-v4 reports them unused.
+            radius: if sppm {
+                p.float("radius", d.radius)?
+            } else {
+                d.radius
+            },
+            photons_per_iteration: if sppm {
+                p.int("photonsperiteration", -1)? as i64
+            } else {
+                -1
+            },
             loc,
             ..d
         };
@@ -1338,6 +1466,20 @@ impl Parser {
                     .to_string(),
             ));
         }
+        if integrator.radius <= 0.0 || !integrator.radius.is_finite() {
+            return Err(SceneError::parse(
+                p.take("radius").unwrap_or(integrator.loc.clone()),
+                format!(
+                    "Integrator: \"radius\" must be a positive number, got {}",
+                    integrator.radius
+                ),
+            ));
+        }
+        self.integrator_seed = if sppm && p.has("seed") {
+            Some(p.int("seed", 0)? as i64)
+        } else {
+            None
+        };
         self.desc.integrator = integrator;
         p.report_unused(&format!("Integrator \"{ty}\""), &mut self.warnings)
     }
@@ -2349,6 +2491,10 @@ impl Parser {
                 }
             }
         }
+        let media = MediumInterfaceDesc {
+            inside: self.medium_index(&self.gs.media.0.clone())?,
+            outside: self.medium_index(&self.gs.media.1.clone())?,
+        };
         for geom in std::iter::once(geom).chain(extra_geom) {
             let shape = ShapeDesc {
                 geom,
@@ -2358,6 +2504,7 @@ impl Parser {
                 area_light: area_light.clone(),
                 loc: loc.clone(),
                 alpha: alpha.clone(),
+                media,
             };
             match &mut self.current_object {
                 Some((_, shapes, _)) => shapes.push(shape),
@@ -2454,6 +2601,21 @@ impl Parser {
             None => self.option_seed.unwrap_or(0),
         };
         self.desc.sampler.seed = seed as u64;
+        let (name, loc) = std::mem::take(&mut self.camera_medium);
+        if !name.is_empty() {
+            self.desc.camera.medium = match self.named_media.get(&name) {
+                Some(&i) => i,
+                None => {
+                    return Err(SceneError::parse(
+                        loc,
+                        format!("MediumInterface: the camera's medium \"{name}\" is never defined"),
+                    ))
+                }
+            };
+        }
+        self.desc.integrator.seed = self
+            .integrator_seed
+            .unwrap_or(self.option_seed.unwrap_or(0)) as u32;
         self.remove_unused_shapes();
         Ok(())
     }

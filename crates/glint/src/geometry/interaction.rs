@@ -22,6 +22,9 @@ pub struct SurfaceInteraction {
     pub material: u32,
     /// Index into the scene's lights, or `u32::MAX`.
     pub area_light: u32,
+    /// Index into the scene's medium interfaces when the surface separates two media, or
+    /// `u32::MAX` (the ray's medium continues past it).
+    pub medium_interface: u32,
     pub time: f32,
     /// ∂p/∂v of the parameterisation (shapes that do not compute it leave n × dpdu).
     pub dpdv: Vec3,
@@ -67,6 +70,7 @@ impl SurfaceInteraction {
             t,
             material: 0,
             area_light: Self::NO_LIGHT,
+            medium_interface: u32::MAX,
             time: ray.time,
             dpdv: n.cross(dpdu),
             dndu: Vec3::ZERO,

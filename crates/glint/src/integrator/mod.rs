@@ -4,12 +4,17 @@ pub mod ao;
 pub mod path;
 pub mod raycast;
 pub mod simplepath;
+pub mod sppm;
+pub mod volpath;
 pub mod whitted;
 
 pub use ao::AmbientOcclusionIntegrator;
+pub use path::sample_ld;
 pub use path::PathIntegrator;
 pub use raycast::{RayCastAov, RayCastIntegrator};
 pub use simplepath::SimplePathIntegrator;
+pub use sppm::SppmIntegrator;
+pub use volpath::VolPathIntegrator;
 pub use whitted::WhittedIntegrator;
 
 use crate::accel::TraversalStats;
@@ -104,6 +109,65 @@ impl<'a> Tracer<'a> {
     }
 }
 
+impl Tracer<'_> {
+    /// The medium a ray leaving `si` in direction `w` travels in, coming from `current`.
+    #[inline]
+    pub fn medium_after(
+        &self,
+        si: &crate::geometry::SurfaceInteraction,
+        w: glam::Vec3,
+        current: u32,
+    ) -> u32 {
+        match self
+            .scene
+            .medium_interfaces
+            .get(si.medium_interface as usize)
+        {
+            Some(mi) => mi.towards(si.n, w),
+            None => current,
+        }
+    }
+
+    /// Transmittance along the shadow segment `ray` (t < `t_end`, or unbounded for
+    /// `t_end` = ∞) starting in `medium`, for scenes with media (pbrt-v4
+    /// `TraceTransmittance`): surfaces with the interface material let it through and
+    /// change its medium, any other surface blocks it. Homogeneous media attenuate
+    /// exactly, exp(−σ_t d) per segment.
+    pub fn transmittance(&mut self, mut ray: Ray, mut t_end: f32, mut medium: u32) -> Rgb {
+        let scene = self.scene;
+        let mut tr = Rgb::WHITE;
+        let end = t_end.is_finite().then(|| ray.at(t_end));
+        for _ in 0..256 {
+            self.counters.shadow_rays += 1;
+            let hit = self.intersect(&ray, t_end);
+            let t = hit.as_ref().map_or(t_end, |s| s.t);
+            if let Some(m) = scene.media.get(medium as usize) {
+                tr *= m.transmittance(t * ray.d.length());
+            }
+            let Some(si) = hit else {
+                return tr;
+            };
+            let m = crate::material::Material::resolve(
+                &scene.materials[si.material as usize],
+                &scene.materials,
+                &si,
+            );
+            if !matches!(m, crate::material::Material::Interface) || tr.is_black() {
+                return Rgb::BLACK;
+            }
+            medium = self.medium_after(&si, ray.d, medium);
+            match end {
+                Some(p) => {
+                    ray = si.spawn_ray_to(p);
+                    t_end = 1.0 - crate::geometry::interaction::SHADOW_EPSILON;
+                }
+                None => ray = si.spawn_ray(ray.d),
+            }
+        }
+        Rgb::BLACK
+    }
+}
+
 /// The closed set of integrators.
 #[derive(Clone, Debug)]
 pub enum Integrator {
@@ -111,12 +175,23 @@ pub enum Integrator {
     Whitted(WhittedIntegrator),
     AmbientOcclusion(AmbientOcclusionIntegrator),
     Path(PathIntegrator),
+    VolPath(VolPathIntegrator),
     SimplePath(SimplePathIntegrator),
+    /// Renders whole iterations, not pixel samples: `render::render` hands the scene to
+    /// its own loop.
+    Sppm(SppmIntegrator),
 }
 
 /// Names `--integrator` and the `Integrator` directive accept.
-pub const INTEGRATOR_NAMES: &[&str] =
-    &["raycast", "whitted", "ambientocclusion", "path", "volpath"];
+pub const INTEGRATOR_NAMES: &[&str] = &[
+    "raycast",
+    "whitted",
+    "ambientocclusion",
+    "path",
+    "volpath",
+    "simplepath",
+    "sppm",
+];
 
 impl Integrator {
     /// Builds an integrator from its description. `aov` selects a raycast debug view.
@@ -155,11 +230,11 @@ impl Integrator {
                 None,
             ),
             "volpath" => (
-                Integrator::Path(PathIntegrator {
+                Integrator::VolPath(VolPathIntegrator {
                     max_depth,
                     regularize: d.regularize,
                 }),
-                Some("volpath without media is rendered by the path integrator".into()),
+                None,
             ),
             "simplepath" => (
                 Integrator::SimplePath(SimplePathIntegrator {
@@ -168,13 +243,23 @@ impl Integrator {
                 }),
                 None,
             ),
-            "bdpt" | "mlt" | "sppm" | "lightpath" | "randomwalk" | "simplevolpath" => (
-                Integrator::Path(PathIntegrator {
+            "sppm" => (
+                Integrator::Sppm(SppmIntegrator {
+                    max_depth,
+                    photons_per_iteration: d.photons_per_iteration,
+                    initial_radius: d.radius,
+                    seed: d.seed,
+                }),
+                None,
+            ),
+            "bdpt" | "mlt" | "lightpath" | "randomwalk" | "simplevolpath" => (
+                Integrator::VolPath(VolPathIntegrator {
                     max_depth,
                     regularize: d.regularize,
                 }),
                 Some(format!(
-                    "integrator \"{}\" is not implemented yet; using \"path\"",
+                    "integrator \"{}\" is not implemented yet; using \"volpath\" (the path \
+                     integrator with participating media)",
                     d.name
                 )),
             ),
@@ -196,7 +281,11 @@ impl Integrator {
             Integrator::Whitted(i) => i.li(t, ray, sampler),
             Integrator::AmbientOcclusion(i) => i.li(t, ray, sampler),
             Integrator::Path(i) => i.li(t, ray, sampler),
+            Integrator::VolPath(i) => i.li(t, ray, sampler),
             Integrator::SimplePath(i) => i.li(t, ray, sampler),
+            // `render` runs SPPM's own loop; a caller tracing single camera rays gets its
+            // camera pass: emission and direct lighting, without the photons.
+            Integrator::Sppm(i) => i.li(t, ray, sampler),
         }
     }
 }

@@ -76,7 +76,7 @@ impl PathIntegrator {
             }
 
             if !bsdf.bxdf.is_specular() {
-                l += beta * self.sample_ld(t, &si, &bsdf, sampler);
+                l += beta * sample_ld(t, &si, &bsdf, sampler);
             }
 
             let uc = sampler.get_1d();
@@ -118,36 +118,35 @@ impl PathIntegrator {
         }
         l
     }
+}
 
-    /// One light sample with MIS against BSDF sampling.
-    fn sample_ld(
-        &self,
-        t: &mut Tracer,
-        si: &SurfaceInteraction,
-        bsdf: &Bsdf,
-        sampler: &mut Sampler,
-    ) -> Rgb {
-        let scene = t.scene;
-        let ctx = LightSampleContext::from_interaction(si);
-        let ul = sampler.get_1d();
-        let u = sampler.get_2d();
-        let Some((li, p_choose)) = scene.light_sampler.sample(&ctx, ul) else {
-            return Rgb::BLACK;
-        };
-        let light = &scene.lights[li as usize];
-        let Some(ls) = light.sample_li_mis(&ctx, u, &scene.shapes) else {
-            return Rgb::BLACK;
-        };
-        let f = bsdf.f(si.wo, ls.wi, TransportMode::Radiance) * ls.wi.dot(si.ns).abs();
-        if f.is_black() || !t.unoccluded(si, &ls) {
-            return Rgb::BLACK;
-        }
-        let p_l = p_choose * ls.pdf;
-        if light.is_delta() {
-            f * ls.l / p_l
-        } else {
-            let p_b = bsdf.pdf(si.wo, ls.wi);
-            f * ls.l * (power_heuristic(1.0, p_l, 1.0, p_b) / p_l)
-        }
+/// One light sample with MIS against BSDF sampling (pbrt-v4 `PathIntegrator::SampleLd`).
+pub fn sample_ld(
+    t: &mut Tracer,
+    si: &SurfaceInteraction,
+    bsdf: &Bsdf,
+    sampler: &mut Sampler,
+) -> Rgb {
+    let scene = t.scene;
+    let ctx = LightSampleContext::from_interaction(si);
+    let ul = sampler.get_1d();
+    let u = sampler.get_2d();
+    let Some((li, p_choose)) = scene.light_sampler.sample(&ctx, ul) else {
+        return Rgb::BLACK;
+    };
+    let light = &scene.lights[li as usize];
+    let Some(ls) = light.sample_li_mis(&ctx, u, &scene.shapes) else {
+        return Rgb::BLACK;
+    };
+    let f = bsdf.f(si.wo, ls.wi, TransportMode::Radiance) * ls.wi.dot(si.ns).abs();
+    if f.is_black() || !t.unoccluded(si, &ls) {
+        return Rgb::BLACK;
+    }
+    let p_l = p_choose * ls.pdf;
+    if light.is_delta() {
+        f * ls.l / p_l
+    } else {
+        let p_b = bsdf.pdf(si.wo, ls.wi);
+        f * ls.l * (power_heuristic(1.0, p_l, 1.0, p_b) / p_l)
     }
 }

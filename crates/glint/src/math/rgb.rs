@@ -149,3 +149,13 @@ impl Index<usize> for Rgb {
         }
     }
 }
+impl std::ops::IndexMut<usize> for Rgb {
+    #[inline]
+    fn index_mut(&mut self, i: usize) -> &mut f32 {
+        match i {
+            0 => &mut self.r,
+            1 => &mut self.g,
+            _ => &mut self.b,
+        }
+    }
+}
