@@ -32,9 +32,23 @@ fn base_scene() -> String {
 Camera "perspective" "float fov" 40
 Film "rgb" "integer xresolution" 8 "integer yresolution" 6
 Sampler "zsobol" "integer pixelsamples" 1
-Integrator "path" "integer maxdepth" 4
+Integrator "volpath" "integer maxdepth" 4
 WorldBegin
 LightSource "infinite" "rgb L" [0.5 0.5 0.5]
+MakeNamedMedium "fog" "string type" "homogeneous" "rgb sigma_a" [0.1 0.2 0.3]
+  "rgb sigma_s" [0.5 0.5 0.5] "float g" 0.3 "rgb Le" [0.1 0 0]
+AttributeBegin
+  MediumInterface "fog" ""
+  Material "interface"
+  Translate 0 1 -1
+  Shape "sphere" "float radius" 0.8
+AttributeEnd
+AttributeBegin
+  MediumInterface "fog" ""
+  Material "dielectric"
+  Translate 2 1 -1
+  Shape "sphere" "float radius" 0.5
+AttributeEnd
 AttributeBegin
   AreaLightSource "diffuse" "rgb L" [4 4 4]
   Translate 0 4 0
@@ -98,6 +112,10 @@ const SNIPPETS: &[&str] = &[
     "Camera \"spherical\"",
     "\"integer levels\" 9",
     "\"float scale\" -3",
+    "MediumInterface \"fog\" \"\"",
+    "MediumInterface \"\" \"fog\"",
+    "\"float g\" 0.999",
+    "\"rgb sigma_s\" [1e30 0 0]",
 ];
 
 /// Mostly grammar-preserving mutations (numbers replaced by extreme values, snippets inserted
@@ -150,10 +168,16 @@ fn located(e: &str) -> bool {
 
 /// Parse, build and render one scene text; `Err` carries a parse or build error message.
 fn run(text: &str) -> Result<(), String> {
+    run_with(text, None)
+}
+
+/// `integrator` overrides the scene's (the mutants also run through SPPM).
+fn run_with(text: &str, integrator: Option<&str>) -> Result<(), String> {
     let loaded =
         glint_io::parse_pbrt_str(text, "fuzz.pbrt", Path::new("/")).map_err(|e| e.to_string())?;
     let opts = BuildOptions {
         spp: Some(1),
+        integrator: integrator.map(str::to_string),
         ..Default::default()
     };
     let (scene, _) = Scene::build(&loaded.desc, &opts).map_err(|e| e.to_string())?;
@@ -181,6 +205,7 @@ fn run(text: &str) -> Result<(), String> {
 #[test]
 fn the_base_scene_renders() {
     run(&base_scene()).unwrap_or_else(|e| panic!("{e}"));
+    run_with(&base_scene(), Some("sppm")).unwrap_or_else(|e| panic!("{e}"));
 }
 
 #[test]
@@ -195,7 +220,8 @@ fn mutated_feature_scenes_never_panic_and_errors_are_located() {
     for i in 0..1000 {
         let m = mutate(src.as_bytes(), &mut rng);
         let text = String::from_utf8_lossy(&m).into_owned();
-        match pool.install(|| std::panic::catch_unwind(|| run(&text))) {
+        let integrator = (i % 4 == 3).then_some("sppm");
+        match pool.install(|| std::panic::catch_unwind(|| run_with(&text, integrator))) {
             Err(_) => {
                 std::fs::write(std::env::temp_dir().join("glint-fuzz-render.pbrt"), &text).ok();
                 panic!("mutation {i} panicked (saved as glint-fuzz-render.pbrt in the temp dir)");

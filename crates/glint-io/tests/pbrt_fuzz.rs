@@ -36,6 +36,9 @@ const SNIPPETS: &[&str] = &[
     "\"string type\"",
     "Material \"mix\"",
     "Texture",
+    "MakeNamedMedium \"m\"",
+    "MediumInterface \"m\"",
+    "\"homogeneous\"",
 ];
 
 fn mutate(src: &[u8], rng: &mut XorShift) -> Vec<u8> {
