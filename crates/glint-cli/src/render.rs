@@ -47,7 +47,7 @@ pub struct RenderArgs {
     /// Samples per pixel (overrides the scene's sampler).
     #[arg(long)]
     pub spp: Option<u32>,
-    /// Integrator: raycast, whitted, ambientocclusion, path, simplepath, volpath, sppm
+    /// Integrator: raycast, whitted, ambientocclusion, path, simplepath, volpath, bdpt, sppm
     /// (overrides the scene's).
     #[arg(long)]
     pub integrator: Option<String>,

@@ -128,3 +128,28 @@ fn an_unbounded_emitting_medium_sees_its_own_emission() {
         assert_z(&format!("equilibrium channel {c}"), pixel_mean(&r, c), le);
     }
 }
+
+/// The furnace test through BDPT with a perspective camera: light subpaths scatter in the
+/// fog and connect to camera vertices and to the lens (splats), all of which must add up
+/// to the sky's radiance again. A box filter keeps each splat in one pixel, so pixels stay
+/// independent estimates.
+#[test]
+fn bdpt_passes_the_furnace_test() {
+    let src = "LookAt 0 0 4  0 0 0  0 1 0\n\
+        Camera \"perspective\" \"float fov\" 30\n\
+        Film \"rgb\" \"integer xresolution\" 16 \"integer yresolution\" 16\n\
+        PixelFilter \"box\"\n\
+        Sampler \"independent\" \"integer pixelsamples\" 512\n\
+        Integrator \"bdpt\" \"integer maxdepth\" 100\n\
+        WorldBegin\n\
+        LightSource \"infinite\" \"rgb L\" [0.8 0.8 0.8]\n\
+        MakeNamedMedium \"fog\" \"string type\" \"homogeneous\"\n\
+            \"rgb sigma_a\" [0 0 0] \"rgb sigma_s\" [0.5 1 1.5] \"float g\" 0.5\n\
+        MediumInterface \"fog\" \"\"\n\
+        Material \"interface\"\n\
+        Shape \"sphere\" \"float radius\" 1\n";
+    let r = render_str(src, &Opts::default());
+    for c in 0..3 {
+        assert_z(&format!("bdpt furnace channel {c}"), pixel_mean(&r, c), 0.8);
+    }
+}

@@ -83,6 +83,7 @@ pub fn default_lights(loc: &SourceLoc) -> [LightDesc; 2] {
                 illuminance: None,
                 image: None,
             },
+            medium: None,
             loc: loc.clone(),
         },
         LightDesc {
@@ -94,6 +95,7 @@ pub fn default_lights(loc: &SourceLoc) -> [LightDesc; 2] {
                 to: Vec3::ZERO,
                 illuminance: None,
             },
+            medium: None,
             loc: loc.clone(),
         },
     ]

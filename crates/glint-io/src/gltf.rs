@@ -847,6 +847,7 @@ impl Ctx<'_> {
         self.desc.lights.push(LightDesc {
             world_from_light: world,
             kind,
+            medium: None,
             loc: self.loc.clone(),
         });
     }

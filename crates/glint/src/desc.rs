@@ -619,6 +619,9 @@ pub struct LightDesc {
     /// The CTM at the `LightSource` directive.
     pub world_from_light: Transform,
     pub kind: LightKind,
+    /// The medium the light sits in (the outside medium of the `MediumInterface` in
+    /// effect); `None` is vacuum.
+    pub medium: Option<u32>,
     pub loc: SourceLoc,
 }
 

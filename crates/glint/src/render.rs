@@ -13,7 +13,7 @@ use crate::math::Rgb;
 use crate::scene::Scene;
 use glam::{IVec2, Vec2};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -98,6 +98,11 @@ pub fn render(
     let nonfinite = AtomicU64::new(0);
     let counters = Mutex::new(RayCounters::default());
     let mut stats = RenderStats::default();
+    let splats = matches!(integrator, Integrator::Bdpt(_)).then(|| SplatBuffer::new(scene, bounds));
+    // Paths traced from the lights are one per pixel sample of the rendered region, while
+    // the camera's importance is normalised over the full film (pbrt-v4's We): a crop
+    // window gets the ratio back.
+    let crop_ratio = (full.0 as f64 * full.1 as f64 / bounds.area().max(1) as f64) as f32;
 
     for (s0, s1) in pass_schedule(spp) {
         if cancel.load(Ordering::Relaxed) {
@@ -110,6 +115,7 @@ pub fn render(
                 return;
             }
             let mut tracer = Tracer::new(scene, opts.collect_stats);
+            tracer.splats = splats.as_ref();
             let bad = render_tile(
                 &mut tracer,
                 integrator,
@@ -131,6 +137,9 @@ pub fn render(
             break;
         }
         stats.spp_done = s1;
+        if let Some(sp) = &splats {
+            film.splats = sp.snapshot(crop_ratio / s1.max(1) as f32);
+        }
         (cb.on_pass)(&film, s1);
     }
     stats.counters = *counters.lock().unwrap();
@@ -138,6 +147,79 @@ pub fn render(
     stats.pixel_samples = done.load(Ordering::Relaxed);
     stats.elapsed = start_time.elapsed();
     (film, stats)
+}
+
+/// Light splatted at arbitrary film positions (pbrt-v4 `RGBFilm::AddSplat`): each splat
+/// is spread over the pixels its filter covers, with weight f / ∫f, and summed with atomic
+/// adds (so the last bits depend on arrival order).
+pub struct SplatBuffer {
+    bounds: crate::film::Bounds,
+    filter: crate::filter::Filter,
+    inv_integral: f32,
+    max_cv: f32,
+    rgb: Vec<AtomicU32>,
+}
+
+impl SplatBuffer {
+    pub fn new(scene: &Scene, bounds: crate::film::Bounds) -> SplatBuffer {
+        let integral = scene.filter.integral();
+        SplatBuffer {
+            bounds,
+            filter: scene.filter.clone(),
+            inv_integral: if integral > 0.0 { 1.0 / integral } else { 0.0 },
+            max_cv: scene.film.max_component_value,
+            rgb: (0..3 * bounds.area()).map(|_| AtomicU32::new(0)).collect(),
+        }
+    }
+
+    /// Adds radiance estimate `l` at raster position `p` (sensor and
+    /// "maxcomponentvalue" applied as for camera samples).
+    pub fn add(&self, scene: &Scene, p: Vec2, l: Rgb) {
+        if !l.is_finite() {
+            return;
+        }
+        let l = clamp_max_component(sensor_rgb(scene, l), self.max_cv);
+        let r = self.filter.radius();
+        let b = self.bounds;
+        let q = p + Vec2::splat(0.5);
+        let x0 = ((q.x - r.x).floor() as i32).max(b.x0);
+        let x1 = ((q.x + r.x).floor() as i32 + 1).min(b.x1);
+        let y0 = ((q.y - r.y).floor() as i32).max(b.y0);
+        let y1 = ((q.y + r.y).floor() as i32 + 1).min(b.y1);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let off = p - Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                let w = self.filter.evaluate(off) * self.inv_integral;
+                if w == 0.0 {
+                    continue;
+                }
+                let i = 3 * ((y - b.y0) as usize * b.width() as usize + (x - b.x0) as usize);
+                for c in 0..3 {
+                    atomic_add_f32(&self.rgb[i + c], w * l[c]);
+                }
+            }
+        }
+    }
+
+    /// The splats so far times `scale`, row-major over the bounds.
+    pub fn snapshot(&self, scale: f32) -> Vec<f32> {
+        self.rgb
+            .iter()
+            .map(|a| f32::from_bits(a.load(Ordering::Relaxed)) * scale)
+            .collect()
+    }
+}
+
+#[inline]
+fn atomic_add_f32(a: &AtomicU32, v: f32) {
+    let mut cur = a.load(Ordering::Relaxed);
+    loop {
+        let new = (f32::from_bits(cur) + v).to_bits();
+        match a.compare_exchange_weak(cur, new, Ordering::Relaxed, Ordering::Relaxed) {
+            Ok(_) => return,
+            Err(c) => cur = c,
+        }
+    }
 }
 
 /// Radiance as the film's sensor records it: pbrt-v4's imaging ratio, then its white

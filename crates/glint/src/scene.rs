@@ -111,6 +111,9 @@ pub struct Scene {
     pub medium_interfaces: Vec<MediumInterface>,
     /// The medium camera rays start in ([`VACUUM`] for none).
     pub camera_medium: u32,
+    /// The media around each light (for an area light its shape's interface), for paths
+    /// traced from the lights.
+    pub light_media: Vec<MediumInterface>,
 }
 
 /// The scene's media and the distinct transitions between them that shapes name.
@@ -209,13 +212,14 @@ impl Scene {
 
         // Shapes, transformed to world space in parallel.
         let mut lights = Vec::new();
+        let mut light_media = Vec::new();
         let mut alphas: Vec<Arc<FloatTexture>> = Vec::new();
         // Media, and the interfaces between them that shapes name.
         let media = MediaTable::build(desc)?;
         let (shapes, prims) = build_shapes(
             &desc.shapes,
             materials.len(),
-            Some(&mut lights),
+            Some((&mut lights, &mut light_media)),
             &textures,
             &media,
             &mut alphas,
@@ -335,9 +339,22 @@ impl Scene {
                 }
             };
             lights.push(light);
+            let m = l.medium.unwrap_or(VACUUM);
+            light_media.push(MediumInterface {
+                inside: m,
+                outside: m,
+            });
         }
 
-        let light_sampler = match desc.integrator.light_sampler.as_str() {
+        // pbrt-v4's BDPT samples lights by power whatever "lightsampler" says (its MIS
+        // weights need a light choice that does not depend on the receiver).
+        let sampler_name = if opts.integrator.as_deref().unwrap_or(&desc.integrator.name) == "bdpt"
+        {
+            "power"
+        } else {
+            desc.integrator.light_sampler.as_str()
+        };
+        let light_sampler = match sampler_name {
             "uniform" => LightSampler::uniform(lights.len()),
             "power" => {
                 let powers: Vec<f32> = lights
@@ -360,6 +377,16 @@ impl Scene {
 
         let full_res = (desc.film.x_resolution.max(1), desc.film.y_resolution.max(1));
         let camera = Camera::from_desc(&desc.camera, full_res);
+        let bdpt = opts.integrator.as_deref().unwrap_or(&desc.integrator.name) == "bdpt";
+        if bdpt && !matches!(camera, Camera::Perspective(_)) {
+            warn(
+                &mut warnings,
+                &desc.camera.loc,
+                "bdpt needs a perspective camera (the camera's importance is defined only \
+                 for those, as in pbrt-v4); this one renders with volpath"
+                    .into(),
+            );
+        }
         let filter = Filter::from_desc(&desc.filter);
         let (sampler, sampler_msgs) = Sampler::new(
             &desc.sampler,
@@ -411,6 +438,7 @@ impl Scene {
                 sampler,
                 integrator,
                 camera_medium: desc.camera.medium.unwrap_or(VACUUM),
+                light_media,
                 media: media.media,
                 medium_interfaces: media.interfaces,
             },
@@ -820,7 +848,7 @@ fn build_instances(
 fn build_shapes(
     descs: &[crate::desc::ShapeDesc],
     material_count: usize,
-    mut lights: Option<&mut Vec<Light>>,
+    mut lights: Option<(&mut Vec<Light>, &mut Vec<MediumInterface>)>,
     textures: &SceneTextures,
     media: &MediaTable,
     alphas: &mut Vec<Arc<FloatTexture>>,
@@ -935,12 +963,16 @@ fn build_shapes(
         };
         // One primitive (and, for emitters, one area light) per triangle, patch or quadric.
         // The lights of one shape are consecutive, so the table stores only the first.
-        let light_base = match (&s.area_light, lights.as_deref()) {
-            (Some(_), Some(lights)) => lights.len() as u32,
+        let light_base = match (&s.area_light, lights.as_ref()) {
+            (Some(_), Some((lights, _))) => lights.len() as u32,
             _ => crate::prim_table::NONE,
         };
         let mut emit = |shape: AreaShape, area_of_shape: f32| {
-            if let (Some(al), Some(lights)) = (&s.area_light, lights.as_deref_mut()) {
+            if let (Some(al), Some((lights, light_media))) = (&s.area_light, lights.as_mut()) {
+                light_media.push(MediumInterface {
+                    inside: s.media.inside.unwrap_or(VACUUM),
+                    outside: s.media.outside.unwrap_or(VACUUM),
+                });
                 lights.push(Light::DiffuseArea(DiffuseAreaLight::new(
                     shape,
                     al.l,

@@ -2298,9 +2298,11 @@ impl Parser {
                 "LightSource inside ObjectBegin/ObjectEnd: added once, not per instance",
             );
         }
+        let medium = self.medium_index(&self.gs.media.1.clone())?;
         self.desc.lights.push(LightDesc {
             world_from_light: self.gs.ctm,
             kind,
+            medium,
             loc,
         });
         Ok(())

@@ -4,19 +4,127 @@ use super::{CameraSample, Projective};
 use crate::desc::CameraDesc;
 use crate::geometry::Ray;
 use crate::math::{lerp, sampling, Transform};
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 #[derive(Clone, Debug)]
 pub struct PerspectiveCamera {
     pub proj: Projective,
+    /// Area of the image rectangle on the plane z = 1 in camera space (pbrt-v4 `A`).
+    image_area: f32,
+}
+
+/// A point on the lens sampled towards a scene point (pbrt-v4 `CameraWiSample`).
+#[derive(Clone, Copy, Debug)]
+pub struct CameraWiSample {
+    /// Importance We arriving at the reference point.
+    pub we: f32,
+    /// Unit direction from the reference point to the lens point.
+    pub wi: Vec3,
+    /// Density of the lens point, per solid angle at the reference point.
+    pub pdf: f32,
+    pub p_raster: Vec2,
+    pub p_lens: Vec3,
+    /// The camera's viewing direction (the lens's normal).
+    pub n_lens: Vec3,
 }
 
 impl PerspectiveCamera {
     pub fn new(d: &CameraDesc, fov: f32, full_res: (u32, u32)) -> PerspectiveCamera {
         let screen_from_camera = Transform::perspective(fov, 1e-2, 1000.0);
-        PerspectiveCamera {
-            proj: Projective::new(d, screen_from_camera, full_res),
+        let proj = Projective::new(d, screen_from_camera, full_res);
+        let mut p_min = proj.camera_from_raster.point(Vec3::ZERO);
+        let mut p_max =
+            proj.camera_from_raster
+                .point(Vec3::new(full_res.0 as f32, full_res.1 as f32, 0.0));
+        p_min /= p_min.z;
+        p_max /= p_max.z;
+        let image_area = ((p_max.x - p_min.x) * (p_max.y - p_min.y)).abs();
+        PerspectiveCamera { image_area, proj }
+    }
+
+    /// The camera's viewing direction in world space.
+    #[inline]
+    pub fn forward(&self) -> Vec3 {
+        self.proj.world_from_camera.vector(Vec3::Z).normalize()
+    }
+
+    fn lens_area(&self) -> f32 {
+        if self.proj.lens_radius > 0.0 {
+            crate::math::PI * self.proj.lens_radius * self.proj.lens_radius
+        } else {
+            1.0
         }
+    }
+
+    /// Where a ray leaving the lens point `o` in unit direction `d` lands on the film, in
+    /// raster coordinates, and cos θ to the viewing direction; `None` behind the camera.
+    #[inline]
+    pub fn raster_of(&self, o: Vec3, d: Vec3) -> Option<(Vec2, f32)> {
+        let cos = d.dot(self.forward());
+        if cos <= 0.0 {
+            return None;
+        }
+        let dist = if self.proj.lens_radius > 0.0 {
+            self.proj.focal_distance
+        } else {
+            1.0
+        };
+        let p_focus = o + d * (dist / cos);
+        // (Transforms keep their inverses: these are swaps, not inversions.)
+        let p = self
+            .proj
+            .camera_from_raster
+            .inverse()
+            .point(self.proj.world_from_camera.inverse().point(p_focus));
+        Some((Vec2::new(p.x, p.y), cos))
+    }
+
+    /// pbrt-v4 `PerspectiveCamera::We` for a ray at angle θ (cos θ given) to the viewing
+    /// direction: 1 / (A · lens area · cos⁴ θ).
+    #[inline]
+    pub fn importance(&self, cos: f32) -> f32 {
+        1.0 / (self.image_area * self.lens_area() * cos.powi(4))
+    }
+
+    /// pbrt-v4 `PDF_We`: (density of the lens point per area, of the direction per solid
+    /// angle) for camera rays at angle θ, on the film.
+    #[inline]
+    pub fn pdf_we(&self, cos: f32) -> (f32, f32) {
+        (
+            1.0 / self.lens_area(),
+            1.0 / (self.image_area * cos * cos * cos),
+        )
+    }
+
+    /// pbrt-v4 `SampleWi`: a lens point seen from `p_ref`; its importance is zero when the
+    /// direction misses the film (checked by the caller against the film's bounds).
+    pub fn sample_wi(&self, p_ref: Vec3, u: Vec2) -> Option<CameraWiSample> {
+        let pl = self.proj.lens_radius * sampling::sample_uniform_disk_concentric(u);
+        let p_lens = self
+            .proj
+            .world_from_camera
+            .point(Vec3::new(pl.x, pl.y, 0.0));
+        let mut wi = p_lens - p_ref;
+        let dist = wi.length();
+        if dist == 0.0 {
+            return None;
+        }
+        wi /= dist;
+        let n_lens = self.forward();
+        let cos_lens = n_lens.dot(wi).abs();
+        if cos_lens == 0.0 {
+            return None;
+        }
+        let pdf = dist * dist / (cos_lens * self.lens_area());
+        let (p_raster, cos) = self.raster_of(p_lens, -wi)?;
+        Some(CameraWiSample {
+            we: self.importance(cos),
+            wi,
+            pdf,
+            p_raster,
+            p_lens,
+            n_lens,
+        })
     }
 
     #[inline]

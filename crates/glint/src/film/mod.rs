@@ -117,6 +117,10 @@ pub struct Film {
     /// Samples whose largest channel exceeds this are scaled down to it (pbrt-v4
     /// "maxcomponentvalue").
     pub max_component_value: f32,
+    /// Light splatted onto the film from paths traced from the lights (pbrt-v4
+    /// `AddSplat`), row-major RGB over `bounds`, already scaled: added to each pixel's
+    /// value. Empty when nothing splats.
+    pub splats: Vec<f32>,
 }
 
 impl Film {
@@ -152,6 +156,7 @@ impl Film {
             bounds,
             tiles,
             max_component_value,
+            splats: Vec::new(),
         }
     }
 
@@ -204,7 +209,13 @@ impl Film {
 
     /// Linear RGB of the rendered region, row-major, top row first.
     pub fn rgb(&self) -> Vec<f32> {
-        self.gather(Pixel::value)
+        let mut v = self.gather(Pixel::value);
+        if self.splats.len() == v.len() {
+            for (a, s) in v.iter_mut().zip(&self.splats) {
+                *a += s;
+            }
+        }
+        v
     }
 
     /// Per-pixel, per-sample variance of the radiance estimates.

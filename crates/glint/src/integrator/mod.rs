@@ -1,6 +1,7 @@
 //! Integrators: how radiance along a camera ray is estimated. pbrt-v4 `Integrator` names.
 
 pub mod ao;
+pub mod bdpt;
 pub mod path;
 pub mod raycast;
 pub mod simplepath;
@@ -9,6 +10,7 @@ pub mod volpath;
 pub mod whitted;
 
 pub use ao::AmbientOcclusionIntegrator;
+pub use bdpt::BdptIntegrator;
 pub use path::sample_ld;
 pub use path::PathIntegrator;
 pub use raycast::{RayCastAov, RayCastIntegrator};
@@ -52,6 +54,9 @@ pub struct Tracer<'a> {
     pub scene: &'a Scene,
     pub collect_stats: bool,
     pub counters: RayCounters,
+    /// Where light found by paths traced from the lights lands on the film (BDPT's
+    /// t = 1 strategies); `None` when the integrator does not splat.
+    pub splats: Option<&'a crate::render::SplatBuffer>,
 }
 
 impl<'a> Tracer<'a> {
@@ -60,6 +65,7 @@ impl<'a> Tracer<'a> {
             scene,
             collect_stats,
             counters: RayCounters::default(),
+            splats: None,
         }
     }
 
@@ -176,6 +182,8 @@ pub enum Integrator {
     AmbientOcclusion(AmbientOcclusionIntegrator),
     Path(PathIntegrator),
     VolPath(VolPathIntegrator),
+    /// Splats its light-tracing strategies through `Tracer::splats`.
+    Bdpt(BdptIntegrator),
     SimplePath(SimplePathIntegrator),
     /// Renders whole iterations, not pixel samples: `render::render` hands the scene to
     /// its own loop.
@@ -190,6 +198,7 @@ pub const INTEGRATOR_NAMES: &[&str] = &[
     "path",
     "volpath",
     "simplepath",
+    "bdpt",
     "sppm",
 ];
 
@@ -252,7 +261,14 @@ impl Integrator {
                 }),
                 None,
             ),
-            "bdpt" | "mlt" | "lightpath" | "randomwalk" | "simplevolpath" => (
+            "bdpt" => (
+                Integrator::Bdpt(BdptIntegrator {
+                    max_depth,
+                    regularize: d.regularize,
+                }),
+                None,
+            ),
+            "mlt" | "lightpath" | "randomwalk" | "simplevolpath" => (
                 Integrator::VolPath(VolPathIntegrator {
                     max_depth,
                     regularize: d.regularize,
@@ -282,6 +298,7 @@ impl Integrator {
             Integrator::AmbientOcclusion(i) => i.li(t, ray, sampler),
             Integrator::Path(i) => i.li(t, ray, sampler),
             Integrator::VolPath(i) => i.li(t, ray, sampler),
+            Integrator::Bdpt(i) => i.li(t, ray, sampler),
             Integrator::SimplePath(i) => i.li(t, ray, sampler),
             // `render` runs SPPM's own loop; a caller tracing single camera rays gets its
             // camera pass: emission and direct lighting, without the photons.

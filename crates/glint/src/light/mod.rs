@@ -260,6 +260,41 @@ impl Light {
         ok.then_some(s)
     }
 
+    /// pbrt-v4 `PDF_Le`: the densities with which `sample_le` produces a ray leaving the
+    /// light's point with normal `n` (area lights) in unit direction `w`: (origin per area,
+    /// direction per solid angle). Point and spot lights report a zero origin density and
+    /// distant lights zero for both, as pbrt-v4 does (they are delta distributions).
+    pub fn pdf_le(&self, n: Vec3, w: Vec3, shapes: &Shapes, scene: &SceneSphere) -> (f32, f32) {
+        use crate::math::sampling;
+        let disk = 1.0 / (crate::math::PI * scene.radius * scene.radius);
+        match self {
+            Light::Point(_) => (0.0, sampling::uniform_sphere_pdf()),
+            Light::Spot(l) => {
+                let inside = w.dot(l.axis) >= l.cos_falloff_end;
+                (
+                    0.0,
+                    if inside {
+                        sampling::uniform_cone_pdf(l.cos_falloff_end)
+                    } else {
+                        0.0
+                    },
+                )
+            }
+            Light::Distant(_) => (0.0, 0.0),
+            Light::DiffuseArea(l) => {
+                let c = n.dot(w);
+                let dir = if l.two_sided {
+                    sampling::cosine_hemisphere_pdf(c.abs()) / 2.0
+                } else {
+                    sampling::cosine_hemisphere_pdf(c.max(0.0))
+                };
+                (1.0 / l.area(shapes), dir)
+            }
+            Light::UniformInfinite(l) => (disk, l.pdf_li(-w)),
+            Light::ImageInfinite(l) => (disk, l.pdf_li(-w, false)),
+        }
+    }
+
     /// Emitted power, for the power light sampler.
     pub fn phi(&self, shapes: &Shapes, scene_radius: f32) -> Rgb {
         match self {
