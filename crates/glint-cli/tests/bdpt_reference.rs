@@ -151,3 +151,59 @@ fn light_tracing_strategies_carry_a_mirror_caustic() {
     assert!(se < 0.05 * exact, "too noisy: {se}");
     assert!((mean - exact).abs() <= 4.0 * se, "{mean} ± {se} vs {exact}");
 }
+
+/// Delta lights through every BDPT strategy that can reach them: a diffuse floor (ρ = 0.5)
+/// under a distant light (E = 2 cos 30°) and under a point light (I = 3, 1 above the
+/// floor), seen straight down by a narrow camera. Light samples (s = 1) and light tracing
+/// to the lens (t = 1) both carry this light, so their MIS weights must sum to one:
+/// L = ρ/π · E, with E averaged over the camera's footprint for the point light.
+#[test]
+fn delta_lights_match_lambert_through_all_strategies() {
+    let head = "LookAt 0 3 0  0 0 0  0 0 1\n\
+        Camera \"perspective\" \"float fov\" 3\n\
+        Film \"rgb\" \"integer xresolution\" 8 \"integer yresolution\" 8\n\
+        Sampler \"independent\" \"integer pixelsamples\" 64\n\
+        PixelFilter \"box\"\n\
+        Integrator \"bdpt\" \"integer maxdepth\" 2\n\
+        WorldBegin\n\
+        Material \"diffuse\" \"rgb reflectance\" [0.5 0.5 0.5]\n\
+        AttributeBegin Rotate -90 1 0 0 Shape \"disk\" \"float radius\" 2 AttributeEnd\n";
+    // The footprint: ±3 tan 1.5° in x and z; the point light's E = I h / (h² + r²)^{3/2}
+    // averaged over it by a 256² midpoint rule.
+    let w = 3.0 * 1.5f64.to_radians().tan();
+    let k = 256;
+    let mut e_point = 0.0;
+    for i in 0..k {
+        for j in 0..k {
+            let x = -w + 2.0 * w * (i as f64 + 0.5) / k as f64;
+            let z = -w + 2.0 * w * (j as f64 + 0.5) / k as f64;
+            e_point += 3.0 / (1.0 + x * x + z * z).powf(1.5);
+        }
+    }
+    e_point /= (k * k) as f64;
+    let cases = [
+        (
+            "distant",
+            "LightSource \"distant\" \"point3 from\" [0 0.866025 0.5] \"point3 to\" [0 0 0] \"rgb L\" [2 2 2]\n",
+            2.0 * 0.866025,
+        ),
+        (
+            "point",
+            "LightSource \"point\" \"point3 from\" [0 1 0] \"rgb I\" [3 3 3]\n",
+            e_point,
+        ),
+    ];
+    for (name, light, e) in cases {
+        let r = render_str(&format!("{head}{light}"), &Opts::default());
+        let exact = 0.5 / PI * e;
+        let v: Vec<f64> = r.rgb.chunks_exact(3).map(|p| p[1] as f64).collect();
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let se = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+        println!("{name}: {mean:.5} ± {se:.5}, exact {exact:.5}");
+        assert!(
+            (mean - exact).abs() <= 4.0 * se + 1e-6,
+            "{name}: {mean} ± {se} vs {exact}"
+        );
+    }
+}
