@@ -111,12 +111,21 @@ fn atomic_add_f32(a: &AtomicU32, v: f32) {
 }
 
 /// A uniform grid over the visible points, hashed into buckets stored compactly: the
-/// pixels whose radius overlaps the cells of bucket b are `items[start[b]..start[b + 1]]`.
+/// points whose radius overlaps the cells of bucket b are `items[start[b]..start[b + 1]]`,
+/// each with its position and squared radius so the distance test reads only the list
+/// (the visible point itself, with its BSDF, is fetched for hits only).
 struct VisibleGrid {
     bounds: Aabb,
     res: IVec3,
     start: Vec<u32>,
-    items: Vec<u32>,
+    items: Vec<GridItem>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct GridItem {
+    p: Vec3,
+    r2: f32,
+    pixel: u32,
 }
 
 impl VisibleGrid {
@@ -184,9 +193,21 @@ impl VisibleGrid {
             start[b + 1] += start[b];
         }
         let mut fill = start.clone();
-        let mut items = vec![0u32; pairs.len()];
+        let empty = GridItem {
+            p: Vec3::ZERO,
+            r2: -1.0,
+            pixel: 0,
+        };
+        let mut items = vec![empty; pairs.len()];
         for &(b, i) in &pairs {
-            items[fill[b as usize] as usize] = i;
+            let r = state[i as usize].radius;
+            if let Some(vp) = &vps[i as usize] {
+                items[fill[b as usize] as usize] = GridItem {
+                    p: vp.p,
+                    r2: r * r,
+                    pixel: i,
+                };
+            }
             fill[b as usize] += 1;
         }
         grid.start = start;
@@ -209,9 +230,9 @@ impl VisibleGrid {
         (IVec3::from_array(c), inside)
     }
 
-    /// The pixels whose visible point may lie within its radius of `p`.
+    /// The visible points that may lie within their radius of `p`.
     #[inline]
-    fn candidates(&self, p: Vec3) -> &[u32] {
+    fn candidates(&self, p: Vec3) -> &[GridItem] {
         let (c, inside) = self.cell(p);
         if !inside {
             return &[];
@@ -427,9 +448,8 @@ impl SppmIntegrator {
                             index: iter as u64 * photons + k,
                             dim: 0,
                         };
-                        bad += self.trace_photon(
-                            &mut t, &mut u, &shoot, &sphere, &grid, &vps, &state, &deposits,
-                        );
+                        bad += self
+                            .trace_photon(&mut t, &mut u, &shoot, &sphere, &grid, &vps, &deposits);
                     }
                     nonfinite.fetch_add(bad, Ordering::Relaxed);
                     counters.lock().unwrap().add(&t.counters);
@@ -657,7 +677,6 @@ impl SppmIntegrator {
         sphere: &SceneSphere,
         grid: &VisibleGrid,
         vps: &[Option<VisiblePoint>],
-        state: &[PixelState],
         deposits: &Deposits,
     ) -> u64 {
         let scene = t.scene;
@@ -690,13 +709,12 @@ impl SppmIntegrator {
             };
             if depth > 0 {
                 let wi = -ray.d;
-                for &pix in grid.candidates(si.p) {
-                    let i = pix as usize;
-                    let Some(vp) = &vps[i] else { continue };
-                    let r = state[i].radius;
-                    if vp.p.distance_squared(si.p) > r * r {
+                for item in grid.candidates(si.p) {
+                    if item.p.distance_squared(si.p) > item.r2 {
                         continue;
                     }
+                    let i = item.pixel as usize;
+                    let Some(vp) = &vps[i] else { continue };
                     let phi = vp.beta * beta * vp.bsdf.f(vp.wo, wi, TransportMode::Radiance);
                     if !phi.is_finite() {
                         bad += 1;
