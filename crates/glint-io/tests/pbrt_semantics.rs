@@ -759,3 +759,31 @@ fn media_follow_pbrt_v4() {
     assert_eq!(d.integrator.photons_per_iteration, 1000);
     assert_eq!(d.integrator.seed, 7);
 }
+
+#[test]
+fn medium_presets_replace_sigma_as_in_pbrt_v4() {
+    let s = parse(
+        "WorldBegin\n\
+         MakeNamedMedium \"skin\" \"string type\" \"homogeneous\" \"string preset\" \"Skin1\"\n\
+           \"float scale\" 10 \"rgb sigma_a\" [9 9 9]\n\
+         MakeNamedMedium \"odd\" \"string type\" \"homogeneous\" \"string preset\" \"Jelly\"\n\
+           \"rgb sigma_s\" [0.5 0.5 0.5]\n",
+    );
+    // Jensen et al. 2001's skin 1 (mm⁻¹) times the scale; a given sigma_a yields to it.
+    let MediumKind::Homogeneous {
+        sigma_a, sigma_s, ..
+    } = s.desc.media[0].kind;
+    let close = |a: Rgb, b: Rgb| (a.r - b.r).abs() + (a.g - b.g).abs() + (a.b - b.b).abs() < 1e-5;
+    assert!(close(sigma_a, Rgb::new(0.32, 1.7, 4.8)), "{sigma_a:?}");
+    assert!(close(sigma_s, Rgb::new(7.4, 8.8, 10.1)), "{sigma_s:?}");
+    // An unknown preset: warned, and the parameters (or defaults) apply.
+    let MediumKind::Homogeneous {
+        sigma_a, sigma_s, ..
+    } = s.desc.media[1].kind;
+    assert_eq!((sigma_a, sigma_s), (Rgb::splat(1.0), Rgb::splat(0.5)));
+    assert!(
+        has_warning(&s, "4:51", "unknown \"preset\" \"Jelly\""),
+        "{:?}",
+        s.warnings
+    );
+}

@@ -10,7 +10,7 @@
 //! - unknown directives are errors (as in pbrt-v4), `WorldEnd` (pbrt-v3) is a warning;
 //! - unused parameters are warnings (pbrt-v4 stops); a parameter given with another type
 //!   than the one the consumer looks up (e.g. `"integer radius"`) is an error;
-//! - features not implemented yet (media, motion blur, some shapes, lights and materials)
+//! - features not implemented yet (grid media, motion blur, some shapes, lights and materials)
 //!   are parsed completely and reported as warnings; unsupported shapes and lights are
 //!   skipped, unsupported materials become diffuse 0.5;
 //! - `ObjectBegin`/`ObjectInstance` are real instances: each object is described once and
@@ -22,6 +22,7 @@
 //! pbrt-v4 rules: what an imported file inherits and what does not leak back).
 
 mod lexer;
+mod media_presets;
 mod params;
 mod parser;
 mod sensor;

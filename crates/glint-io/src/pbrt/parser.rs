@@ -1327,17 +1327,29 @@ impl Parser {
         let w = &mut self.warnings;
         let index = match ty.as_str() {
             "homogeneous" => {
-                if let Some(preset) = p.string("preset")? {
-                    w.push(Warning::new(
-                        p.take("preset").unwrap_or(loc.clone()),
-                        format!(
-                            "MakeNamedMedium \"{name}\": \"preset\" \"{preset}\" (measured \
-                             scattering data) is not supported; using sigma_a and sigma_s"
-                        ),
-                    ));
+                // pbrt-v4: a known preset replaces sigma_a and sigma_s, an unknown one is
+                // warned about and they are used.
+                let preset = match p.string("preset")? {
+                    Some(n) => {
+                        let found = super::media_presets::medium_preset(&n);
+                        if found.is_none() {
+                            w.push(Warning::new(
+                                p.take("preset").unwrap_or(loc.clone()),
+                                format!(
+                                    "MakeNamedMedium \"{name}\": unknown \"preset\" \"{n}\"; \
+                                     using sigma_a and sigma_s"
+                                ),
+                            ));
+                        }
+                        found
+                    }
+                    None => None,
+                };
+                let mut sigma_a = p.spectrum("sigma_a", SpecKind::Unbounded, false, w)?;
+                let mut sigma_s = p.spectrum("sigma_s", SpecKind::Unbounded, false, w)?;
+                if let Some((a, s)) = preset {
+                    (sigma_a, sigma_s) = (Some(a), Some(s));
                 }
-                let sigma_a = p.spectrum("sigma_a", SpecKind::Unbounded, false, w)?;
-                let sigma_s = p.spectrum("sigma_s", SpecKind::Unbounded, false, w)?;
                 let scale = p.float("scale", 1.0)?;
                 let g = p.float("g", 0.0)?;
                 let le = p.spectrum("Le", SpecKind::Illuminant, false, w)?;
