@@ -15,19 +15,6 @@ use glint_io::image::{read_image, Image};
 use glint_io::imagecmp::{ztest, ZTestParams};
 use std::f64::consts::PI;
 
-/// Smallest k with P(Binomial(n, p) ≥ k) < alpha.
-fn binomial_upper(n: usize, p: f64, alpha: f64) -> usize {
-    let mut pmf = (1.0 - p).powi(n as i32);
-    let mut cdf = pmf;
-    let mut k = 0;
-    while 1.0 - cdf >= alpha {
-        pmf *= (n - k) as f64 / (k + 1) as f64 * p / (1.0 - p);
-        cdf += pmf;
-        k += 1;
-    }
-    k + 1
-}
-
 fn bdpt_matches_reference(scene_dir: &str, spp: u32, runs: u64) {
     let dir = format!("refs/{scene_dir}");
     let reference = read_image(&shared_data(&format!("{dir}/ref.exr"))).unwrap();

@@ -12,19 +12,6 @@ use common::*;
 use glint_io::image::{read_image, Image};
 use glint_io::imagecmp::{ztest, ZTestParams, ZTestReport};
 
-/// Smallest k with P(Binomial(n, p) ≥ k) < alpha.
-fn binomial_upper(n: usize, p: f64, alpha: f64) -> usize {
-    let mut pmf = (1.0 - p).powi(n as i32);
-    let mut cdf = pmf;
-    let mut k = 0;
-    while 1.0 - cdf >= alpha {
-        pmf *= (n - k) as f64 / (k + 1) as f64 * p / (1.0 - p);
-        cdf += pmf;
-        k += 1;
-    }
-    k + 1
-}
-
 fn check_against_reference(scene_dir: &str, integrator: &str, spp: u32) -> ZTestReport {
     let dir = format!("refs/{scene_dir}");
     let reference = read_image(&shared_data(&format!("{dir}/ref.exr"))).unwrap();

@@ -210,8 +210,9 @@ impl SplatBuffer {
     }
 }
 
+/// Adds `v` to the f32 stored in `a` (a compare-and-swap loop).
 #[inline]
-fn atomic_add_f32(a: &AtomicU32, v: f32) {
+pub(crate) fn atomic_add_f32(a: &AtomicU32, v: f32) {
     let mut cur = a.load(Ordering::Relaxed);
     loop {
         let new = (f32::from_bits(cur) + v).to_bits();

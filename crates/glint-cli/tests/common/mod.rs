@@ -147,3 +147,16 @@ pub const ORTHO_HEAD: &str = "LookAt 0 0 5  0 0 0  0 1 0\n\
     PixelFilter \"box\"\n\
     Integrator \"path\" \"integer maxdepth\" 1\n\
     WorldBegin\n";
+
+/// Smallest k with P(Binomial(n, p) ≥ k) < alpha.
+pub fn binomial_upper(n: usize, p: f64, alpha: f64) -> usize {
+    let mut pmf = (1.0 - p).powi(n as i32);
+    let mut cdf = pmf;
+    let mut k = 0;
+    while 1.0 - cdf >= alpha {
+        pmf *= (n - k) as f64 / (k + 1) as f64 * p / (1.0 - p);
+        cdf += pmf;
+        k += 1;
+    }
+    k + 1
+}

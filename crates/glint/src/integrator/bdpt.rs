@@ -10,7 +10,7 @@
 //! perspective camera (`Integrator::from_desc` falls back to volpath otherwise), and its
 //! random walks do no Russian roulette.
 
-use super::Tracer;
+use super::{Tracer, NO_RECEIVER};
 use crate::camera::{Camera, PerspectiveCamera};
 use crate::geometry::interaction::SHADOW_EPSILON;
 use crate::geometry::{Ray, SurfaceInteraction};
@@ -261,33 +261,28 @@ impl Ctx<'_> {
         }
         let w = w.normalize();
         let scene = self.scene();
-        let no_ctx = LightSampleContext {
-            p: Vec3::ZERO,
-            p_error: Vec3::ZERO,
-            n: Vec3::ZERO,
-        };
         if v.is_infinite_light() {
             return self.infinite_light_density(w);
         }
         let light = &scene.lights[v.light as usize];
         let (pdf_pos, _) = light.pdf_le(v.ng, w, &scene.shapes, &self.sphere);
-        pdf_pos * scene.light_sampler.pmf(&no_ctx, v.light)
+        pdf_pos * scene.light_sampler.pmf(&NO_RECEIVER, v.light)
     }
 
     /// pbrt-v4 `InfiniteLightDensity`: Σ over infinite lights of pdf_li(−w) · P(light).
     fn infinite_light_density(&self, w: Vec3) -> f32 {
         let scene = self.scene();
-        let no_ctx = LightSampleContext {
-            p: Vec3::ZERO,
-            p_error: Vec3::ZERO,
-            n: Vec3::ZERO,
-        };
         scene
             .infinite_lights
             .iter()
             .map(|&i| {
-                scene.lights[i as usize].pdf_li(&no_ctx, -w, Vec3::ZERO, Vec3::ZERO, &scene.shapes)
-                    * scene.light_sampler.pmf(&no_ctx, i)
+                scene.lights[i as usize].pdf_li(
+                    &NO_RECEIVER,
+                    -w,
+                    Vec3::ZERO,
+                    Vec3::ZERO,
+                    &scene.shapes,
+                ) * scene.light_sampler.pmf(&NO_RECEIVER, i)
             })
             .sum()
     }
@@ -401,15 +396,10 @@ impl BdptIntegrator {
         path: &mut Vec<Vertex>,
     ) {
         let scene = t.scene;
-        let no_ctx = LightSampleContext {
-            p: Vec3::ZERO,
-            p_error: Vec3::ZERO,
-            n: Vec3::ZERO,
-        };
         let ul = sampler.get_1d();
         let u0 = sampler.get_2d();
         let u1 = sampler.get_2d();
-        let Some((li, p_choose)) = scene.light_sampler.sample(&no_ctx, ul) else {
+        let Some((li, p_choose)) = scene.light_sampler.sample(&NO_RECEIVER, ul) else {
             return;
         };
         let light = &scene.lights[li as usize];
@@ -688,14 +678,9 @@ impl BdptIntegrator {
         } else if s == 1 {
             let pt = &cam[tt - 1];
             if pt.connectible(lights) {
-                let no_ctx = LightSampleContext {
-                    p: Vec3::ZERO,
-                    p_error: Vec3::ZERO,
-                    n: Vec3::ZERO,
-                };
                 let ul = sampler.get_1d();
                 let u = sampler.get_2d();
-                if let Some((li, p_choose)) = scene.light_sampler.sample(&no_ctx, ul) {
+                if let Some((li, p_choose)) = scene.light_sampler.sample(&NO_RECEIVER, ul) {
                     let light = &lights[li as usize];
                     let lctx = match &pt.si {
                         Some(si) => LightSampleContext::from_interaction(si),

@@ -174,6 +174,62 @@ impl Tracer<'_> {
     }
 }
 
+/// How a path that reached an emitter weights what it sees (pbrt-v4's path integrators):
+/// in full after the camera or a specular bounce, otherwise by MIS against the light
+/// sample taken at the previous vertex `prev` whose BSDF or phase pdf was `prev_pdf`.
+#[derive(Clone, Copy)]
+pub(crate) struct EmissionMis<'a> {
+    pub unweighted: bool,
+    pub prev: Option<&'a crate::light::LightSampleContext>,
+    pub prev_pdf: f32,
+}
+
+impl EmissionMis<'_> {
+    #[inline]
+    fn weight(&self, scene: &Scene, light: u32, ray: &Ray, p: glam::Vec3, n: glam::Vec3) -> f32 {
+        if self.unweighted {
+            return 1.0;
+        }
+        let Some(ctx) = self.prev else {
+            return 0.0;
+        };
+        let l = &scene.lights[light as usize];
+        let p_l =
+            scene.light_sampler.pmf(ctx, light) * l.pdf_li_mis(ctx, ray.d, p, n, &scene.shapes);
+        crate::math::sampling::power_heuristic(1.0, self.prev_pdf, 1.0, p_l)
+    }
+
+    /// Radiance the infinite lights send along the escaping `ray`, weighted.
+    pub fn escaped(&self, scene: &Scene, ray: &Ray) -> Rgb {
+        let mut l = Rgb::BLACK;
+        for &li in &scene.infinite_lights {
+            let le = scene.lights[li as usize].le(ray.d);
+            l += le * self.weight(scene, li, ray, ray.o, ray.d);
+        }
+        l
+    }
+
+    /// Radiance the area light at the hit `si` sends back along `ray`, weighted.
+    pub fn area(&self, scene: &Scene, ray: &Ray, si: &crate::geometry::SurfaceInteraction) -> Rgb {
+        if si.area_light == u32::MAX {
+            return Rgb::BLACK;
+        }
+        let le = scene.lights[si.area_light as usize].l(si.n, si.uv, si.wo);
+        if le.is_black() {
+            return le;
+        }
+        le * self.weight(scene, si.area_light, ray, si.p, si.n)
+    }
+}
+
+/// A light-sampling context with no receiver, for light choices that ignore it (power and
+/// uniform samplers, tracing from the lights).
+pub(crate) const NO_RECEIVER: crate::light::LightSampleContext = crate::light::LightSampleContext {
+    p: glam::Vec3::ZERO,
+    p_error: glam::Vec3::ZERO,
+    n: glam::Vec3::ZERO,
+};
+
 /// The closed set of integrators.
 #[derive(Clone, Debug)]
 pub enum Integrator {

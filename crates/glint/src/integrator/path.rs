@@ -2,7 +2,7 @@
 //! (Veach 1997 ch. 9; pbrt-v4 `PathIntegrator`, whose depth counting and Russian roulette it
 //! follows: emission is collected at vertices 1…maxdepth+1, light samples at 1…maxdepth).
 
-use super::Tracer;
+use super::{EmissionMis, Tracer};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::light::LightSampleContext;
 use crate::material::{Bsdf, Material, TransportMode};
@@ -28,33 +28,16 @@ impl PathIntegrator {
         let mut prev_pdf = 0.0f32;
         let mut any_non_specular = false;
         loop {
+            let mis = EmissionMis {
+                unweighted: depth == 0 || specular_bounce,
+                prev: prev_ctx.as_ref(),
+                prev_pdf,
+            };
             let Some(mut si) = t.intersect(&ray, f32::INFINITY) else {
-                for &li in &scene.infinite_lights {
-                    let light = &scene.lights[li as usize];
-                    let le = light.le(ray.d);
-                    if depth == 0 || specular_bounce {
-                        l += beta * le;
-                    } else if let Some(ctx) = &prev_ctx {
-                        let p_l = scene.light_sampler.pmf(ctx, li)
-                            * light.pdf_li_mis(ctx, ray.d, ray.o, ray.d, &scene.shapes);
-                        l += beta * le * power_heuristic(1.0, prev_pdf, 1.0, p_l);
-                    }
-                }
+                l += beta * mis.escaped(scene, &ray);
                 break;
             };
-            if si.area_light != u32::MAX {
-                let light = &scene.lights[si.area_light as usize];
-                let le = light.l(si.n, si.uv, si.wo);
-                if !le.is_black() {
-                    if depth == 0 || specular_bounce {
-                        l += beta * le;
-                    } else if let Some(ctx) = &prev_ctx {
-                        let p_l = scene.light_sampler.pmf(ctx, si.area_light)
-                            * light.pdf_li_mis(ctx, ray.d, si.p, si.n, &scene.shapes);
-                        l += beta * le * power_heuristic(1.0, prev_pdf, 1.0, p_l);
-                    }
-                }
-            }
+            l += beta * mis.area(scene, &ray, &si);
             let m = Material::resolve(
                 &scene.materials[si.material as usize],
                 &scene.materials,

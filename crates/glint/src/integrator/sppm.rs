@@ -14,15 +14,14 @@
 //! water → eye) that no path tracer samples. Photon deposits are summed with atomic
 //! adds in arrival order, so the last bits of an image vary between runs.
 
-use super::{sample_ld, RayCounters, Tracer};
+use super::{sample_ld, EmissionMis, RayCounters, Tracer, NO_RECEIVER};
 use crate::camera::CameraSample;
 use crate::film::Film;
 use crate::geometry::{Aabb, Ray};
 use crate::light::{LightSampleContext, LightSampler, SceneSphere};
 use crate::material::{Bsdf, Material, TransportMode};
-use crate::math::sampling::power_heuristic;
 use crate::math::{Rgb, PI};
-use crate::render::{sensor_rgb, Callbacks, RenderOptions, RenderStats};
+use crate::render::{atomic_add_f32, sensor_rgb, Callbacks, RenderOptions, RenderStats};
 use crate::sampler::lowdiscrepancy::{mix_bits, DigitPermutation, PRIMES, PRIME_TABLE_SIZE};
 use crate::scene::Scene;
 use glam::{IVec2, IVec3, Vec2, Vec3};
@@ -95,18 +94,6 @@ impl Deposits {
         let get = |a: &AtomicU32| f32::from_bits(a.swap(0, Ordering::Relaxed));
         let v = Rgb::new(get(&phi[0]), get(&phi[1]), get(&phi[2]));
         (v, self.m[i].swap(0, Ordering::Relaxed))
-    }
-}
-
-#[inline]
-fn atomic_add_f32(a: &AtomicU32, v: f32) {
-    let mut cur = a.load(Ordering::Relaxed);
-    loop {
-        let new = (f32::from_bits(cur) + v).to_bits();
-        match a.compare_exchange_weak(cur, new, Ordering::Relaxed, Ordering::Relaxed) {
-            Ok(_) => return,
-            Err(c) => cur = c,
-        }
     }
 }
 
@@ -574,18 +561,13 @@ impl SppmIntegrator {
         let mut depth = 0u32;
         let mut skips = 0u32;
         loop {
+            let mis = EmissionMis {
+                unweighted: specular_bounce,
+                prev: prev_ctx.as_ref(),
+                prev_pdf: bsdf_pdf,
+            };
             let Some(mut si) = t.intersect(&ray, f32::INFINITY) else {
-                for &li in &scene.infinite_lights {
-                    let light = &scene.lights[li as usize];
-                    let le = light.le(ray.d);
-                    if specular_bounce {
-                        l += beta * le;
-                    } else if let Some(ctx) = &prev_ctx {
-                        let p_l = scene.light_sampler.pmf(ctx, li)
-                            * light.pdf_li_mis(ctx, ray.d, ray.o, ray.d, &scene.shapes);
-                        l += beta * le * power_heuristic(1.0, bsdf_pdf, 1.0, p_l);
-                    }
-                }
+                l += beta * mis.escaped(scene, &ray);
                 break;
             };
             let m = Material::resolve(
@@ -601,19 +583,7 @@ impl SppmIntegrator {
                 ray = si.spawn_ray(ray.d);
                 continue;
             };
-            if si.area_light != u32::MAX {
-                let light = &scene.lights[si.area_light as usize];
-                let le = light.l(si.n, si.uv, si.wo);
-                if !le.is_black() {
-                    if specular_bounce {
-                        l += beta * le;
-                    } else if let Some(ctx) = &prev_ctx {
-                        let p_l = scene.light_sampler.pmf(ctx, si.area_light)
-                            * light.pdf_li_mis(ctx, ray.d, si.p, si.n, &scene.shapes);
-                        l += beta * le * power_heuristic(1.0, bsdf_pdf, 1.0, p_l);
-                    }
-                }
-            }
+            l += beta * mis.area(scene, &ray, &si);
             // After the visible point the path goes one vertex further only for the
             // emission that completes its direct lighting's MIS.
             if depth == self.max_depth || vp.is_some() {
@@ -680,12 +650,7 @@ impl SppmIntegrator {
         deposits: &Deposits,
     ) -> u64 {
         let scene = t.scene;
-        let no_ctx = LightSampleContext {
-            p: Vec3::ZERO,
-            p_error: Vec3::ZERO,
-            n: Vec3::ZERO,
-        };
-        let Some((li, p_light)) = shoot.sample(&no_ctx, u.get_1d()) else {
+        let Some((li, p_light)) = shoot.sample(&NO_RECEIVER, u.get_1d()) else {
             return 0;
         };
         let u0 = u.get_2d();

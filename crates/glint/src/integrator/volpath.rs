@@ -12,7 +12,7 @@
 //! A scene without media is handed to the path integrator, which computes the same thing
 //! without the medium bookkeeping.
 
-use super::{PathIntegrator, Tracer};
+use super::{EmissionMis, PathIntegrator, Tracer};
 use crate::geometry::interaction::SHADOW_EPSILON;
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::light::{LightLiSample, LightSampleContext};
@@ -105,33 +105,16 @@ impl VolPathIntegrator {
                     }
                 }
             }
+            let mis = EmissionMis {
+                unweighted: depth == 0 || specular_bounce,
+                prev: prev_ctx.as_ref(),
+                prev_pdf,
+            };
             let Some(mut si) = hit else {
-                for &li in &scene.infinite_lights {
-                    let light = &scene.lights[li as usize];
-                    let le = light.le(ray.d);
-                    if depth == 0 || specular_bounce {
-                        l += beta * le;
-                    } else if let Some(ctx) = &prev_ctx {
-                        let p_l = scene.light_sampler.pmf(ctx, li)
-                            * light.pdf_li_mis(ctx, ray.d, ray.o, ray.d, &scene.shapes);
-                        l += beta * le * power_heuristic(1.0, prev_pdf, 1.0, p_l);
-                    }
-                }
+                l += beta * mis.escaped(scene, &ray);
                 break;
             };
-            if si.area_light != u32::MAX {
-                let light = &scene.lights[si.area_light as usize];
-                let le = light.l(si.n, si.uv, si.wo);
-                if !le.is_black() {
-                    if depth == 0 || specular_bounce {
-                        l += beta * le;
-                    } else if let Some(ctx) = &prev_ctx {
-                        let p_l = scene.light_sampler.pmf(ctx, si.area_light)
-                            * light.pdf_li_mis(ctx, ray.d, si.p, si.n, &scene.shapes);
-                        l += beta * le * power_heuristic(1.0, prev_pdf, 1.0, p_l);
-                    }
-                }
-            }
+            l += beta * mis.area(scene, &ray, &si);
             let m = Material::resolve(
                 &scene.materials[si.material as usize],
                 &scene.materials,
