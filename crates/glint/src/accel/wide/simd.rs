@@ -225,6 +225,25 @@ pub(crate) trait BoxTest {
             intersect4_scalar(r, p, t_max, any)
         }
     }
+    /// [`BoxTest::triangles`] of two consecutive packets of a leaf, `p0`'s lanes numbered
+    /// 0–3 and `p1`'s 4–7: the same result as testing `p0` and then `p1`, which is what this
+    /// default does; the AVX kernel tests all eight lanes at once.
+    #[inline(always)]
+    fn triangles2(
+        r: &WatertightRay,
+        p0: &Tri4,
+        p1: &Tri4,
+        t_max: &mut f32,
+        any: bool,
+    ) -> Option<(usize, TriangleHit)> {
+        let first = Self::triangles(r, p0, t_max, any);
+        if any && first.is_some() {
+            return first;
+        }
+        Self::triangles(r, p1, t_max, any)
+            .map(|(lane, h)| (lane + super::tri4::LANES, h))
+            .or(first)
+    }
     /// [`BoxTest::triangles`] for a packet of the shared-vertex layout.
     #[inline(always)]
     fn triangles_shared(
@@ -291,5 +310,16 @@ impl BoxTest for AvxTest {
         // SAFETY: `AvxTest` is only used by `WideBvh::traverse_avx`, which runs after
         // `Kernel::Avx.available()` confirmed AVX.
         unsafe { test_avx(r, n, t_max) }
+    }
+    #[inline(always)]
+    fn triangles2(
+        r: &WatertightRay,
+        p0: &Tri4,
+        p1: &Tri4,
+        t_max: &mut f32,
+        any: bool,
+    ) -> Option<(usize, TriangleHit)> {
+        // SAFETY: as for `test`.
+        unsafe { super::tri4::intersect8_avx(r, p0, p1, t_max, any) }
     }
 }

@@ -82,6 +82,29 @@ impl<F: FnMut(u32, &mut f32) -> bool> Leaf for TriangleLeaf<F> {
         t_max: &mut f32,
     ) -> bool {
         let mut hit = false;
+        if let (Packets::Copies(p), false) = (&bvh.prims, bvh.has_others) {
+            // Triangles only: the packets two at a time (one eight-lane test with AVX).
+            let range = packets(first, count);
+            let mut i = range.start;
+            while i < range.end {
+                let found = if i + 1 < range.end {
+                    K::triangles2(&self.ray, &p[i], &p[i + 1], t_max, self.any)
+                        .map(|(lane, h)| (p[i + lane / LANES].prim[lane % LANES], h))
+                } else {
+                    K::triangles(&self.ray, &p[i], t_max, self.any)
+                        .map(|(lane, h)| (p[i].prim[lane], h))
+                };
+                if let Some((prim, h)) = found {
+                    self.best = Some((prim, Some(h)));
+                    if self.any {
+                        return true;
+                    }
+                    hit = true;
+                }
+                i += 2;
+            }
+            return hit;
+        }
         for i in packets(first, count) {
             let (hit_lane, prims) = match &bvh.prims {
                 Packets::Copies(p) => {

@@ -458,6 +458,222 @@ fn intersect_perm_sse<const KX: usize, const KY: usize, const KZ: usize>(
     }
 }
 
+/// Two consecutive packets of a leaf tested as eight AVX lanes (packet `p0`'s lanes 0–3, then
+/// `p1`'s as 4–7): the same IEEE operations as [`intersect4_sse`] on each lane, and the lanes
+/// visited in the order the two SSE tests would visit them, so the result (lane, hit, lowered
+/// `t_max`) is bit-identical to testing `p0` and then `p1`. A packet pair where an edge
+/// function rounds to zero takes exactly that path (the f64 recomputation stays in SSE).
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+pub(crate) unsafe fn intersect8_avx(
+    r: &WatertightRay,
+    p0: &Tri4,
+    p1: &Tri4,
+    t_max: &mut f32,
+    any: bool,
+) -> Option<(usize, TriangleHit)> {
+    use std::arch::x86_64::*;
+    if !r.valid {
+        return None;
+    }
+    // SAFETY: `Tri4` is 32-byte aligned with 16-byte rows at 16-byte offsets.
+    let row = |k: usize, a: usize| unsafe {
+        _mm256_loadu2_m128(p1.v[k][a].as_ptr(), p0.v[k][a].as_ptr())
+    };
+    let rows = [
+        [row(0, 0), row(0, 1), row(0, 2)],
+        [row(1, 0), row(1, 1), row(1, 2)],
+        [row(2, 0), row(2, 1), row(2, 2)],
+    ];
+    let mut t = *t_max;
+    // SAFETY (all three): AVX is available (this function's contract).
+    let found = unsafe {
+        match r.kz {
+            0 => intersect_perm_avx::<1, 2, 0>(r, &rows, &mut t, any),
+            1 => intersect_perm_avx::<2, 0, 1>(r, &rows, &mut t, any),
+            _ => intersect_perm_avx::<0, 1, 2>(r, &rows, &mut t, any),
+        }
+    };
+    match found {
+        Some(hit) => {
+            *t_max = t;
+            hit
+        }
+        None => {
+            // An edge function of 0 somewhere: the SSE path, packet by packet.
+            let first = intersect4_sse(r, p0, t_max, any);
+            if any && first.is_some() {
+                return first;
+            }
+            intersect4_sse(r, p1, t_max, any)
+                .map(|(lane, h)| (lane + LANES, h))
+                .or(first)
+        }
+    }
+}
+
+/// The eight-lane body of [`intersect8_avx`]: `None` when an edge function is exactly zero in
+/// some lane (the caller then takes the SSE path), else the result.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+unsafe fn intersect_perm_avx<const KX: usize, const KY: usize, const KZ: usize>(
+    r: &WatertightRay,
+    rows: &[[std::arch::x86_64::__m256; 3]; 3],
+    t_max: &mut f32,
+    any: bool,
+) -> Option<Option<(usize, TriangleHit)>> {
+    use crate::math::gamma;
+    use std::arch::x86_64::*;
+    debug_assert_eq!((r.kx as usize, r.ky as usize, r.kz as usize), (KX, KY, KZ));
+    // The comparisons are the ordered ones of the SSE test (`cmpltps` and friends: false
+    // when either side is NaN).
+    let lt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_LT_OQ>(a, b);
+    let gt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_GT_OQ>(a, b);
+    let le = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_LE_OQ>(a, b);
+    let ge = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_GE_OQ>(a, b);
+    let eq = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_EQ_OQ>(a, b);
+    let o = [r.o.x, r.o.y, r.o.z];
+    let (ox, oy, oz) = (
+        _mm256_set1_ps(o[KX]),
+        _mm256_set1_ps(o[KY]),
+        _mm256_set1_ps(o[KZ]),
+    );
+    let (sx, sy, sz) = (
+        _mm256_set1_ps(r.sx),
+        _mm256_set1_ps(r.sy),
+        _mm256_set1_ps(r.sz),
+    );
+    let vertex = |k: usize| {
+        let z = _mm256_sub_ps(rows[k][KZ], oz);
+        let x = _mm256_add_ps(_mm256_sub_ps(rows[k][KX], ox), _mm256_mul_ps(sx, z));
+        let y = _mm256_add_ps(_mm256_sub_ps(rows[k][KY], oy), _mm256_mul_ps(sy, z));
+        (x, y, z)
+    };
+    let (p0x, p0y, p0z) = vertex(0);
+    let (p1x, p1y, p1z) = vertex(1);
+    let (p2x, p2y, p2z) = vertex(2);
+    let dop = |a: __m256, b: __m256, c: __m256, d: __m256| {
+        _mm256_sub_ps(_mm256_mul_ps(a, b), _mm256_mul_ps(c, d))
+    };
+    let e0 = dop(p1x, p2y, p1y, p2x);
+    let e1 = dop(p2x, p0y, p2y, p0x);
+    let e2 = dop(p0x, p1y, p0y, p1x);
+    let zero = _mm256_setzero_ps();
+    let on_edge = _mm256_or_ps(_mm256_or_ps(eq(e0, zero), eq(e1, zero)), eq(e2, zero));
+    if _mm256_movemask_ps(on_edge) != 0 {
+        return None;
+    }
+    let any_neg = _mm256_or_ps(_mm256_or_ps(lt(e0, zero), lt(e1, zero)), lt(e2, zero));
+    let any_pos = _mm256_or_ps(_mm256_or_ps(gt(e0, zero), gt(e1, zero)), gt(e2, zero));
+    let det = _mm256_add_ps(_mm256_add_ps(e0, e1), e2);
+    let det_neg = lt(det, zero);
+    let det_pos = gt(det, zero);
+    let mut ok = _mm256_andnot_ps(
+        _mm256_and_ps(any_neg, any_pos),
+        _mm256_or_ps(det_neg, det_pos),
+    );
+    if _mm256_movemask_ps(ok) == 0 {
+        return Some(None);
+    }
+    let (z0, z1, z2) = (
+        _mm256_mul_ps(p0z, sz),
+        _mm256_mul_ps(p1z, sz),
+        _mm256_mul_ps(p2z, sz),
+    );
+    let ts = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(e0, z0), _mm256_mul_ps(e1, z1)),
+        _mm256_mul_ps(e2, z2),
+    );
+    let tmax = _mm256_set1_ps(*t_max);
+    let tmd = _mm256_mul_ps(tmax, det);
+    let reject_neg = _mm256_and_ps(det_neg, _mm256_or_ps(ge(ts, zero), lt(ts, tmd)));
+    let reject_pos = _mm256_and_ps(det_pos, _mm256_or_ps(le(ts, zero), gt(ts, tmd)));
+    ok = _mm256_andnot_ps(_mm256_or_ps(reject_neg, reject_pos), ok);
+    let inv_det = _mm256_div_ps(_mm256_set1_ps(1.0), det);
+    let t = _mm256_mul_ps(ts, inv_det);
+    ok = _mm256_and_ps(ok, lt(t, tmax));
+    if _mm256_movemask_ps(ok) == 0 {
+        return Some(None);
+    }
+    // The rounding-error bound on t (pbrt-v4 §6.8.4), as in the SSE test.
+    let abs = |v: __m256| _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
+    let max3 =
+        |a: __m256, b: __m256, c: __m256| _mm256_max_ps(_mm256_max_ps(abs(a), abs(b)), abs(c));
+    let max_zt = max3(z0, z1, z2);
+    let max_xt = max3(p0x, p1x, p2x);
+    let max_yt = max3(p0y, p1y, p2y);
+    let g = |n: i32| _mm256_set1_ps(gamma(n));
+    let delta_z = _mm256_mul_ps(g(3), max_zt);
+    let delta_x = _mm256_mul_ps(g(5), _mm256_add_ps(max_xt, max_zt));
+    let delta_y = _mm256_mul_ps(g(5), _mm256_add_ps(max_yt, max_zt));
+    let delta_e = _mm256_mul_ps(
+        _mm256_set1_ps(2.0),
+        _mm256_add_ps(
+            _mm256_add_ps(
+                _mm256_mul_ps(_mm256_mul_ps(g(2), max_xt), max_yt),
+                _mm256_mul_ps(delta_y, max_xt),
+            ),
+            _mm256_mul_ps(delta_x, max_yt),
+        ),
+    );
+    let max_e = max3(e0, e1, e2);
+    let delta_t = _mm256_mul_ps(
+        _mm256_mul_ps(
+            _mm256_set1_ps(3.0),
+            _mm256_add_ps(
+                _mm256_add_ps(
+                    _mm256_mul_ps(_mm256_mul_ps(g(3), max_e), max_zt),
+                    _mm256_mul_ps(delta_e, max_zt),
+                ),
+                _mm256_mul_ps(delta_z, max_e),
+            ),
+        ),
+        abs(inv_det),
+    );
+    ok = _mm256_and_ps(ok, gt(t, delta_t));
+    let mut mask = _mm256_movemask_ps(ok) as u32;
+    if mask == 0 {
+        return Some(None);
+    }
+    let store = |v: __m256| {
+        let mut a = [0.0f32; 2 * LANES];
+        // SAFETY: eight floats into an eight-float array.
+        unsafe { _mm256_storeu_ps(a.as_mut_ptr(), v) };
+        a
+    };
+    let (t, ts, det, inv) = (store(t), store(ts), store(det), store(inv_det));
+    let (e0, e1, e2) = (store(e0), store(e1), store(e2));
+    let mut best = None;
+    while mask != 0 {
+        let i = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        // Re-check what depends on t_max against the t_max lowered by earlier lanes.
+        let tmd = *t_max * det[i];
+        if (det[i] < 0.0 && ts[i] < tmd) || (det[i] > 0.0 && ts[i] > tmd) || t[i] >= *t_max {
+            continue;
+        }
+        *t_max = t[i];
+        best = Some((
+            i,
+            TriangleHit {
+                t: t[i],
+                b0: e0[i] * inv[i],
+                b1: e1[i] * inv[i],
+                b2: e2[i] * inv[i],
+            },
+        ));
+        if any {
+            break;
+        }
+    }
+    Some(best)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -515,5 +731,75 @@ mod tests {
         }
         // The cases must exercise both outcomes.
         assert!(hits > checked / 10 && hits < checked, "{hits} of {checked}");
+    }
+
+    /// The eight-lane AVX test of two packets against the scalar lane loop over both, in
+    /// order, on fans like the SSE test's: rays through shared vertices and edges make edge
+    /// functions exactly zero (the SSE fallback), the others take the AVX lanes; the lane
+    /// found, the hit and the lowered t_max must agree bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx_pair_test_matches_the_scalar_lane_loop() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let mut rng = Rng(11);
+        let mut v3 = |s: f32| Vec3::new(rng.range(-s, s), rng.range(-s, s), rng.range(-s, s));
+        let (mut checked, mut hits, mut second) = (0, 0, 0);
+        for case in 0..3000 {
+            let centre = v3(1.0);
+            let ring: Vec<Vec3> = (0..9).map(|_| centre + v3(1.0)).collect();
+            let mut p = [Tri4::EMPTY, Tri4::EMPTY];
+            for lane in 0..2 * LANES {
+                let t = [centre, ring[lane], ring[lane + 1]];
+                let (k, l) = (lane / LANES, lane % LANES);
+                match (case + lane) % 9 {
+                    0 => p[k].set(l, lane as u32, None),
+                    1 if lane > 0 => {} // padding
+                    _ => p[k].set(l, lane as u32, Some(t)),
+                }
+            }
+            // Every fourth case starts on a lane's triangle, where only the error bound on t
+            // rejects the self-hit.
+            let on = (case / 2 % LANES) + LANES * (case % 2);
+            let o = if case % 4 == 3 {
+                0.2 * centre + 0.3 * ring[on] + 0.5 * ring[on + 1]
+            } else {
+                v3(3.0)
+            };
+            for target in 0..7 {
+                let aim = match target {
+                    0 => centre,
+                    1 => ring[5],
+                    2 => (centre + ring[6]) * 0.5,
+                    3 => (ring[1] + ring[2]) * 0.5,
+                    _ => centre + v3(0.5),
+                };
+                let r = WatertightRay::new(o, aim - o);
+                for t_max in [f32::INFINITY, 1.0, 0.999_999, 1.000_001, 0.5, 2.0] {
+                    for any in [false, true] {
+                        let (mut ts, mut tv) = (t_max, t_max);
+                        let mut s = intersect4_scalar(&r, &p[0], &mut ts, any);
+                        if !(any && s.is_some()) {
+                            s = intersect4_scalar(&r, &p[1], &mut ts, any)
+                                .map(|(l, h)| (l + LANES, h))
+                                .or(s);
+                        }
+                        // SAFETY: AVX was detected above.
+                        let v = unsafe { intersect8_avx(&r, &p[0], &p[1], &mut tv, any) };
+                        assert_eq!(s, v, "case {case} target {target} t_max {t_max}");
+                        assert_eq!(ts.to_bits(), tv.to_bits());
+                        checked += 1;
+                        hits += s.is_some() as u32;
+                        second += matches!(s, Some((l, _)) if l >= LANES) as u32;
+                    }
+                }
+            }
+        }
+        assert!(hits > checked / 10 && hits < checked, "{hits} of {checked}");
+        assert!(
+            second > hits / 10,
+            "the second packet won {second} of {hits}"
+        );
     }
 }
