@@ -397,7 +397,7 @@ fn sample_triangle_spherical(
     TriangleSample::Spherical(ok.then(|| ShapeSample {
         p,
         p_error,
-        n: m.normal_at(tri, b),
+        n: m.normal_at_with(tri, b, v),
         pdf,
     }))
 }

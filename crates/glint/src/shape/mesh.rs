@@ -323,8 +323,15 @@ impl Mesh {
 
     /// Normal of triangle `tri` at barycentrics `b`, oriented as for intersections.
     pub fn normal_at(&self, tri: u32, b: [f32; 3]) -> Vec3 {
-        let i = 3 * tri as usize;
-        self.facing_normal(i, b, self.vertices(tri))
+        self.normal_at_with(tri, b, self.vertices(tri))
+    }
+
+    /// [`Mesh::normal_at`] for a caller that already holds the triangle's vertices
+    /// ([`Mesh::vertices`]), so they are not fetched twice.
+    #[inline]
+    pub fn normal_at_with(&self, tri: u32, b: [f32; 3], v: [Vec3; 3]) -> Vec3 {
+        debug_assert_eq!(v, self.vertices(tri));
+        self.facing_normal(3 * tri as usize, b, v)
     }
 }
 
