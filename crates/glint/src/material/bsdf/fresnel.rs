@@ -39,13 +39,6 @@ pub fn fr_complex(cos_i: f32, eta: f32, k: f32) -> f32 {
         fn mul(self, o: C) -> C {
             C(self.0 * o.0 - self.1 * o.1, self.0 * o.1 + self.1 * o.0)
         }
-        fn div(self, o: C) -> C {
-            let d = o.0 * o.0 + o.1 * o.1;
-            C(
-                (self.0 * o.0 + self.1 * o.1) / d,
-                (self.1 * o.0 - self.0 * o.1) / d,
-            )
-        }
         fn norm(self) -> f64 {
             self.0 * self.0 + self.1 * self.1
         }
@@ -67,12 +60,18 @@ pub fn fr_complex(cos_i: f32, eta: f32, k: f32) -> f32 {
     let c = (cos_i as f64).clamp(0.0, 1.0);
     let e = C(eta as f64, k as f64);
     let sin2_i = 1.0 - c * c;
-    let sin2_t = C(sin2_i, 0.0).div(e.mul(e));
+    // sin²θt = sin²θi / η² (a real over a complex: one division).
+    let e2 = e.mul(e);
+    let s = sin2_i / e2.norm();
+    let sin2_t = C(e2.0 * s, -e2.1 * s);
     let cos_t = C(1.0, 0.0).sub(sin2_t).sqrt();
     let ci = C(c, 0.0);
-    let r_parl = e.mul(ci).sub(cos_t).div(e.mul(ci).add(cos_t));
-    let r_perp = ci.sub(e.mul(cos_t)).div(ci.add(e.mul(cos_t)));
-    ((r_parl.norm() + r_perp.norm()) / 2.0) as f32
+    // Only |r|² is needed and |a/b|² = |a|²/|b|²: the two reflection coefficients'
+    // squared norms over one common denominator, instead of two complex divisions.
+    let (ec, ect) = (e.mul(ci), e.mul(cos_t));
+    let (parl_n, parl_d) = (ec.sub(cos_t).norm(), ec.add(cos_t).norm());
+    let (perp_n, perp_d) = (ci.sub(ect).norm(), ci.add(ect).norm());
+    ((parl_n * perp_d + perp_n * parl_d) / (2.0 * parl_d * perp_d)) as f32
 }
 
 #[inline]
@@ -149,5 +148,47 @@ mod tests {
         assert!((fr_complex(1e-4, eta, k) - 1.0).abs() < 1e-2);
         // k = 0 reduces to the dielectric formula.
         assert!((fr_complex(0.7, 1.5, 0.0) - fr_dielectric(0.7, 1.5)).abs() < 1e-6);
+    }
+
+    /// At every angle, against the real-arithmetic closed form of the conductor Fresnel
+    /// equations (Born & Wolf; e.g. Cook & Torrance 1982): with a² + b² =
+    /// √((η² − k² − sin²θ)² + 4η²k²) and a² = (a² + b² + η² − k² − sin²θ)/2,
+    /// Rs = (a²+b² − 2a cosθ + cos²θ)/(a²+b² + 2a cosθ + cos²θ) and
+    /// Rp = Rs · ((a²+b²)cos²θ − 2a cosθ sin²θ + sin⁴θ)/((a²+b²)cos²θ + 2a cosθ sin²θ + sin⁴θ).
+    #[test]
+    fn conductor_fresnel_matches_the_real_closed_form_at_all_angles() {
+        let closed = |c: f64, eta: f64, k: f64| {
+            let s2 = 1.0 - c * c;
+            let t = eta * eta - k * k - s2;
+            let ab2 = (t * t + 4.0 * eta * eta * k * k).sqrt();
+            let a = (0.5 * (ab2 + t)).max(0.0).sqrt();
+            let rs = (ab2 - 2.0 * a * c + c * c) / (ab2 + 2.0 * a * c + c * c);
+            let rp = rs * (ab2 * c * c - 2.0 * a * c * s2 + s2 * s2)
+                / (ab2 * c * c + 2.0 * a * c * s2 + s2 * s2);
+            (rs + rp) / 2.0
+        };
+        let mut checked = 0;
+        for &(eta, k) in &[
+            (0.2, 3.9),
+            (1.1, 2.4),
+            (0.15, 4.0),
+            (2.5, 0.3),
+            (1.5, 0.0),
+            (0.5, 0.0),
+        ] {
+            for i in 0..=200 {
+                let c = i as f64 / 200.0;
+                let (got, want) = (
+                    fr_complex(c as f32, eta as f32, k as f32) as f64,
+                    closed(c, eta, k),
+                );
+                assert!(
+                    (got - want).abs() < 2e-6,
+                    "cos {c} eta {eta} k {k}: {got} vs {want}"
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 6 * 201);
     }
 }
