@@ -5,7 +5,7 @@ use crate::pbrt::LoadedScene;
 use std::path::Path;
 
 /// Reads a scene: pbrt-v4 (`.pbrt`), glTF 2.0 (`.gltf`, `.glb`), or a bare mesh (`.obj`,
-/// `.ply`, `.ply.gz`), which gets a default camera and light.
+/// `.ply`, `.ply.gz`, or the benchmarks' raw `.mesh`), which gets a default camera and light.
 pub fn load_scene(path: &Path) -> Result<LoadedScene, SceneError> {
     let ext = path
         .extension()
@@ -21,10 +21,11 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, SceneError> {
         Some("gltf" | "glb") => crate::gltf::load_gltf(path),
         Some("obj") => crate::obj::load_obj(path),
         Some("ply") => crate::obj::load_ply_scene(path),
+        Some("mesh") => crate::obj::load_raw_mesh_scene(path),
         Some(other) => Err(SceneError::file(
             path,
-            format!("scene format \".{other}\" is not supported (supported: .pbrt, .gltf, .glb, .obj, .ply)"),
+            format!("scene format \".{other}\" is not supported (supported: .pbrt, .gltf, .glb, .obj, .ply, .mesh)"),
         )),
-        None => Err(SceneError::file(path, "the scene file has no extension; supported: .pbrt, .gltf, .glb, .obj, .ply")),
+        None => Err(SceneError::file(path, "the scene file has no extension; supported: .pbrt, .gltf, .glb, .obj, .ply, .mesh")),
     }
 }

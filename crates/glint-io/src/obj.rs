@@ -519,7 +519,25 @@ pub fn load_obj(path: &Path) -> Result<LoadedScene, SceneError> {
 
 /// A PLY mesh on its own, with a default camera and light.
 pub fn load_ply_scene(path: &Path) -> Result<LoadedScene, SceneError> {
-    let mesh = crate::ply::read_ply(path)?;
+    bare_mesh_scene(path, crate::ply::read_ply(path)?)
+}
+
+/// A raw little-endian `.mesh` benchmark file (`rawmesh.rs`: positions and indices) as a
+/// bare mesh scene, so that `glint info` and `glint render` take the benchmark meshes too.
+pub fn load_raw_mesh_scene(path: &Path) -> Result<LoadedScene, SceneError> {
+    let raw = crate::rawmesh::read_mesh(path).map_err(|e| SceneError::file(path, e.message))?;
+    let mesh = TriangleMeshDesc {
+        positions: raw.positions,
+        normals: Vec::new(),
+        uvs: Vec::new(),
+        indices: raw.indices,
+        tangents: Vec::new(),
+    };
+    bare_mesh_scene(path, mesh)
+}
+
+/// One mesh with the default material, camera and lights (`defaults::complete`).
+fn bare_mesh_scene(path: &Path, mesh: TriangleMeshDesc) -> Result<LoadedScene, SceneError> {
     let loc = SourceLoc::new(path.display().to_string(), 1, 1);
     let mut desc = SceneDesc::default();
     desc.materials.push(MaterialDesc {

@@ -102,6 +102,53 @@ fn obj_teapot_and_ply_bunny_load_as_mesh_scenes() {
     assert!(!b.desc.lights.is_empty());
 }
 
+/// The benchmarks' raw `.mesh` files load as bare mesh scenes (so `glint info` reports their
+/// memory), with the positions and indices as written; a truncated one or an index out of
+/// range is an error naming the file and what was expected.
+#[test]
+fn raw_benchmark_meshes_load_as_mesh_scenes_and_bad_ones_are_errors() {
+    use glint::glam::Vec3;
+    use glint_io::rawmesh::{encode_mesh, RawMesh};
+    let dir = std::env::temp_dir().join(format!("glint-rawmesh-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let quad = RawMesh {
+        positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
+        indices: vec![0, 1, 2, 0, 2, 3],
+    };
+    let bytes = encode_mesh(&quad);
+    let good = dir.join("quad.mesh");
+    std::fs::write(&good, &bytes).unwrap();
+    let l = load_scene(&good).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(triangles(&l.desc), 2);
+    match &l.desc.shapes[0].geom {
+        ShapeGeom::TriangleMesh(m) => {
+            assert_eq!(m.positions, quad.positions);
+            assert_eq!(m.indices, quad.indices);
+        }
+        other => panic!("not a mesh: {other:?}"),
+    }
+    assert!(!l.desc.lights.is_empty(), "a bare mesh gets default lights");
+    let mut out_of_range = bytes.clone();
+    let n = out_of_range.len();
+    out_of_range[n - 4..].copy_from_slice(&9u32.to_le_bytes());
+    for (name, b, expected) in [
+        (
+            "short.mesh",
+            &bytes[..bytes.len() - 3],
+            "triangles (12 bytes each)",
+        ),
+        ("index.mesh", &out_of_range[..], "out of range"),
+    ] {
+        let p = dir.join(name);
+        std::fs::write(&p, b).unwrap();
+        let e = load_scene(&p)
+            .err()
+            .unwrap_or_else(|| panic!("{name} should not load"))
+            .to_string();
+        assert!(e.contains(name) && e.contains(expected), "{name}: {e}");
+    }
+}
+
 #[test]
 fn malformed_gltf_and_obj_are_errors_naming_the_file() {
     let dir = std::env::temp_dir().join(format!("glint-import-{}", std::process::id()));
