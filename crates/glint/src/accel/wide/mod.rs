@@ -44,6 +44,29 @@ use tri4::{Tri4, Tri4i, Vertices, LANES};
 
 /// Children per node (the SIMD width of the box test).
 pub const WIDTH: usize = 8;
+/// Shared-layout vertex arrays from this size on are prefetched during traversal: below it
+/// they stay in a core's L2 cache (2 MiB on the project's machine), where the prefetches are
+/// only extra instructions (+10 % per coherent ray on the 82k icosphere, measured with
+/// callgrind); above it they hide a dependent miss per leaf (benches/README.md).
+pub(crate) const PREFETCH_VERTICES_FROM: usize = 2 << 20;
+
+/// Low bits of a child's `count` word that hold a leaf's primitive count (at most
+/// [`MAX_LEAF_SIZE`]).
+pub(crate) const COUNT_BITS: u32 = 4;
+const _: () = assert!(MAX_LEAF_SIZE < 1 << COUNT_BITS);
+
+/// The primitive count of a child's `count` word (0 for an interior node).
+#[inline(always)]
+pub(crate) fn leaf_count(word: u32) -> u32 {
+    word & ((1 << COUNT_BITS) - 1)
+}
+
+/// The vertex hint of a leaf's `count` word: the highest stored vertex its packets use, or 0
+/// when there is none (copied vertices, or more vertices than the word can name).
+#[inline(always)]
+pub(crate) fn vertex_hint(word: u32) -> u32 {
+    word >> COUNT_BITS
+}
 /// Marks an empty child slot.
 pub(crate) const EMPTY: u32 = u32::MAX;
 /// Set in `prims` for a primitive that is not a stored triangle (tested by the closure).
@@ -53,8 +76,12 @@ pub(crate) const OTHER: u32 = 1 << 31;
 pub(crate) const STACK: usize = (WIDTH - 1) * MAX_DEPTH + 1;
 
 /// [`WIDTH`] child boxes as SoA lanes (`b[axis]` = min, `b[3 + axis]` = max), then per child
-/// either an interior node index (`count == 0`) or a leaf's first packet and primitive
-/// count. 256 bytes: four cache lines, aligned (the rows are 32-byte aligned for AVX).
+/// either an interior node index (`count == 0`) or a leaf's first packet and its `count`
+/// word: the primitive count in the low [`COUNT_BITS`] bits ([`leaf_count`]) and, in the
+/// [`Layout::Shared`] layout, the highest stored vertex the leaf uses above them
+/// ([`vertex_hint`]), so that traversal can fetch the leaf's vertices while it fetches its
+/// packets instead of after. 256 bytes: four cache lines, aligned (the rows are 32-byte
+/// aligned for AVX).
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub struct WideNode {
@@ -168,6 +195,8 @@ pub struct WideBvh {
     has_tris: bool,
     /// Whether any record holds another primitive (tested by the closure).
     has_others: bool,
+    /// Whether traversal prefetches shared-layout leaves' vertices ([`PREFETCH_VERTICES_FROM`]).
+    pub(crate) vertex_prefetch: bool,
     pub(crate) kernel: Kernel,
     bounds: Aabb,
     prim_count: usize,
@@ -254,7 +283,7 @@ impl WideBvh {
                     }
                     copies.push(p);
                 }
-                return at;
+                return (at, 0);
             }
             let at = packets.len() as u32;
             for chunk in ps.chunks(LANES) {
@@ -289,7 +318,13 @@ impl WideBvh {
                 }
                 packets.push(p);
             }
-            at
+            let top = packets[at as usize..]
+                .iter()
+                .flat_map(|p| p.v.iter().flatten())
+                .max()
+                .copied()
+                .unwrap_or(0);
+            (at, if top < 1 << (32 - COUNT_BITS) { top } else { 0 })
         };
         let mut bounds_all = Aabb::EMPTY;
         if let Some(root) = bin.nodes.first() {
@@ -297,8 +332,9 @@ impl WideBvh {
             if root.is_leaf() {
                 let mut n = WideNode::EMPTY_NODE;
                 n.set_bounds(0, &root.bounds());
-                n.child[0] = leaf(root.offset, root.count as u32);
-                n.count[0] = root.count as u32;
+                let (at, hint) = leaf(root.offset, root.count as u32);
+                n.child[0] = at;
+                n.count[0] = root.count as u32 | hint << COUNT_BITS;
                 nodes.push(n);
             } else {
                 collapse(&bin, 0, &mut nodes, &mut leaf);
@@ -322,12 +358,17 @@ impl WideBvh {
             prims,
             has_tris,
             has_others,
+            vertex_prefetch: false,
             kernel: Kernel::detect(),
             bounds: bounds_all,
             prim_count: bounds.len(),
             leaf_count: info.leaf_count,
             max_depth: 0,
             sah_cost: 0.0,
+        };
+        w.vertex_prefetch = match &w.prims {
+            Packets::Shared { verts, .. } => verts.memory_bytes() >= PREFETCH_VERTICES_FROM,
+            Packets::Copies(_) => false,
         };
         w.max_depth = if w.nodes.is_empty() { 0 } else { w.depth(0) };
         w.sah_cost = w.compute_sah();
@@ -392,7 +433,7 @@ impl WideBvh {
                 }
                 let a = (n.child_bounds(i).surface_area() / ra) as f64;
                 cost += a * if n.count[i] > 0 {
-                    n.count[i] as f64
+                    leaf_count(n.count[i]) as f64
                 } else {
                     TRAVERSAL_COST as f64
                 };
@@ -406,7 +447,7 @@ impl WideBvh {
             .nodes
             .iter()
             .flat_map(|n| n.count.iter())
-            .map(|&c| c as usize)
+            .map(|&c| leaf_count(c) as usize)
             .sum();
         AccelInfo {
             prim_count: self.prim_count,
@@ -427,12 +468,12 @@ impl WideBvh {
 
 /// Emits the wide node for binary interior node `idx` (and, recursively, its subtree);
 /// returns its index. `leaf(first, count)` stores a leaf's primitives and returns its first
-/// packet.
+/// packet and its [`vertex_hint`].
 fn collapse(
     bin: &Bvh,
     idx: usize,
     out: &mut Vec<WideNode>,
-    leaf: &mut impl FnMut(u32, u32) -> u32,
+    leaf: &mut impl FnMut(u32, u32) -> (u32, u32),
 ) -> u32 {
     let slot = out.len();
     out.push(WideNode::EMPTY_NODE);
@@ -463,7 +504,8 @@ fn collapse(
         let node = &nodes[c];
         let (child, count) = if node.is_leaf() {
             debug_assert!(node.count as usize <= MAX_LEAF_SIZE);
-            (leaf(node.offset, node.count as u32), node.count as u32)
+            let (at, hint) = leaf(node.offset, node.count as u32);
+            (at, node.count as u32 | hint << COUNT_BITS)
         } else {
             (collapse(bin, c, out, leaf), 0)
         };

@@ -42,8 +42,8 @@ fn validate(w: &WideBvh, bounds: &[Aabb]) {
             }
             let c = node.child[i] as usize;
             if node.count[i] > 0 {
-                assert!(node.count[i] as usize <= MAX_LEAF_SIZE);
-                let n = node.count[i] as usize;
+                let n = super::leaf_count(node.count[i]) as usize;
+                assert!(n > 0 && n <= MAX_LEAF_SIZE);
                 let lanes = (c..c + n.div_ceil(LANES)).flat_map(|i| *w.prims.prims(i));
                 for (k, prim) in lanes.enumerate() {
                     // Lanes past the leaf's count are padding, and only those.
@@ -55,6 +55,17 @@ fn validate(w: &WideBvh, bounds: &[Aabb]) {
                     seen[p] += 1;
                     assert_eq!(b.union(&bounds[p]), b, "primitive outside its leaf box");
                 }
+                // The prefetch hint names the leaf's highest stored vertex (shared layout).
+                let top = match &w.prims {
+                    Packets::Copies(_) => 0,
+                    Packets::Shared { packets, .. } => packets[c..c + n.div_ceil(LANES)]
+                        .iter()
+                        .flat_map(|p| p.v.iter().flatten())
+                        .copied()
+                        .max()
+                        .unwrap_or(0),
+                };
+                assert_eq!(super::vertex_hint(node.count[i]), top, "vertex hint");
             } else {
                 stack.push((c, b, true));
             }

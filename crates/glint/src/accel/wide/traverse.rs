@@ -8,16 +8,21 @@ use super::simd::{AvxTest, SseTest};
 use super::simd::{BoxTest, RayBoxes, ScalarTest};
 use super::tri4::{LANES, PAD};
 use super::Packets;
-use super::{Kernel, WideBvh, WideNode, EMPTY, OTHER, STACK, WIDTH};
+use super::{leaf_count, vertex_hint, Kernel, WideBvh, WideNode, EMPTY, OTHER, STACK, WIDTH};
 use crate::accel::TraversalStats;
 use crate::geometry::Ray;
 use crate::shape::triangle::{TriangleHit, WatertightRay};
 use std::mem::MaybeUninit;
 
+/// Cache lines of vertices fetched ahead for a shared-layout leaf (see
+/// [`WideBvh::prefetch_vertices`]).
+const VERTEX_LINES: usize = 2;
+
 #[derive(Clone, Copy, Default)]
 struct Entry {
-    /// Node index (`count == 0`) or first primitive of a leaf.
+    /// Node index (`count == 0`) or first packet of a leaf.
     child: u32,
+    /// The node's `count` word (primitive count and vertex hint; see [`WideNode`]).
     count: u32,
     t_near: f32,
 }
@@ -297,6 +302,26 @@ impl WideBvh {
         let _ = e;
     }
 
+    /// Hints the cache to load the vertices of a shared-layout leaf: the lines holding its
+    /// vertex hint and the vertices stored just before it. Vertices are stored in the order
+    /// leaves first use them, so a leaf's own are the last ones it names and those it shares
+    /// with the leaves before it sit just below; fetching them now overlaps their miss with
+    /// the packet's, where the gather would otherwise wait for the packet first.
+    #[inline(always)]
+    fn prefetch_vertices(&self, word: u32) {
+        #[cfg(target_arch = "x86_64")]
+        if let Packets::Shared { verts, .. } = &self.prims {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            let top = verts.ptr(vertex_hint(word));
+            for l in 0..VERTEX_LINES {
+                // SAFETY: prefetching is a hint; it never faults, even on an invalid address.
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(top.wrapping_sub(16 * l).cast()) };
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = word;
+    }
+
     /// The traversal loop. `ANY`: unordered, return at the first hit; `STATS`: count (when
     /// false the counters compile away). The entry being visited is kept out of the stack:
     /// a node with one hit child continues with it directly (the common case), one with more
@@ -322,6 +347,7 @@ impl WideBvh {
             return false;
         }
         let r = RayBoxes::new(ray);
+        let shared = self.vertex_prefetch;
         // Not zeroed: initialising 2 KiB per ray costs more than a short traversal. Only
         // entries below `sp` are ever read, and each was written first.
         let mut stack = [const { MaybeUninit::<Entry>::uninit() }; STACK + WIDTH];
@@ -335,9 +361,10 @@ impl WideBvh {
         'traversal: loop {
             if cur.count > 0 {
                 if STATS {
-                    stats.prims_tested += cur.count as u64;
+                    stats.prims_tested += leaf_count(cur.count) as u64;
                 }
-                if leaf.visit::<K>(self, cur.child as usize, cur.count as usize, &mut t_max) {
+                let count = leaf_count(cur.count) as usize;
+                if leaf.visit::<K>(self, cur.child as usize, count, &mut t_max) {
                     if ANY {
                         return true;
                     }
@@ -350,6 +377,18 @@ impl WideBvh {
                 }
                 let (mut mask, t_near) = K::test(&r, node, t_max);
                 debug_assert_eq!(mask & !node_used_mask(node), 0, "an empty slot passed");
+                if shared {
+                    // Fetch every hit leaf's vertices now, the one visited next included
+                    // (large shared-layout meshes only).
+                    let mut m = mask;
+                    while m != 0 {
+                        let i = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        if node.count[i] != 0 {
+                            self.prefetch_vertices(node.count[i]);
+                        }
+                    }
+                }
                 if mask != 0 {
                     let i = mask.trailing_zeros() as usize;
                     mask &= mask - 1;

@@ -91,6 +91,12 @@ impl Vertices {
         self.0.capacity() * std::mem::size_of::<f32>()
     }
 
+    /// Where vertex `i`'s coordinates start (for prefetching; not dereferenced).
+    #[inline(always)]
+    pub(crate) fn ptr(&self, i: u32) -> *const f32 {
+        self.0.as_ptr().wrapping_add(3 * i as usize)
+    }
+
     #[inline(always)]
     pub(crate) fn get(&self, i: u32) -> Vec3 {
         let i = 3 * i as usize;
