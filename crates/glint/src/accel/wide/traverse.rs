@@ -375,6 +375,10 @@ impl WideBvh {
                 if STATS {
                     stats.nodes_visited += 1;
                 }
+                // The child and count words fill the node's last cache line, which only the
+                // code after the box test reads: start fetching it with the box rows, so that
+                // on incoherent rays its miss overlaps theirs instead of following them.
+                prefetch_line(node.child.as_ptr().cast());
                 let (mut mask, t_near) = K::test(&r, node, t_max);
                 debug_assert_eq!(mask & !node_used_mask(node), 0, "an empty slot passed");
                 if shared {
@@ -485,6 +489,18 @@ impl WideBvh {
         }
         found
     }
+}
+
+/// Hints the cache to load the line at `p` (nothing off x86_64).
+#[inline(always)]
+fn prefetch_line(p: *const i8) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: prefetching is a hint; it never faults, even on an invalid address.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }
 
 /// Bit `i` set for each used child slot of `n` (for the debug check in traversal).
