@@ -214,7 +214,7 @@ pub struct BenchRaysArgs {
     /// Box-test kernel of the wide BVH.
     #[arg(long, value_enum, default_value = "auto")]
     pub kernel: RaysKernel,
-    /// Timed passes over the batch (the median is reported).
+    /// Timed passes over the batch (the median is reported, and the fastest as `max_mrays_s`).
     #[arg(long, default_value_t = 3)]
     pub repeat: u32,
 }
@@ -481,9 +481,12 @@ fn rays_bench(a: BenchRaysArgs) -> Result<ExitCode> {
             rate.push(n / wall / 1e6);
             per_cpu.push(n / cpu / 1e6);
         }
+        // The fastest pass too: Embree's script reports its best of `--repeat`, and on a
+        // loaded machine a median and a best differ by more than the effects being measured.
+        let best = rate.iter().copied().fold(0.0, f64::max);
         let m = median(rate);
         println!(
-            "RESULT rays={name} accel={:?} threads={threads} n={} hits={hits} t_sum={tsum:.6e} mrays_per_s={m:.3} per_thread={:.3} per_cpu_s={:.3} nodes_per_ray={:.2} tris_per_ray={:.2} build_s={build_s:.3}",
+            "RESULT rays={name} accel={:?} threads={threads} n={} hits={hits} t_sum={tsum:.6e} mrays_per_s={m:.3} per_thread={:.3} per_cpu_s={:.3} nodes_per_ray={:.2} tris_per_ray={:.2} build_s={build_s:.3} max_mrays_s={best:.3}",
             a.accel,
             rays.len(),
             m / threads as f64,

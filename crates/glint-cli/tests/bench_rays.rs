@@ -116,7 +116,7 @@ fn exact_hits_for_every_accelerator() {
     let (m, r) = (d.join("quad.mesh"), d.join("quad.rays"));
     write(&m, &mesh_words());
     write(&r, &rays_words());
-    for accel in ["bvh", "bvh2", "linear"] {
+    for accel in ["bvh", "bvh-shared", "bvh2", "linear"] {
         for kernel in ["auto", "scalar"] {
             let (ok, out) = glint(&[
                 "bench",
@@ -130,7 +130,7 @@ fn exact_hits_for_every_accelerator() {
                 "--kernel",
                 kernel,
                 "--repeat",
-                "1",
+                "3",
                 "--threads",
                 "1",
             ]);
@@ -138,6 +138,19 @@ fn exact_hits_for_every_accelerator() {
             // 4 hits at t = 2, 1, 3, 2 (exact in f32): the sum is exactly 8.
             assert!(
                 out.contains(" n=6 hits=4 t_sum=8.000000e0 "),
+                "{accel}/{kernel}: {out}"
+            );
+            // The fastest of the passes is at least their median.
+            let field = |key: &str| -> f64 {
+                let at = out.find(key).unwrap_or_else(|| panic!("no {key} in {out}"));
+                out[at + key.len()..]
+                    .split_whitespace()
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or_else(|| panic!("bad {key} in {out}"))
+            };
+            assert!(
+                field(" max_mrays_s=") >= field(" mrays_per_s="),
                 "{accel}/{kernel}: {out}"
             );
         }
