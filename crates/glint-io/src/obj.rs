@@ -519,7 +519,7 @@ pub fn load_obj(path: &Path) -> Result<LoadedScene, SceneError> {
 
 /// A PLY mesh on its own, with a default camera and light.
 pub fn load_ply_scene(path: &Path) -> Result<LoadedScene, SceneError> {
-    bare_mesh_scene(path, crate::ply::read_ply(path)?)
+    Ok(bare_mesh_scene(path, crate::ply::read_ply(path)?))
 }
 
 /// A raw little-endian `.mesh` benchmark file (`rawmesh.rs`: positions and indices) as a
@@ -533,11 +533,11 @@ pub fn load_raw_mesh_scene(path: &Path) -> Result<LoadedScene, SceneError> {
         indices: raw.indices,
         tangents: Vec::new(),
     };
-    bare_mesh_scene(path, mesh)
+    Ok(bare_mesh_scene(path, mesh))
 }
 
 /// One mesh with the default material, camera and lights (`defaults::complete`).
-fn bare_mesh_scene(path: &Path, mesh: TriangleMeshDesc) -> Result<LoadedScene, SceneError> {
+fn bare_mesh_scene(path: &Path, mesh: TriangleMeshDesc) -> LoadedScene {
     let loc = SourceLoc::new(path.display().to_string(), 1, 1);
     let mut desc = SceneDesc::default();
     desc.materials.push(MaterialDesc {
@@ -558,5 +558,5 @@ fn bare_mesh_scene(path: &Path, mesh: TriangleMeshDesc) -> Result<LoadedScene, S
     });
     let mut warnings = Vec::new();
     defaults::complete(&mut desc, false, &mut warnings, &loc);
-    Ok(LoadedScene { desc, warnings })
+    LoadedScene { desc, warnings }
 }

@@ -166,6 +166,13 @@ impl MediaTable {
 }
 
 impl Scene {
+    /// The material that shades `si`: its surface's material with mix materials resolved
+    /// for this point ([`Material::resolve`]).
+    #[inline]
+    pub fn material_at(&self, si: &SurfaceInteraction) -> &Material {
+        Material::resolve(&self.materials[si.material as usize], &self.materials, si)
+    }
+
     pub fn build(
         desc: &SceneDesc,
         opts: &BuildOptions,

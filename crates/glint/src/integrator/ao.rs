@@ -20,11 +20,7 @@ impl AmbientOcclusionIntegrator {
             let Some(si) = t.intersect(&ray, f32::INFINITY) else {
                 return Rgb::BLACK;
             };
-            let m = Material::resolve(
-                &t.scene.materials[si.material as usize],
-                &t.scene.materials,
-                &si,
-            );
+            let m = t.scene.material_at(&si);
             if let Material::Interface = m {
                 ray = si.spawn_ray(ray.d);
                 continue;

@@ -16,7 +16,7 @@ use crate::geometry::interaction::SHADOW_EPSILON;
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::light::{Light, LightSampleContext, SceneSphere};
 use crate::material::bsdf::phase::HgPhase;
-use crate::material::{Bsdf, Material, TransportMode};
+use crate::material::{Bsdf, TransportMode};
 use crate::math::{Rgb, PI};
 use crate::medium::{MediumEvent, VACUUM};
 use crate::sampler::Sampler;
@@ -525,11 +525,7 @@ impl BdptIntegrator {
                 }
                 break;
             };
-            let m = Material::resolve(
-                &scene.materials[si.material as usize],
-                &scene.materials,
-                &si,
-            );
+            let m = scene.material_at(&si);
             let Some(mut bsdf) = m.bsdf(&mut si) else {
                 skips += 1;
                 if skips > MAX_SKIPS {

@@ -153,11 +153,7 @@ impl Tracer<'_> {
             let Some(si) = hit else {
                 return tr;
             };
-            let m = crate::material::Material::resolve(
-                &scene.materials[si.material as usize],
-                &scene.materials,
-                &si,
-            );
+            let m = scene.material_at(&si);
             if !matches!(m, crate::material::Material::Interface) || tr.is_black() {
                 return Rgb::BLACK;
             }

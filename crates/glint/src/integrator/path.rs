@@ -5,7 +5,7 @@
 use super::{EmissionMis, Tracer};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::light::LightSampleContext;
-use crate::material::{Bsdf, Material, TransportMode};
+use crate::material::{Bsdf, TransportMode};
 use crate::math::{sampling::power_heuristic, Rgb};
 use crate::sampler::Sampler;
 
@@ -38,11 +38,7 @@ impl PathIntegrator {
                 break;
             };
             l += beta * mis.area(scene, &ray, &si);
-            let m = Material::resolve(
-                &scene.materials[si.material as usize],
-                &scene.materials,
-                &si,
-            );
+            let m = scene.material_at(&si);
             let Some(mut bsdf) = m.bsdf(&mut si) else {
                 // Interface: continue through without counting a bounce.
                 ray = si.spawn_ray(ray.d);

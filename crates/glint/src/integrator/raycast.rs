@@ -50,11 +50,7 @@ impl RayCastIntegrator {
                     Rgb::BLACK
                 };
             };
-            let m = Material::resolve(
-                &t.scene.materials[si.material as usize],
-                &t.scene.materials,
-                &si,
-            );
+            let m = t.scene.material_at(&si);
             if let Material::Interface = m {
                 ray = si.spawn_ray(ray.d);
                 continue;

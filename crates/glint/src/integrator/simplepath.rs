@@ -6,7 +6,7 @@
 use super::Tracer;
 use crate::geometry::Ray;
 use crate::light::LightSampleContext;
-use crate::material::{Material, TransportMode};
+use crate::material::TransportMode;
 use crate::math::Rgb;
 use crate::sampler::Sampler;
 
@@ -36,11 +36,7 @@ impl SimplePathIntegrator {
             if count_emission && si.area_light != u32::MAX {
                 l += beta * scene.lights[si.area_light as usize].l(si.n, si.uv, si.wo);
             }
-            let m = Material::resolve(
-                &scene.materials[si.material as usize],
-                &scene.materials,
-                &si,
-            );
+            let m = scene.material_at(&si);
             let Some(bsdf) = m.bsdf(&mut si) else {
                 ray = si.spawn_ray(ray.d);
                 continue;

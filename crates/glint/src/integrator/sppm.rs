@@ -19,7 +19,7 @@ use crate::camera::CameraSample;
 use crate::film::Film;
 use crate::geometry::{Aabb, Ray};
 use crate::light::{LightSampleContext, LightSampler, SceneSphere};
-use crate::material::{Bsdf, Material, TransportMode};
+use crate::material::{Bsdf, TransportMode};
 use crate::math::{Rgb, PI};
 use crate::render::{atomic_add_f32, sensor_rgb, Callbacks, RenderOptions, RenderStats};
 use crate::sampler::lowdiscrepancy::{mix_bits, DigitPermutation, PRIMES, PRIME_TABLE_SIZE};
@@ -570,11 +570,7 @@ impl SppmIntegrator {
                 l += beta * mis.escaped(scene, &ray);
                 break;
             };
-            let m = Material::resolve(
-                &scene.materials[si.material as usize],
-                &scene.materials,
-                &si,
-            );
+            let m = scene.material_at(&si);
             let Some(bsdf) = m.bsdf(&mut si) else {
                 skips += 1;
                 if skips > MAX_SKIPS {
@@ -688,11 +684,7 @@ impl SppmIntegrator {
                     deposits.add(i, phi);
                 }
             }
-            let m = Material::resolve(
-                &scene.materials[si.material as usize],
-                &scene.materials,
-                &si,
-            );
+            let m = scene.material_at(&si);
             let Some(bsdf) = m.bsdf(&mut si) else {
                 skips += 1;
                 if skips > MAX_SKIPS {

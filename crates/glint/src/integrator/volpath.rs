@@ -17,7 +17,7 @@ use crate::geometry::interaction::SHADOW_EPSILON;
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::light::{LightLiSample, LightSampleContext};
 use crate::material::bsdf::phase::HgPhase;
-use crate::material::{Bsdf, Material, TransportMode};
+use crate::material::{Bsdf, TransportMode};
 use crate::math::{sampling::power_heuristic, Rgb};
 use crate::medium::MediumEvent;
 use crate::sampler::Sampler;
@@ -115,11 +115,7 @@ impl VolPathIntegrator {
                 break;
             };
             l += beta * mis.area(scene, &ray, &si);
-            let m = Material::resolve(
-                &scene.materials[si.material as usize],
-                &scene.materials,
-                &si,
-            );
+            let m = scene.material_at(&si);
             let Some(mut bsdf) = m.bsdf(&mut si) else {
                 // An interface: only the medium changes.
                 skips += 1;

@@ -45,11 +45,7 @@ impl WhittedIntegrator {
         if si.area_light != u32::MAX {
             l += scene.lights[si.area_light as usize].l(si.n, si.uv, si.wo);
         }
-        let m = Material::resolve(
-            &scene.materials[si.material as usize],
-            &scene.materials,
-            &si,
-        );
+        let m = scene.material_at(&si);
         let Some(bsdf) = m.bsdf(&mut si) else {
             return l;
         };

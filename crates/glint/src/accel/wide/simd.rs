@@ -236,13 +236,7 @@ pub(crate) trait BoxTest {
         t_max: &mut f32,
         any: bool,
     ) -> Option<(usize, TriangleHit)> {
-        let first = Self::triangles(r, p0, t_max, any);
-        if any && first.is_some() {
-            return first;
-        }
-        Self::triangles(r, p1, t_max, any)
-            .map(|(lane, h)| (lane + super::tri4::LANES, h))
-            .or(first)
+        super::tri4::in_sequence(t_max, any, |k, t| Self::triangles(r, [p0, p1][k], t, any))
     }
     /// [`BoxTest::triangles`] for a packet of the shared-vertex layout.
     #[inline(always)]

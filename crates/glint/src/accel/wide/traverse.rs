@@ -277,29 +277,22 @@ impl WideBvh {
         self.traverse::<ANY, STATS, AvxTest, L>(ray, t_max, stats, leaf)
     }
 
-    /// Hints the cache to load a stack entry's node (both lines) or leaf records.
+    /// Hints the cache to load a stack entry's node (all its lines) or leaf records.
     #[inline(always)]
     fn prefetch(&self, e: &Entry) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-            let i = e.child as usize;
-            // A node is four lines, a copied packet 160 bytes (three), a shared-vertex packet
-            // one (its vertices are found only once it is read; the next packet of the leaf
-            // is the second line).
-            const NODE_LINES: usize = std::mem::size_of::<WideNode>() / 64;
-            let (p, lines): (*const i8, usize) = match &self.prims {
-                _ if e.count == 0 => (self.nodes.as_ptr().wrapping_add(i).cast(), NODE_LINES),
-                Packets::Copies(p) => (p.as_ptr().wrapping_add(i).cast(), 3),
-                Packets::Shared { packets, .. } => (packets.as_ptr().wrapping_add(i).cast(), 2),
-            };
-            for l in 0..lines {
-                // SAFETY: prefetching is a hint; it never faults, even on an invalid address.
-                unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * l)) };
-            }
+        let i = e.child as usize;
+        // A node is four lines, a copied packet 160 bytes (three), a shared-vertex packet
+        // one (its vertices are found only once it is read; the next packet of the leaf
+        // is the second line).
+        const NODE_LINES: usize = std::mem::size_of::<WideNode>() / 64;
+        let (p, lines): (*const i8, usize) = match &self.prims {
+            _ if e.count == 0 => (self.nodes.as_ptr().wrapping_add(i).cast(), NODE_LINES),
+            Packets::Copies(p) => (p.as_ptr().wrapping_add(i).cast(), 3),
+            Packets::Shared { packets, .. } => (packets.as_ptr().wrapping_add(i).cast(), 2),
+        };
+        for l in 0..lines {
+            prefetch_line(p.wrapping_add(64 * l));
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = e;
     }
 
     /// Hints the cache to load the vertices of a shared-layout leaf: the lines holding its
@@ -309,17 +302,12 @@ impl WideBvh {
     /// the packet's, where the gather would otherwise wait for the packet first.
     #[inline(always)]
     fn prefetch_vertices(&self, word: u32) {
-        #[cfg(target_arch = "x86_64")]
         if let Packets::Shared { verts, .. } = &self.prims {
-            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
             let top = verts.ptr(vertex_hint(word));
             for l in 0..VERTEX_LINES {
-                // SAFETY: prefetching is a hint; it never faults, even on an invalid address.
-                unsafe { _mm_prefetch::<_MM_HINT_T0>(top.wrapping_sub(16 * l).cast()) };
+                prefetch_line(top.wrapping_sub(16 * l).cast());
             }
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = word;
     }
 
     /// The traversal loop. `ANY`: unordered, return at the first hit; `STATS`: count (when

@@ -211,6 +211,22 @@ pub(crate) fn intersect4_scalar(
     best
 }
 
+/// Packets 0 and 1 of a pair tested one after the other by `test(packet, t_max)`, as a scalar
+/// loop over their lanes would: the second packet's lanes numbered 4–7, and not tested once
+/// `any` has a hit. The reference order the eight-lane test reproduces.
+#[inline(always)]
+pub(crate) fn in_sequence(
+    t_max: &mut f32,
+    any: bool,
+    mut test: impl FnMut(usize, &mut f32) -> Option<(usize, TriangleHit)>,
+) -> Option<(usize, TriangleHit)> {
+    let first = test(0, t_max);
+    if any && first.is_some() {
+        return first;
+    }
+    test(1, t_max).map(|(lane, h)| (lane + LANES, h)).or(first)
+}
+
 /// The SSE2 version of [`intersect4_scalar`] (same result, bit for bit).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
@@ -495,30 +511,19 @@ pub(crate) unsafe fn intersect8_avx(
         [row(1, 0), row(1, 1), row(1, 2)],
         [row(2, 0), row(2, 1), row(2, 2)],
     ];
-    let mut t = *t_max;
-    // SAFETY (all three): AVX is available (this function's contract).
+    // SAFETY (all three): AVX is available (this function's contract). The body returns
+    // `None` before it lowers `t_max`.
     let found = unsafe {
         match r.kz {
-            0 => intersect_perm_avx::<1, 2, 0>(r, &rows, &mut t, any),
-            1 => intersect_perm_avx::<2, 0, 1>(r, &rows, &mut t, any),
-            _ => intersect_perm_avx::<0, 1, 2>(r, &rows, &mut t, any),
+            0 => intersect_perm_avx::<1, 2, 0>(r, &rows, t_max, any),
+            1 => intersect_perm_avx::<2, 0, 1>(r, &rows, t_max, any),
+            _ => intersect_perm_avx::<0, 1, 2>(r, &rows, t_max, any),
         }
     };
     match found {
-        Some(hit) => {
-            *t_max = t;
-            hit
-        }
-        None => {
-            // An edge function of 0 somewhere: the SSE path, packet by packet.
-            let first = intersect4_sse(r, p0, t_max, any);
-            if any && first.is_some() {
-                return first;
-            }
-            intersect4_sse(r, p1, t_max, any)
-                .map(|(lane, h)| (lane + LANES, h))
-                .or(first)
-        }
+        Some(hit) => hit,
+        // An edge function of 0 somewhere: the SSE path, packet by packet.
+        None => in_sequence(t_max, any, |k, t| intersect4_sse(r, [p0, p1][k], t, any)),
     }
 }
 
@@ -785,12 +790,8 @@ mod tests {
                 for t_max in [f32::INFINITY, 1.0, 0.999_999, 1.000_001, 0.5, 2.0] {
                     for any in [false, true] {
                         let (mut ts, mut tv) = (t_max, t_max);
-                        let mut s = intersect4_scalar(&r, &p[0], &mut ts, any);
-                        if !(any && s.is_some()) {
-                            s = intersect4_scalar(&r, &p[1], &mut ts, any)
-                                .map(|(l, h)| (l + LANES, h))
-                                .or(s);
-                        }
+                        let s =
+                            in_sequence(&mut ts, any, |k, t| intersect4_scalar(&r, &p[k], t, any));
                         // SAFETY: AVX was detected above.
                         let v = unsafe { intersect8_avx(&r, &p[0], &p[1], &mut tv, any) };
                         assert_eq!(s, v, "case {case} target {target} t_max {t_max}");
