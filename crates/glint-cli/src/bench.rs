@@ -146,8 +146,11 @@ fn render_bench(a: BenchRenderArgs) -> Result<ExitCode> {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum RaysAccel {
-    /// The 8-wide SIMD BVH with triangles tested four at a time (the renderer's default).
+    /// The 8-wide SIMD BVH with triangles tested four at a time (the renderer's default:
+    /// vertex copies in the leaves, shared vertices from a million triangles on).
     Bvh,
+    /// The same with vertex copies in the leaves at any size (`--accel bvh-copies`).
+    BvhCopies,
     /// The same with shared vertices in the leaves (`--accel bvh-shared` of `glint render`).
     BvhShared,
     /// The binary binned-SAH BVH, triangles tested through a closure (glint before the wide
@@ -364,6 +367,7 @@ fn rays_bench(a: BenchRaysArgs) -> Result<ExitCode> {
 
     let kind = match a.accel {
         RaysAccel::Bvh => AccelKind::Bvh,
+        RaysAccel::BvhCopies => AccelKind::BvhCopies,
         RaysAccel::BvhShared => AccelKind::BvhShared,
         RaysAccel::Bvh2 => AccelKind::Bvh2,
         RaysAccel::Linear => AccelKind::None,

@@ -97,8 +97,13 @@ pub fn run(a: InfoArgs) -> Result<ExitCode> {
         b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z
     );
     let i = scene.accel.info();
+    let layout = match i.layout {
+        Some(glint::accel::Layout::Copies) => ", vertex copies in the leaves",
+        Some(glint::accel::Layout::Shared) => ", shared vertices in the leaves",
+        None => "",
+    };
     println!(
-        "accel:       {} nodes ({} leaves, {:.2} primitives per leaf), depth {}, {:.1} KiB, SAH cost {:.1}",
+        "accel:       {} nodes ({} leaves, {:.2} primitives per leaf), depth {}, {:.1} KiB, SAH cost {:.1}{layout}",
         i.node_count,
         i.leaf_count,
         i.avg_leaf_size,

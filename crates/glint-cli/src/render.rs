@@ -17,10 +17,14 @@ use std::time::Instant;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum AccelArg {
-    /// Bounding volume hierarchy (binned SAH, 8-wide): O(log n) per ray.
+    /// Bounding volume hierarchy (binned SAH, 8-wide): O(log n) per ray. Leaves hold copies
+    /// of their triangles' vertices, or from a million triangles on share them (as
+    /// bvh-shared).
     Bvh,
-    /// The same BVH storing each shared mesh vertex once: about 35 % less BVH memory, a little
-    /// slower.
+    /// The same BVH with vertex copies in its leaves at any size: fastest, most memory.
+    BvhCopies,
+    /// The same BVH storing each shared mesh vertex once at any size: about 35 % less BVH
+    /// memory, a little slower.
     BvhShared,
     /// No acceleration: test every primitive, O(n) per ray.
     None,
@@ -30,6 +34,7 @@ impl AccelArg {
     pub fn kind(self) -> AccelKind {
         match self {
             AccelArg::Bvh => AccelKind::Bvh,
+            AccelArg::BvhCopies => AccelKind::BvhCopies,
             AccelArg::BvhShared => AccelKind::BvhShared,
             AccelArg::None => AccelKind::None,
         }

@@ -116,7 +116,7 @@ fn exact_hits_for_every_accelerator() {
     let (m, r) = (d.join("quad.mesh"), d.join("quad.rays"));
     write(&m, &mesh_words());
     write(&r, &rays_words());
-    for accel in ["bvh", "bvh-shared", "bvh2", "linear"] {
+    for accel in ["bvh", "bvh-copies", "bvh-shared", "bvh2", "linear"] {
         for kernel in ["auto", "scalar"] {
             let (ok, out) = glint(&[
                 "bench",

@@ -84,6 +84,7 @@ impl Linear {
             memory_bytes: 0,
             avg_leaf_size: 0.0,
             sah_cost: self.count as f32,
+            layout: None,
         }
     }
 }

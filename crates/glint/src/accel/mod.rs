@@ -18,7 +18,7 @@ pub mod wide;
 
 pub use bvh::Bvh;
 pub use linear::Linear;
-pub use wide::{Layout, TriangleRef, WideBvh};
+pub use wide::{Layout, TriangleRef, WideBvh, SHARED_LAYOUT_FROM};
 
 use crate::geometry::{Aabb, Ray};
 use crate::shape::triangle::TriangleHit;
@@ -43,11 +43,17 @@ impl std::ops::AddAssign for TraversalStats {
 /// baseline, useful for testing and for tiny scenes).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum AccelKind {
-    /// The 8-wide SIMD BVH ([`WideBvh`]) with four-triangle leaf packets.
+    /// The 8-wide SIMD BVH ([`WideBvh`]) with four-triangle leaf packets, in the layout
+    /// [`Layout::for_triangles`] picks by size: vertex copies below
+    /// [`SHARED_LAYOUT_FROM`] triangles, shared vertices from there on.
     #[default]
     Bvh,
-    /// The wide BVH with shared vertices in its leaves ([`Layout::Shared`]): about 35 %
-    /// less BVH memory (measured: 51.6 → 32.5 B/tri on a 1.31M-triangle mesh), 6–10 % slower.
+    /// The wide BVH with vertex copies in its leaves ([`Layout::Copies`]) whatever its size:
+    /// the fastest to trace.
+    BvhCopies,
+    /// The wide BVH with shared vertices in its leaves ([`Layout::Shared`]) whatever its
+    /// size: about 35 % less BVH memory (measured: 51.6 → 32.5 B/tri on a 1.31M-triangle
+    /// mesh), 6–13 % slower.
     BvhShared,
     /// The binary BVH it is collapsed from ([`Bvh`]), kept for comparison.
     Bvh2,
@@ -70,6 +76,8 @@ pub struct AccelInfo {
     /// reaching each node, with intersection cost 1 per primitive and traversal cost
     /// [`bvh::TRAVERSAL_COST`]); for [`Linear`], the primitive count.
     pub sah_cost: f32,
+    /// How a wide BVH stores its leaves' triangles (`None` for the other structures).
+    pub layout: Option<Layout>,
 }
 
 /// An acceleration structure: a closed set, dispatched by `match`.
@@ -94,7 +102,12 @@ impl Accel {
         triangle: impl Fn(u32) -> Option<T> + Sync,
     ) -> Accel {
         match kind {
-            AccelKind::Bvh => Accel::Wide(WideBvh::build_with_triangles(bounds, triangle)),
+            AccelKind::Bvh => Accel::Wide(WideBvh::build_with_layout(
+                bounds,
+                triangle,
+                Layout::for_triangles(bounds.len()),
+            )),
+            AccelKind::BvhCopies => Accel::Wide(WideBvh::build_with_triangles(bounds, triangle)),
             AccelKind::BvhShared => {
                 Accel::Wide(WideBvh::build_with_layout(bounds, triangle, Layout::Shared))
             }

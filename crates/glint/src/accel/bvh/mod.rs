@@ -121,6 +121,7 @@ impl Bvh {
                 0.0
             },
             sah_cost: self.sah_cost(),
+            layout: None,
         }
     }
 

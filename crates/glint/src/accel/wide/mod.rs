@@ -39,7 +39,7 @@ use super::AccelInfo;
 use crate::geometry::Aabb;
 use crate::shape::triangle::is_degenerate;
 use glam::Vec3;
-pub use tri4::{Layout, TriangleRef};
+pub use tri4::{Layout, TriangleRef, SHARED_LAYOUT_FROM};
 use tri4::{Tri4, Tri4i, Vertices, LANES};
 
 /// Children per node (the SIMD width of the box test).
@@ -462,6 +462,10 @@ impl WideBvh {
                 0.0
             },
             sah_cost: self.sah_cost,
+            layout: Some(match self.prims {
+                Packets::Copies(_) => Layout::Copies,
+                Packets::Shared { .. } => Layout::Shared,
+            }),
         }
     }
 }

@@ -440,3 +440,34 @@ fn ordered_traversal_visits_fewer_nodes_than_binary() {
     }
     assert!(sw.nodes_visited * 2 < sb.nodes_visited, "{sw:?} vs {sb:?}");
 }
+
+/// The default kind keeps vertex copies below `SHARED_LAYOUT_FROM` triangles and shares
+/// vertices from there on; the explicit kinds ignore size.
+#[test]
+fn default_layout_follows_size() {
+    use crate::accel::SHARED_LAYOUT_FROM;
+    assert_eq!(Layout::for_triangles(SHARED_LAYOUT_FROM - 1), Layout::Copies);
+    assert_eq!(Layout::for_triangles(SHARED_LAYOUT_FROM), Layout::Shared);
+    // A grid of small triangles, SHARED_LAYOUT_FROM of them.
+    let side = 1usize << 10;
+    let n = SHARED_LAYOUT_FROM;
+    let tri = |i: u32| {
+        let (x, y) = ((i as usize % side) as f32, (i as usize / side) as f32);
+        [
+            Vec3::new(x, y, 0.0),
+            Vec3::new(x + 0.9, y, 0.0),
+            Vec3::new(x, y + 0.9, 0.5),
+        ]
+    };
+    let bounds: Vec<Aabb> = (0..n as u32).map(|i| tri_bounds(&tri(i))).collect();
+    let layout = |kind, bounds: &[Aabb]| {
+        Accel::build_with_triangles(kind, bounds, |i| Some(tri(i)))
+            .info()
+            .layout
+    };
+    assert_eq!(layout(AccelKind::Bvh, &bounds), Some(Layout::Shared));
+    assert_eq!(layout(AccelKind::Bvh, &bounds[..1000]), Some(Layout::Copies));
+    assert_eq!(layout(AccelKind::BvhCopies, &bounds[..1000]), Some(Layout::Copies));
+    assert_eq!(layout(AccelKind::BvhShared, &bounds[..1000]), Some(Layout::Shared));
+    assert_eq!(layout(AccelKind::Bvh2, &bounds[..1000]), None);
+}

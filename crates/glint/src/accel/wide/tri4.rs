@@ -131,6 +131,25 @@ pub enum Layout {
     Shared,
 }
 
+/// Scenes of this many triangles or more get [`Layout::Shared`] by default. The copies add
+/// about 19 bytes per triangle (51.6 against 32.5 B/tri of BVH on the 1.31M icosphere), so
+/// from a million triangles on they cost 20 MB and more, and the default layout would miss
+/// the 64 B/tri budget a large mesh is held to (issue 5: 69.6 B/tri with the mesh itself,
+/// 50.5 shared); below, memory is small and the copies' 10–15 % faster traversal wins
+/// (measurements in benches/README.md).
+pub const SHARED_LAYOUT_FROM: usize = 1 << 20;
+
+impl Layout {
+    /// The layout the default `AccelKind::Bvh` uses for a BVH over `n` primitives.
+    pub fn for_triangles(n: usize) -> Layout {
+        if n >= SHARED_LAYOUT_FROM {
+            Layout::Shared
+        } else {
+            Layout::Copies
+        }
+    }
+}
+
 impl Tri4 {
     pub(crate) const EMPTY: Tri4 = Tri4 {
         v: [[[f32::NAN; LANES]; 3]; 3],
