@@ -454,7 +454,7 @@ impl Scene {
     }
 
     /// Closest hit along `ray` with t < `t_max`.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(
         &self,
         ray: &Ray,
@@ -748,7 +748,7 @@ fn intersect_prim(shapes: &Shapes, prim: Prim, ray: &Ray, t_max: f32) -> Option<
 }
 
 /// The full interaction record for a hit found by [`intersect_prim`].
-#[inline]
+#[inline(always)]
 fn prim_interaction(shapes: &Shapes, p: Prim, hit: Hit, ray: &Ray) -> Option<SurfaceInteraction> {
     let mut si = match (p.shape, hit) {
         (AreaShape::Triangle { mesh, tri }, Hit::Triangle(h)) => {

@@ -33,13 +33,15 @@ impl PathIntegrator {
                 prev: prev_ctx.as_ref(),
                 prev_pdf,
             };
-            let Some(mut si) = t.intersect(&ray, f32::INFINITY) else {
+            // Borrowed in place: moving the interaction out of the Option copies it.
+            let mut hit = t.intersect(&ray, f32::INFINITY);
+            let Some(si) = hit.as_mut() else {
                 l += beta * mis.escaped(scene, &ray);
                 break;
             };
-            l += beta * mis.area(scene, &ray, &si);
-            let m = scene.material_at(&si);
-            let Some(mut bsdf) = m.bsdf(&mut si) else {
+            l += beta * mis.area(scene, &ray, si);
+            let m = scene.material_at(si);
+            let Some(mut bsdf) = m.bsdf(si) else {
                 // Interface: continue through without counting a bounce.
                 ray = si.spawn_ray(ray.d);
                 continue;
@@ -55,7 +57,7 @@ impl PathIntegrator {
             }
 
             if !bsdf.bxdf.is_specular() {
-                l += beta * sample_ld(t, &si, &bsdf, sampler);
+                l += beta * sample_ld(t, si, &bsdf, sampler);
             }
 
             let uc = sampler.get_1d();
@@ -76,7 +78,7 @@ impl PathIntegrator {
             if bs.kind.is_transmission() {
                 eta_scale *= bs.eta * bs.eta;
             }
-            prev_ctx = Some(LightSampleContext::from_interaction(&si));
+            prev_ctx = Some(LightSampleContext::from_interaction(si));
             t.counters.indirect_rays += 1;
             ray = si.spawn_ray(bs.wi);
 

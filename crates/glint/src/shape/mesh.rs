@@ -215,6 +215,7 @@ impl Mesh {
         }
     }
 
+    #[inline]
     pub fn interaction(&self, tri: u32, ray: &Ray, hit: &TriangleHit) -> SurfaceInteraction {
         let i = 3 * tri as usize;
         let p = self.vertices(tri);

@@ -446,7 +446,10 @@ fn ordered_traversal_visits_fewer_nodes_than_binary() {
 #[test]
 fn default_layout_follows_size() {
     use crate::accel::SHARED_LAYOUT_FROM;
-    assert_eq!(Layout::for_triangles(SHARED_LAYOUT_FROM - 1), Layout::Copies);
+    assert_eq!(
+        Layout::for_triangles(SHARED_LAYOUT_FROM - 1),
+        Layout::Copies
+    );
     assert_eq!(Layout::for_triangles(SHARED_LAYOUT_FROM), Layout::Shared);
     // A grid of small triangles, SHARED_LAYOUT_FROM of them.
     let side = 1usize << 10;
@@ -466,8 +469,17 @@ fn default_layout_follows_size() {
             .layout
     };
     assert_eq!(layout(AccelKind::Bvh, &bounds), Some(Layout::Shared));
-    assert_eq!(layout(AccelKind::Bvh, &bounds[..1000]), Some(Layout::Copies));
-    assert_eq!(layout(AccelKind::BvhCopies, &bounds[..1000]), Some(Layout::Copies));
-    assert_eq!(layout(AccelKind::BvhShared, &bounds[..1000]), Some(Layout::Shared));
+    assert_eq!(
+        layout(AccelKind::Bvh, &bounds[..1000]),
+        Some(Layout::Copies)
+    );
+    assert_eq!(
+        layout(AccelKind::BvhCopies, &bounds[..1000]),
+        Some(Layout::Copies)
+    );
+    assert_eq!(
+        layout(AccelKind::BvhShared, &bounds[..1000]),
+        Some(Layout::Shared)
+    );
     assert_eq!(layout(AccelKind::Bvh2, &bounds[..1000]), None);
 }
