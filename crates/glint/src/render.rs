@@ -172,13 +172,10 @@ impl SplatBuffer {
         }
     }
 
-    /// Adds radiance estimate `l` at raster position `p` (sensor and
-    /// "maxcomponentvalue" applied as for camera samples).
-    pub fn add(&self, scene: &Scene, p: Vec2, l: Rgb) {
-        if !l.is_finite() {
-            return;
-        }
-        let l = clamp_max_component(sensor_rgb(scene, l), self.max_cv);
+    /// The pixels (x0..x1, y0..y1) the filter centred at raster position `p` covers,
+    /// clipped to the bounds.
+    #[inline]
+    fn footprint(&self, p: Vec2) -> (i32, i32, i32, i32) {
         let r = self.filter.radius();
         let b = self.bounds;
         let q = p + Vec2::splat(0.5);
@@ -186,6 +183,45 @@ impl SplatBuffer {
         let x1 = ((q.x + r.x).floor() as i32 + 1).min(b.x1);
         let y0 = ((q.y - r.y).floor() as i32).max(b.y0);
         let y1 = ((q.y + r.y).floor() as i32 + 1).min(b.y1);
+        (x0, x1, y0, y1)
+    }
+
+    /// Index of pixel (x, y)'s red sum; (x, y) inside the bounds.
+    #[inline]
+    fn index(&self, x: i32, y: i32) -> usize {
+        let b = self.bounds;
+        3 * ((y - b.y0) as usize * b.width() as usize + (x - b.x0) as usize)
+    }
+
+    /// Starts loading the sums a splat at raster position `p` will add to. Light-tracing
+    /// splats land on scattered pixels, so each one's sums are a cache miss (over a third
+    /// of `add`'s time on a 1024² BDPT render, `perf annotate`); a caller that knows the
+    /// position before it traces the connection's shadow ray lets the two overlap.
+    #[inline]
+    pub fn prefetch(&self, p: Vec2) {
+        let (x0, x1, y0, y1) = self.footprint(p);
+        if x0 >= x1 {
+            return;
+        }
+        for y in y0..y1 {
+            // A row's sums are contiguous: its first and last cover it for footprints up
+            // to 16 pixels wide (64-byte lines, 12 bytes per pixel).
+            for i in [self.index(x0, y), self.index(x1 - 1, y) + 2] {
+                if let Some(a) = self.rgb.get(i) {
+                    crate::prefetch::prefetch_line(a.as_ptr().cast_const().cast());
+                }
+            }
+        }
+    }
+
+    /// Adds radiance estimate `l` at raster position `p` (sensor and
+    /// "maxcomponentvalue" applied as for camera samples).
+    pub fn add(&self, scene: &Scene, p: Vec2, l: Rgb) {
+        if !l.is_finite() {
+            return;
+        }
+        let l = clamp_max_component(sensor_rgb(scene, l), self.max_cv);
+        let (x0, x1, y0, y1) = self.footprint(p);
         for y in y0..y1 {
             for x in x0..x1 {
                 let off = p - Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
@@ -193,7 +229,7 @@ impl SplatBuffer {
                 if w == 0.0 {
                     continue;
                 }
-                let i = 3 * ((y - b.y0) as usize * b.width() as usize + (x - b.x0) as usize);
+                let i = self.index(x, y);
                 for c in 0..3 {
                     atomic_add_f32(&self.rgb[i + c], w * l[c]);
                 }

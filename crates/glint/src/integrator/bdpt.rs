@@ -662,6 +662,9 @@ impl BdptIntegrator {
                             l *= cs.wi.dot(qs.ns).abs();
                         }
                         if !l.is_black() {
+                            if let Some(sp) = t.splats {
+                                sp.prefetch(cs.p_raster);
+                            }
                             // From the camera towards the vertex: the lens sits in the
                             // camera's medium.
                             l *= self.tr(t, &v, qs);

@@ -11,6 +11,7 @@ use super::Packets;
 use super::{leaf_count, vertex_hint, Kernel, WideBvh, WideNode, EMPTY, OTHER, STACK, WIDTH};
 use crate::accel::TraversalStats;
 use crate::geometry::Ray;
+use crate::prefetch::prefetch_line;
 use crate::shape::triangle::{TriangleHit, WatertightRay};
 use std::mem::MaybeUninit;
 
@@ -477,18 +478,6 @@ impl WideBvh {
         }
         found
     }
-}
-
-/// Hints the cache to load the line at `p` (nothing off x86_64).
-#[inline(always)]
-fn prefetch_line(p: *const i8) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: prefetching is a hint; it never faults, even on an invalid address.
-    unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p)
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = p;
 }
 
 /// Bit `i` set for each used child slot of `n` (for the debug check in traversal).
