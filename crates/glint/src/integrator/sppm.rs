@@ -22,7 +22,7 @@ use crate::light::{LightSampleContext, LightSampler, SceneSphere};
 use crate::material::{Bsdf, TransportMode};
 use crate::math::{Rgb, PI};
 use crate::render::{atomic_add_f32, sensor_rgb, Callbacks, RenderOptions, RenderStats};
-use crate::sampler::lowdiscrepancy::{mix_bits, DigitPermutation, PRIMES, PRIME_TABLE_SIZE};
+use crate::sampler::lowdiscrepancy::{mix_bits, DigitPermutationTable, PRIME_TABLE_SIZE};
 use crate::scene::Scene;
 use glam::{IVec2, IVec3, Vec2, Vec3};
 use rayon::prelude::*;
@@ -240,60 +240,28 @@ fn bucket(c: IVec3, n: usize) -> u32 {
 /// permutations tabulated for the dimensions a photon path can use. Beyond those (never
 /// for the depths of real scenes) values come from a hash.
 struct PhotonSequence {
-    dims: Vec<HaltonDim>,
+    dims: Vec<DigitPermutationTable>,
     seed: u64,
-}
-
-struct HaltonDim {
-    base: u64,
-    n_digits: u32,
-    /// perm[digit_index · base + digit]
-    perm: Vec<u16>,
 }
 
 impl PhotonSequence {
     fn new(n_dims: usize, seed: u32) -> PhotonSequence {
-        let dims = (0..n_dims.min(PRIME_TABLE_SIZE))
-            .map(|d| {
-                let p = DigitPermutation::for_base(d, seed);
-                let base = PRIMES[d];
-                let mut perm = Vec::with_capacity((p.n_digits * base) as usize);
-                for i in 0..p.n_digits {
-                    for v in 0..base {
-                        perm.push(p.permute(i, v) as u16);
-                    }
-                }
-                HaltonDim {
-                    base: base as u64,
-                    n_digits: p.n_digits,
-                    perm,
-                }
-            })
-            .collect();
         PhotonSequence {
-            dims,
+            dims: (0..n_dims.min(PRIME_TABLE_SIZE))
+                .map(|d| DigitPermutationTable::new(d, seed))
+                .collect(),
             seed: seed as u64,
         }
     }
 
     /// pbrt-v4 `ScrambledRadicalInverse(dim, index, perm)`.
     #[inline]
-    fn sample(&self, dim: usize, mut a: u64) -> f32 {
+    fn sample(&self, dim: usize, a: u64) -> f32 {
         let Some(d) = self.dims.get(dim) else {
             let h = mix_bits(a ^ mix_bits((dim as u64) << 32 ^ self.seed));
             return (h >> 40) as f32 / (1u64 << 24) as f32;
         };
-        let inv_base = 1.0f32 / d.base as f32;
-        let mut inv_base_m = 1.0f32;
-        let mut reversed = 0u64;
-        for i in 0..d.n_digits {
-            let next = a / d.base;
-            let digit = a - next * d.base;
-            reversed = reversed * d.base + d.perm[(i as u64 * d.base + digit) as usize] as u64;
-            inv_base_m *= inv_base;
-            a = next;
-        }
-        (inv_base_m * reversed as f32).min(crate::math::ONE_MINUS_EPSILON)
+        d.radical_inverse(a)
     }
 }
 

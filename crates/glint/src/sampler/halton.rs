@@ -11,10 +11,11 @@
 
 use super::lowdiscrepancy::{
     inverse_radical_inverse, mix_bits, owen_scrambled_radical_inverse, radical_inverse,
-    scrambled_radical_inverse, seed_i32, sext, DigitPermutation, RandomizeStrategy,
-    PRIME_TABLE_SIZE,
+    scrambled_radical_inverse, seed_i32, sext, DigitPermutation, DigitPermutationTable,
+    RandomizeStrategy, PRIME_TABLE_SIZE,
 };
 use glam::{IVec2, Vec2};
+use std::sync::{Arc, OnceLock};
 
 /// pbrt-v4's `MaxHaltonResolution`.
 pub const MAX_HALTON_RESOLUTION: i32 = 128;
@@ -22,7 +23,8 @@ pub const MAX_HALTON_RESOLUTION: i32 = 128;
 #[derive(Clone, Debug)]
 pub struct HaltonSampler {
     pub spp: u32,
-    pub seed: u64,
+    /// Fixed at construction: the permutation tables are built from it.
+    pub(crate) seed: u64,
     pub randomize: RandomizeStrategy,
     pub full_res: (u32, u32),
     base_scales: [u64; 2],
@@ -31,6 +33,10 @@ pub struct HaltonSampler {
     halton_index: u64,
     dim: u32,
     wraps: u32,
+    /// "permutedigits": each dimension's permutations, tabulated the first time a sample
+    /// uses it (pbrt-v4 builds all 1000 up front, about 16 MB) and shared by the clones
+    /// every thread works with.
+    permutations: Arc<[OnceLock<DigitPermutationTable>]>,
 }
 
 fn extended_gcd(a: i64, b: i64) -> (i64, i64) {
@@ -83,6 +89,7 @@ impl HaltonSampler {
             halton_index: 0,
             dim: 0,
             wraps: 0,
+            permutations: (0..PRIME_TABLE_SIZE).map(|_| OnceLock::new()).collect(),
         }
     }
 
@@ -161,7 +168,12 @@ impl HaltonSampler {
     fn sample_dimension(&self, d: usize) -> f32 {
         match self.randomize {
             RandomizeStrategy::None => radical_inverse(d, self.halton_index),
+            RandomizeStrategy::PermuteDigits if self.wraps == 0 => self.permutations[d]
+                .get_or_init(|| DigitPermutationTable::new(d, self.round_seed() as u32))
+                .radical_inverse(self.halton_index),
             RandomizeStrategy::PermuteDigits => {
+                // Past the prime table: fresh permutations per wrap, rare enough to
+                // evaluate on demand.
                 let perm = DigitPermutation::for_base(d, self.round_seed() as u32);
                 scrambled_radical_inverse(self.halton_index, &perm)
             }

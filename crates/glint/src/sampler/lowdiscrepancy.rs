@@ -331,6 +331,113 @@ impl DigitPermutation {
     }
 }
 
+/// A [`DigitPermutation`] tabulated, as pbrt-v4 stores it (`perm[digit_index · base +
+/// digit]`), with what the all-zero digits above an index's highest one add: evaluating
+/// the permutation on demand costs a hash and a cycle-walking permutation per digit (25
+/// digits in base 2), which made it 40 % of a Halton-sampled render.
+/// [`DigitPermutationTable::radical_inverse`] is bit-identical to
+/// [`scrambled_radical_inverse`].
+#[derive(Clone)]
+pub struct DigitPermutationTable {
+    base: u32,
+    n_digits: u32,
+    perm: Box<[u16]>,
+    /// zeros[i] = Σ_{j=i}^{n−1} perm_j(0) · base^(n−1−j): digits i.. of an index whose
+    /// digits from i on are all 0 (zeros[n] = 0).
+    zeros: Box<[u64]>,
+    /// pow[k] = base^k for k ≤ n_digits (at most 2^25 · 7919 < 2^38).
+    pow: Box<[u64]>,
+    /// (1/base)^n_digits formed as `scrambled_radical_inverse` forms it, one f32 product
+    /// per digit.
+    inv_base_n: f32,
+}
+
+impl std::fmt::Debug for DigitPermutationTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "DigitPermutationTable(base {}, {} digits)",
+            self.base, self.n_digits
+        )
+    }
+}
+
+impl DigitPermutationTable {
+    /// The table of `DigitPermutation::for_base(base_index, seed)`.
+    pub fn new(base_index: usize, seed: u32) -> DigitPermutationTable {
+        let p = DigitPermutation::for_base(base_index, seed);
+        let (base, n) = (p.base, p.n_digits);
+        let perm: Box<[u16]> = (0..n)
+            .flat_map(|i| (0..base).map(move |v| p.permute(i, v) as u16))
+            .collect();
+        let mut zeros = vec![0u64; n as usize + 1];
+        let mut pow = vec![1u64; n as usize + 1];
+        for k in 1..=n as usize {
+            pow[k] = pow[k - 1] * base as u64;
+        }
+        for i in (0..n as usize).rev() {
+            zeros[i] = zeros[i + 1] + perm[i * base as usize] as u64 * pow[n as usize - 1 - i];
+        }
+        let inv_base = 1.0f32 / base as f32;
+        let mut inv_base_n = 1.0f32;
+        for _ in 0..n {
+            inv_base_n *= inv_base;
+        }
+        DigitPermutationTable {
+            base,
+            n_digits: n,
+            perm,
+            zeros: zeros.into(),
+            pow: pow.into(),
+            inv_base_n,
+        }
+    }
+
+    /// pbrt-v4's `ScrambledRadicalInverse` with this permutation. Once the remaining
+    /// digits of `a` are all zero their permuted values come from `zeros` in one step;
+    /// indices below 2³² (every pixel sample of a real render) divide in 32 bits.
+    #[inline]
+    pub fn radical_inverse(&self, a: u64) -> f32 {
+        let reversed = if let Ok(a) = u32::try_from(a) {
+            self.reverse_digits(a)
+        } else {
+            self.reverse_digits(a)
+        };
+        (self.inv_base_n * reversed as f32).min(ONE_MINUS_EPSILON)
+    }
+
+    #[inline(always)]
+    fn reverse_digits<T>(&self, mut a: T) -> u64
+    where
+        T: Copy
+            + PartialEq
+            + From<u8>
+            + TryFrom<u32>
+            + Into<u64>
+            + std::ops::Div<Output = T>
+            + std::ops::Sub<Output = T>
+            + std::ops::Mul<Output = T>,
+    {
+        let zero = T::from(0);
+        let Ok(base) = T::try_from(self.base) else {
+            unreachable!("bases are below 2^16");
+        };
+        let n = self.n_digits as usize;
+        let mut reversed = 0u64;
+        for i in 0..n {
+            if a == zero {
+                return reversed * self.pow[n - i] + self.zeros[i];
+            }
+            let next = a / base;
+            let digit: u64 = (a - next * base).into();
+            reversed = reversed * self.base as u64
+                + self.perm[i * self.base as usize + digit as usize] as u64;
+            a = next;
+        }
+        reversed
+    }
+}
+
 /// pbrt-v4's `ScrambledRadicalInverse` (random digit permutations, all `n_digits` digits,
 /// including the leading zeros of `a`).
 #[inline]
@@ -385,6 +492,40 @@ mod tests {
         assert_eq!(float_digits(2), 25); // pbrt-v4's nDigits: 1 − 2^-24 < 1 in f32
         assert_eq!(encode_morton2(0b11, 0b01), 0b0111);
         assert_eq!(encode_morton2(0, 1), 2);
+    }
+
+    /// The tabulated permutation gives exactly the on-demand one's radical inverses: every
+    /// base size class, indices with leading zeros, with more digits than the table holds,
+    /// and above 2³² (the 64-bit path).
+    #[test]
+    fn tabulated_permutation_matches_on_demand() {
+        let mut rng = 0x1234_5678_9abc_def0u64;
+        for base_index in [0usize, 1, 2, 3, 10, 25, 100, 500, 999] {
+            for seed in [0u32, 7, 0xdead_beef] {
+                let perm = DigitPermutation::for_base(base_index, seed);
+                let table = DigitPermutationTable::new(base_index, seed);
+                let mut check = |a: u64| {
+                    assert_eq!(
+                        table.radical_inverse(a).to_bits(),
+                        scrambled_radical_inverse(a, &perm).to_bits(),
+                        "base {} seed {seed} index {a}",
+                        perm.base
+                    );
+                };
+                for a in 0..300 {
+                    check(a);
+                }
+                for _ in 0..300 {
+                    rng = mix_bits(rng.wrapping_add(0x9e37_79b9_7f4a_7c15));
+                    check(rng >> 40);
+                    check(rng >> 20);
+                    check(rng);
+                }
+                check(u32::MAX as u64);
+                check(u32::MAX as u64 + 1);
+                check(u64::MAX);
+            }
+        }
     }
 
     #[test]
