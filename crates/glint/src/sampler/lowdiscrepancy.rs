@@ -504,7 +504,7 @@ mod tests {
             for seed in [0u32, 7, 0xdead_beef] {
                 let perm = DigitPermutation::for_base(base_index, seed);
                 let table = DigitPermutationTable::new(base_index, seed);
-                let mut check = |a: u64| {
+                let check = |a: u64| {
                     assert_eq!(
                         table.radical_inverse(a).to_bits(),
                         scrambled_radical_inverse(a, &perm).to_bits(),
