@@ -167,8 +167,35 @@ pub fn owen_scramble(mut v: u32, seed: u32) -> u32 {
 
 /// The raw 32-bit Sobol' digits of sample `a` in `dimension` (no randomization).
 /// `dimension` must be below `N_SOBOL_DIMENSIONS`; indices up to 2^64 are defined.
+///
+/// Dimensions 0 and 1, the only ones `ZSobolSampler` uses and the pixel dimensions of
+/// `SobolSampler`, skip the loop over the index's set bits (whose varying trip count also
+/// costs a mispredicted exit): dimension 0 is the bit-reversed index (van der Corput),
+/// dimension 1 is looked up a byte of the index at a time.
 #[inline]
-pub fn sobol_bits(mut a: u64, dimension: usize) -> u32 {
+pub fn sobol_bits(a: u64, dimension: usize) -> u32 {
+    match dimension {
+        // Columns 0..32 are 2^31, 2^30, …, 1 and the rest zero (sobolmatrices::build).
+        0 => (a as u32).reverse_bits(),
+        1 => {
+            let t = sobol_dim1_bytes();
+            let mut v = 0u32;
+            let mut k = 0;
+            let mut a = a;
+            while a != 0 {
+                v ^= t[k][(a & 0xff) as usize];
+                a >>= 8;
+                k += 1;
+            }
+            v
+        }
+        _ => sobol_bits_by_columns(a, dimension),
+    }
+}
+
+/// [`sobol_bits`] from the generator matrix's columns, one per set bit of `a`.
+#[inline]
+fn sobol_bits_by_columns(mut a: u64, dimension: usize) -> u32 {
     let c: &[u32; SOBOL_MATRIX_COLUMNS] = &sobol_matrices()[dimension];
     let mut v = 0u32;
     while a != 0 {
@@ -177,6 +204,21 @@ pub fn sobol_bits(mut a: u64, dimension: usize) -> u32 {
         a &= a - 1;
     }
     v
+}
+
+/// Sobol' dimension 1 by index byte: `t[k][b]` is what byte value b in byte k of the index
+/// contributes (8 KiB).
+fn sobol_dim1_bytes() -> &'static [[u32; 256]; 8] {
+    static TABLE: std::sync::OnceLock<Box<[[u32; 256]; 8]>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut t = Box::new([[0u32; 256]; 8]);
+        for (k, row) in t.iter_mut().enumerate() {
+            for (b, e) in row.iter_mut().enumerate() {
+                *e = sobol_bits_by_columns((b as u64) << (8 * k), 1);
+            }
+        }
+        t
+    })
 }
 
 /// pbrt-v4's `SobolSample`: the randomized Sobol' sample as a float in [0, 1).
@@ -492,6 +534,24 @@ mod tests {
         assert_eq!(float_digits(2), 25); // pbrt-v4's nDigits: 1 − 2^-24 < 1 in f32
         assert_eq!(encode_morton2(0b11, 0b01), 0b0111);
         assert_eq!(encode_morton2(0, 1), 2);
+    }
+
+    /// The shortcuts for dimensions 0 and 1 give what the generator matrices' columns give.
+    #[test]
+    fn sobol_shortcuts_match_columns() {
+        let mut rng = 0x0bad_cafe_u64;
+        for i in 0..20_000u64 {
+            rng = mix_bits(rng.wrapping_add(0x9e37_79b9_7f4a_7c15));
+            for a in [i, rng >> (i % 64), rng, u64::MAX - i] {
+                for d in [0, 1] {
+                    assert_eq!(
+                        sobol_bits(a, d),
+                        sobol_bits_by_columns(a, d),
+                        "a {a} dim {d}"
+                    );
+                }
+            }
+        }
     }
 
     /// The tabulated permutation gives exactly the on-demand one's radical inverses: every

@@ -57,7 +57,19 @@ pub struct ZSobolSampler {
     morton_index: u64,
     round: u64,
     dim: u32,
+    /// The pixel the cache below belongs to (its Morton code; `u64::MAX` for none).
+    cached_pixel: u64,
+    /// Bit d set when `high[d]` holds dimension d's sample-index digits above the sample
+    /// digits for `cached_pixel`: they depend on the pixel and the dimension only, so the
+    /// spp samples of a pixel (rendered one after another) compute them once per
+    /// dimension. They were most of the hashing (`get_sample_index` was 24 % of a
+    /// zsobol render's instructions).
+    cached: u64,
+    high: Box<[u64; CACHED_DIMS]>,
 }
+
+/// Dimensions whose pixel digits are cached (a path of depth 8 uses about 50).
+const CACHED_DIMS: usize = 64;
 
 impl ZSobolSampler {
     /// `spp` is rounded up to a power of two (see `Sampler::new` for the warning).
@@ -77,6 +89,9 @@ impl ZSobolSampler {
             morton_index: 0,
             round: 0,
             dim: 0,
+            cached_pixel: u64::MAX,
+            cached: 0,
+            high: Box::new([0; CACHED_DIMS]),
         }
     }
 
@@ -92,8 +107,20 @@ impl ZSobolSampler {
         if self.log2_spp & 1 == 1 {
             i <<= 1;
         }
-        self.morton_index =
-            (encode_morton2(p.x as u32, p.y as u32) << ((self.log2_spp + 1) & !1)) | i;
+        let pixel = encode_morton2(p.x as u32, p.y as u32);
+        if pixel != self.cached_pixel {
+            self.cached_pixel = pixel;
+            self.cached = 0;
+        }
+        self.morton_index = (pixel << self.sample_bits()) | i;
+    }
+
+    /// Bits of the Morton index below the pixel's: log2 spp rounded up to even, so that
+    /// the base-4 digits below `self.sample_bits() / 2` are the sample's and those above
+    /// the pixel's.
+    #[inline]
+    fn sample_bits(&self) -> u32 {
+        (self.log2_spp + 1) & !1
     }
 
     /// pbrt-v4's `0x55555555 * dimension` (a C++ `int` product, sign-extended).
@@ -107,17 +134,37 @@ impl ZSobolSampler {
         ((mix_bits(index ^ self.dim_key()) >> 24) as u32 % 24) as usize
     }
 
-    /// pbrt-v4's `GetSampleIndex`.
-    pub fn get_sample_index(&self) -> u64 {
+    /// Digits `digits` of pbrt-v4's permuted sample index: each digit of the Morton index
+    /// through the permutation its higher digits and the dimension hash to.
+    #[inline]
+    fn permuted_digits(&self, digits: std::ops::Range<u32>) -> u64 {
         let mut sample_index = 0u64;
-        let pow2_samples = self.log2_spp & 1 == 1;
-        let last_digit = if pow2_samples { 1 } else { 0 };
-        for i in (last_digit..self.n_base4_digits).rev() {
+        for i in digits {
             let shift = 2 * i;
             let digit = (self.morton_index >> shift) & 3;
             let p = self.hash_perm(self.morton_index >> (shift + 2));
             sample_index |= (PERMUTATIONS[p][digit as usize] as u64) << shift;
         }
+        sample_index
+    }
+
+    /// pbrt-v4's `GetSampleIndex`, with the pixel's digits cached per dimension.
+    pub fn get_sample_index(&mut self) -> u64 {
+        let pow2_samples = self.log2_spp & 1 == 1;
+        let last_digit = if pow2_samples { 1 } else { 0 };
+        let pixel_digits = (self.sample_bits() / 2).max(last_digit)..self.n_base4_digits;
+        let d = self.dim as usize;
+        let high = if d < CACHED_DIMS && self.cached & (1 << d) != 0 {
+            self.high[d]
+        } else {
+            let h = self.permuted_digits(pixel_digits.clone());
+            if d < CACHED_DIMS {
+                self.high[d] = h;
+                self.cached |= 1 << d;
+            }
+            h
+        };
+        let mut sample_index = high | self.permuted_digits(last_digit..pixel_digits.start);
         if pow2_samples {
             sample_index |= self.morton_index & 3;
             sample_index >>= 1;
@@ -185,6 +232,52 @@ mod tests {
                         }
                         assert!(blocks.insert(b), "block reused (spp {spp})");
                     }
+                }
+            }
+        }
+    }
+
+    /// pbrt-v4's `GetSampleIndex` as written (every digit hashed), for the cache test.
+    fn uncached_sample_index(s: &ZSobolSampler) -> u64 {
+        let mut sample_index = 0u64;
+        let pow2_samples = s.log2_spp & 1 == 1;
+        let last_digit = if pow2_samples { 1 } else { 0 };
+        for i in (last_digit..s.n_base4_digits).rev() {
+            let shift = 2 * i;
+            let digit = (s.morton_index >> shift) & 3;
+            let p = s.hash_perm(s.morton_index >> (shift + 2));
+            sample_index |= (PERMUTATIONS[p][digit as usize] as u64) << shift;
+        }
+        if pow2_samples {
+            sample_index |= s.morton_index & 3;
+            sample_index >>= 1;
+            sample_index ^= mix_bits((s.morton_index >> 2) ^ s.dim_key()) & 1;
+        }
+        sample_index + (s.round << s.index_bits)
+    }
+
+    /// The per-pixel cache changes no index: pixels visited in render order and out of
+    /// it, revisited, sample indices past spp, dimensions past the cache, every kind of
+    /// power-of-two count.
+    #[test]
+    fn cached_sample_index_is_pbrts() {
+        for spp in [1u32, 2, 4, 8, 16, 32, 64] {
+            let mut s = ZSobolSampler::new(spp, (37, 21), RandomizeStrategy::FastOwen, 9);
+            let mut h = 1u64;
+            for step in 0..4000u64 {
+                h = mix_bits(h.wrapping_add(step));
+                // Mostly consecutive samples of one pixel, sometimes a jump elsewhere.
+                let (x, y) = if step % 7 == 0 {
+                    ((h % 37) as i32, ((h >> 8) % 21) as i32)
+                } else {
+                    ((step / 50 % 37) as i32, (step / 50 / 37 % 21) as i32)
+                };
+                let index = ((h >> 16) % (2 * spp as u64)) as u32;
+                s.start_pixel_sample(IVec2::new(x, y), index, ((h >> 32) % 80) as u32);
+                for _ in 0..3 {
+                    let want = uncached_sample_index(&s);
+                    assert_eq!(s.get_sample_index(), want, "spp {spp} step {step}");
+                    s.dim += 1 + (h >> 40) as u32 % 3;
                 }
             }
         }
