@@ -9,9 +9,10 @@
 //! sign extension where pbrt mixes an `int` into a 64-bit hash), so the samplers built on
 //! these produce the same values pbrt-v4 does wherever pbrt's own hashing is used.
 
-use super::sobolmatrices::{sobol_matrices, SOBOL_MATRIX_COLUMNS};
+use super::sobolmatrices::{sobol_matrices, N_SOBOL_DIMENSIONS, SOBOL_MATRIX_COLUMNS};
 use super::stratified::permutation_element;
 use crate::math::ONE_MINUS_EPSILON;
+use std::sync::OnceLock;
 
 /// pbrt-v4's `RandomizeStrategy`, resolved (no "default" left).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -168,29 +169,26 @@ pub fn owen_scramble(mut v: u32, seed: u32) -> u32 {
 /// The raw 32-bit Sobol' digits of sample `a` in `dimension` (no randomization).
 /// `dimension` must be below `N_SOBOL_DIMENSIONS`; indices up to 2^64 are defined.
 ///
-/// Dimensions 0 and 1, the only ones `ZSobolSampler` uses and the pixel dimensions of
-/// `SobolSampler`, skip the loop over the index's set bits (whose varying trip count also
-/// costs a mispredicted exit): dimension 0 is the bit-reversed index (van der Corput),
-/// dimension 1 is looked up a byte of the index at a time.
+/// Instead of XOR-ing one generator-matrix column per set bit of `a` (a loop whose varying
+/// trip count also costs a mispredicted exit), dimension 0 is the bit-reversed index (van
+/// der Corput) and the others are looked up one index byte at a time in a table built the
+/// first time the dimension is used (8 KiB each; a path of depth 8 uses about 50).
 #[inline]
 pub fn sobol_bits(a: u64, dimension: usize) -> u32 {
-    match dimension {
+    if dimension == 0 {
         // Columns 0..32 are 2^31, 2^30, …, 1 and the rest zero (sobolmatrices::build).
-        0 => (a as u32).reverse_bits(),
-        1 => {
-            let t = sobol_dim1_bytes();
-            let mut v = 0u32;
-            let mut k = 0;
-            let mut a = a;
-            while a != 0 {
-                v ^= t[k][(a & 0xff) as usize];
-                a >>= 8;
-                k += 1;
-            }
-            v
-        }
-        _ => sobol_bits_by_columns(a, dimension),
+        return (a as u32).reverse_bits();
     }
+    let t = sobol_byte_table(dimension);
+    let mut v = 0u32;
+    let mut k = 0;
+    let mut a = a;
+    while a != 0 {
+        v ^= t[k][(a & 0xff) as usize];
+        a >>= 8;
+        k += 1;
+    }
+    v
 }
 
 /// [`sobol_bits`] from the generator matrix's columns, one per set bit of `a`.
@@ -206,15 +204,19 @@ fn sobol_bits_by_columns(mut a: u64, dimension: usize) -> u32 {
     v
 }
 
-/// Sobol' dimension 1 by index byte: `t[k][b]` is what byte value b in byte k of the index
-/// contributes (8 KiB).
-fn sobol_dim1_bytes() -> &'static [[u32; 256]; 8] {
-    static TABLE: std::sync::OnceLock<Box<[[u32; 256]; 8]>> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| {
+type SobolByteTable = [[u32; 256]; 8];
+
+/// Dimension `d`'s digits by index byte: `t[k][b]` is what byte value b in byte k of the
+/// index contributes.
+#[inline]
+fn sobol_byte_table(d: usize) -> &'static SobolByteTable {
+    static TABLES: [OnceLock<Box<SobolByteTable>>; N_SOBOL_DIMENSIONS] =
+        [const { OnceLock::new() }; N_SOBOL_DIMENSIONS];
+    TABLES[d].get_or_init(|| {
         let mut t = Box::new([[0u32; 256]; 8]);
         for (k, row) in t.iter_mut().enumerate() {
             for (b, e) in row.iter_mut().enumerate() {
-                *e = sobol_bits_by_columns((b as u64) << (8 * k), 1);
+                *e = sobol_bits_by_columns((b as u64) << (8 * k), d);
             }
         }
         t
@@ -536,14 +538,14 @@ mod tests {
         assert_eq!(encode_morton2(0, 1), 2);
     }
 
-    /// The shortcuts for dimensions 0 and 1 give what the generator matrices' columns give.
+    /// The bit reversal and the byte tables give what the generator matrices' columns give.
     #[test]
     fn sobol_shortcuts_match_columns() {
         let mut rng = 0x0bad_cafe_u64;
         for i in 0..20_000u64 {
             rng = mix_bits(rng.wrapping_add(0x9e37_79b9_7f4a_7c15));
             for a in [i, rng >> (i % 64), rng, u64::MAX - i] {
-                for d in [0, 1] {
+                for d in [0, 1, 2, 3, 17, 500, N_SOBOL_DIMENSIONS - 1] {
                     assert_eq!(
                         sobol_bits(a, d),
                         sobol_bits_by_columns(a, d),
