@@ -7,7 +7,6 @@ pub mod frame;
 pub mod rgb;
 pub mod sampling;
 pub mod transform;
-pub mod trig;
 
 pub use frame::Frame;
 pub use glam::{Mat4, Vec2, Vec3, Vec3A, Vec4};

@@ -125,11 +125,10 @@ fn gram_schmidt_d(v: DVec3, w: DVec3) -> DVec3 {
 /// triangles, where the angle-sum formula α + β + γ − π cancels.
 #[inline]
 fn spherical_triangle_area_d(a: DVec3, b: DVec3, c: DVec3) -> f64 {
-    // |atan2(y, x)| = atan2(|y|, x).
-    2.0 * super::trig::atan2_upper(
-        a.dot(b.cross(c)).abs(),
-        1.0 + a.dot(b) + a.dot(c) + b.dot(c),
-    )
+    (2.0 * a
+        .dot(b.cross(c))
+        .atan2(1.0 + a.dot(b) + a.dot(c) + b.dot(c)))
+    .abs()
 }
 
 /// Solid angle of the spherical triangle with unit vertex directions a, b, c
@@ -206,7 +205,7 @@ impl SphericalTriangle {
         let pdf = 1.0 / self.area;
         // The sub-triangle (a, b, c') of area A' = u·Ω; Arvo writes its angle sum
         // A' + π, whose sine and cosine are those of A' negated.
-        let (s, co) = super::trig::sin_cos_small((u.x as f64) * self.area);
+        let (s, co) = ((u.x as f64) * self.area).sin_cos();
         let (sin_ap, cos_ap) = (-s, -co);
         // cos β' of the point c' along the arc a–c for the sampled area.
         let sin_phi = -sin_ap * cos_alpha + cos_ap * sin_alpha;
