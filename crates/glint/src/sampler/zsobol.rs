@@ -164,8 +164,14 @@ impl ZSobolSampler {
             }
             h
         };
-        let mut sample_index = high | self.permuted_digits(last_digit..pixel_digits.start);
-        if pow2_samples {
+        self.finish_index(high | self.permuted_digits(last_digit..pixel_digits.start))
+    }
+
+    /// The rest of `GetSampleIndex` after the base-4 digits: the last base-2 digit of
+    /// power-of-two-but-not-four counts, and the round (sample indices ≥ spp).
+    #[inline]
+    fn finish_index(&self, mut sample_index: u64) -> u64 {
+        if self.log2_spp & 1 == 1 {
             sample_index |= self.morton_index & 3;
             sample_index >>= 1;
             sample_index ^= mix_bits((self.morton_index >> 2) ^ self.dim_key()) & 1;
@@ -237,23 +243,18 @@ mod tests {
         }
     }
 
-    /// pbrt-v4's `GetSampleIndex` as written (every digit hashed), for the cache test.
+    /// pbrt-v4's `GetSampleIndex` as written, every digit hashed (the cache test's
+    /// reference; the steps after the digits are shared, the cache does not touch them).
     fn uncached_sample_index(s: &ZSobolSampler) -> u64 {
         let mut sample_index = 0u64;
-        let pow2_samples = s.log2_spp & 1 == 1;
-        let last_digit = if pow2_samples { 1 } else { 0 };
+        let last_digit = s.log2_spp & 1;
         for i in (last_digit..s.n_base4_digits).rev() {
             let shift = 2 * i;
             let digit = (s.morton_index >> shift) & 3;
             let p = s.hash_perm(s.morton_index >> (shift + 2));
             sample_index |= (PERMUTATIONS[p][digit as usize] as u64) << shift;
         }
-        if pow2_samples {
-            sample_index |= s.morton_index & 3;
-            sample_index >>= 1;
-            sample_index ^= mix_bits((s.morton_index >> 2) ^ s.dim_key()) & 1;
-        }
-        sample_index + (s.round << s.index_bits)
+        s.finish_index(sample_index)
     }
 
     /// The per-pixel cache changes no index: pixels visited in render order and out of
