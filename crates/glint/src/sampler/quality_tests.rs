@@ -252,13 +252,18 @@ fn f(x: f32, y: f32) -> f64 {
 
 /// Least-squares slope of log RMSE against log N.
 fn convergence_slope(kind: SamplerKind, r: Randomization) -> (f64, Vec<f64>) {
+    convergence_slope_of(|n| make(kind.clone(), n, r, 11))
+}
+
+/// [`convergence_slope`] for the sampler `make_n(n)` of n samples per pixel.
+fn convergence_slope_of(make_n: impl Fn(u32) -> Sampler) -> (f64, Vec<f64>) {
     let ns = [16u32, 64, 256, 1024, 4096];
     let pixels: Vec<IVec2> = (0..48)
         .map(|i| IVec2::new((i * 7) % 64, (i * 5) % 48))
         .collect();
     let mut rmse = Vec::new();
     for &n in &ns {
-        let mut s = make(kind.clone(), n, r, 11);
+        let mut s = make_n(n);
         let mut se = 0.0;
         for &p in &pixels {
             let mut sum = 0.0;
@@ -296,6 +301,14 @@ fn convergence_rates() {
     let (slope, e) = convergence_slope(SamplerKind::Independent, R::Default);
     eprintln!("independent: slope {slope:.3}, rmse {}", fmt(&e));
     assert!((-0.65..-0.35).contains(&slope), "independent slope {slope}");
+    // Jittered sampling of a smooth integrand in d dimensions: RMSE ∝ N^(-1/2 - 1/d), so
+    // N^-1 in 2-D (independent samples: N^-1/2).
+    let (slope, e) = convergence_slope_of(|n| {
+        let side = (n as f64).sqrt() as u32;
+        Sampler::Stratified(StratifiedSampler::new(side, side, true, 11))
+    });
+    eprintln!("stratified: slope {slope:.3}, rmse {}", fmt(&e));
+    assert!(slope < -0.7, "stratified slope {slope} ({e:?})");
     for (k, r) in [
         (SamplerKind::Halton, R::PermuteDigits),
         (SamplerKind::Halton, R::Owen),

@@ -1,5 +1,10 @@
 //! Jittered stratified samples (pbrt-v4 `StratifiedSampler`): each dimension's strata are
 //! visited in a per-(pixel, dimension) pseudo-random permutation of the sample index.
+//!
+//! The random bits come from two streams hashed once per pixel sample: one of the pixel
+//! (the permutations, shared by the pixel's samples) and one of the pixel sample (the
+//! jitter); dimension d takes splitmix64's output at its own step of each (Steele et al.
+//! 2014), one 64-bit mix per value as in the independent sampler.
 
 use super::hash::{hash4, mix64, pixel_key, to_unit_f32};
 use crate::math::ONE_MINUS_EPSILON;
@@ -11,10 +16,16 @@ pub struct StratifiedSampler {
     pub y_samples: u32,
     pub jitter: bool,
     pub seed: u64,
-    pixel: u64,
+    /// Hash of (seed, pixel): the start of the pixel's permutation stream.
+    pixel_base: u64,
+    /// Hash of (seed, pixel, sample index): the start of this sample's jitter stream.
+    sample_base: u64,
     index: u32,
     dim: u32,
 }
+
+/// splitmix64's stream increment (the golden ratio in 64 bits).
+const STEP: u64 = 0x9e37_79b9_7f4a_7c15;
 
 /// A random permutation of [0, n) evaluated at `i` without storing it (Kensler 2013,
 /// "Correlated Multi-Jittered Sampling", §3, as pbrt-v4's `PermutationElement`).
@@ -58,7 +69,8 @@ impl StratifiedSampler {
             y_samples,
             jitter,
             seed,
-            pixel: 0,
+            pixel_base: 0,
+            sample_base: 0,
             index: 0,
             dim: 0,
         }
@@ -70,14 +82,16 @@ impl StratifiedSampler {
 
     #[inline]
     pub fn start_pixel_sample(&mut self, p: IVec2, index: u32, dim: u32) {
-        self.pixel = pixel_key(p.x, p.y);
+        self.pixel_base = hash4(self.seed, pixel_key(p.x, p.y), 0x5354_5241, 0);
+        self.sample_base = hash4(self.pixel_base, index as u64, 0x4a49_5454, 1);
         self.index = index;
         self.dim = dim;
     }
 
+    #[inline]
     fn stratum_and_jitter(&mut self, n: usize) -> (u32, [f32; 2]) {
         let d = self.dim as u64;
-        let h = hash4(self.pixel, d, self.seed, 0x5354_5241);
+        let h = mix64(self.pixel_base.wrapping_add((d + 1).wrapping_mul(STEP)));
         let spp = self.spp();
         // Sample indices past one full set of strata wrap around onto a fresh permutation.
         let round = self.index / spp;
@@ -86,12 +100,9 @@ impl StratifiedSampler {
         let mut j = [0.5f32; 2];
         if self.jitter {
             for (k, jk) in j.iter_mut().enumerate().take(n) {
-                *jk = to_unit_f32(hash4(
-                    self.pixel,
-                    self.index as u64,
-                    d,
-                    self.seed ^ (0x4a49_5454 + k as u64),
-                ));
+                // Steps 2d + k: dimensions advance by n ≤ 2, so no two values share one.
+                let step = (2 * d + k as u64 + 1).wrapping_mul(STEP);
+                *jk = to_unit_f32(mix64(self.sample_base.wrapping_add(step)));
             }
         }
         self.dim += n as u32;
