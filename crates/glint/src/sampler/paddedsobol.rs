@@ -8,7 +8,7 @@
 //! Sobol' sequence, so 2·spp samples form a net of twice the size.
 
 use super::lowdiscrepancy::{mix_bits, seed_i32, sext, sobol_sample, RandomizeStrategy, Scrambler};
-use super::stratified::permutation_element;
+use super::stratified::{div_rem, permutation_element};
 use glam::{IVec2, Vec2};
 
 #[derive(Clone, Debug)]
@@ -49,9 +49,9 @@ impl PaddedSobolSampler {
                 ^ ((self.dim as u64) << 16)
                 ^ sext(seed_i32(self.seed)),
         );
-        let round = (self.index / self.spp) as u64;
-        let i = permutation_element(self.index % self.spp, self.spp, hash as u32);
-        (hash, round * self.spp as u64 + i as u64)
+        let (round, i) = div_rem(self.index, self.spp);
+        let i = permutation_element(i, self.spp, hash as u32);
+        (hash, round as u64 * self.spp as u64 + i as u64)
     }
 
     #[inline]

@@ -59,7 +59,28 @@ pub fn permutation_element(mut i: u32, l: u32, p: u32) -> u32 {
             break;
         }
     }
-    (i.wrapping_add(p)) % l
+    modulo(i.wrapping_add(p), l)
+}
+
+/// `a % l`, by a mask when `l` is a power of two: sample counts usually are, and a 32-bit
+/// division costs about 26 cycles where the mask costs one (the compiler cannot know `l`).
+#[inline(always)]
+pub(crate) fn modulo(a: u32, l: u32) -> u32 {
+    if l.is_power_of_two() {
+        a & (l - 1)
+    } else {
+        a % l
+    }
+}
+
+/// `(a / l, a % l)`, by a shift and a mask when `l` is a power of two.
+#[inline(always)]
+pub(crate) fn div_rem(a: u32, l: u32) -> (u32, u32) {
+    if l.is_power_of_two() {
+        (a >> l.trailing_zeros(), a & (l - 1))
+    } else {
+        (a / l, a % l)
+    }
 }
 
 impl StratifiedSampler {
@@ -94,9 +115,9 @@ impl StratifiedSampler {
         let h = mix64(self.pixel_base.wrapping_add((d + 1).wrapping_mul(STEP)));
         let spp = self.spp();
         // Sample indices past one full set of strata wrap around onto a fresh permutation.
-        let round = self.index / spp;
+        let (round, i) = div_rem(self.index, spp);
         let perm_seed = mix64(h ^ round as u64) as u32;
-        let stratum = permutation_element(self.index % spp, spp, perm_seed);
+        let stratum = permutation_element(i, spp, perm_seed);
         let mut j = [0.5f32; 2];
         if self.jitter {
             for (k, jk) in j.iter_mut().enumerate().take(n) {
@@ -119,8 +140,7 @@ impl StratifiedSampler {
     #[inline]
     pub fn get_2d(&mut self) -> Vec2 {
         let (stratum, j) = self.stratum_and_jitter(2);
-        let x = stratum % self.x_samples;
-        let y = stratum / self.x_samples;
+        let (y, x) = div_rem(stratum, self.x_samples);
         Vec2::new(
             ((x as f32 + j[0]) / self.x_samples as f32).min(ONE_MINUS_EPSILON),
             ((y as f32 + j[1]) / self.y_samples as f32).min(ONE_MINUS_EPSILON),
