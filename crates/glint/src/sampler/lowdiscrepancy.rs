@@ -141,13 +141,18 @@ impl Scrambler {
 /// pbrt-v4's `FastOwenScrambler`.
 #[inline]
 pub fn fast_owen_scramble(v: u32, seed: u32) -> u32 {
-    let mut v = v.reverse_bits();
+    fast_owen_reversed(v.reverse_bits(), seed).reverse_bits()
+}
+
+/// The scrambler's work on the bit-reversed value.
+#[inline(always)]
+fn fast_owen_reversed(mut v: u32, seed: u32) -> u32 {
     v = v.wrapping_add(seed);
     v ^= v.wrapping_mul(0x6c50b47c);
     v ^= v.wrapping_mul(0xb82f1e52);
     v ^= v.wrapping_mul(0xc7afe638);
     v ^= v.wrapping_mul(0x8d22f6e6);
-    v.reverse_bits()
+    v
 }
 
 /// pbrt-v4's `OwenScrambler`: digit b (from the most significant) is flipped by a hash of
@@ -226,6 +231,11 @@ fn sobol_byte_table(d: usize) -> &'static SobolByteTable {
 /// pbrt-v4's `SobolSample`: the randomized Sobol' sample as a float in [0, 1).
 #[inline]
 pub fn sobol_sample(a: u64, dimension: usize, s: Scrambler) -> f32 {
+    if let (0, Scrambler::FastOwen(seed)) = (dimension, s) {
+        // Dimension 0 is the bit-reversed index and the scrambler starts by reversing it
+        // back: skip both (x86_64 has no bit-reversal instruction; each is a dozen).
+        return bits_to_unit(fast_owen_reversed(a as u32, seed).reverse_bits());
+    }
     bits_to_unit(s.apply(sobol_bits(a, dimension)))
 }
 
@@ -536,6 +546,23 @@ mod tests {
         assert_eq!(float_digits(2), 25); // pbrt-v4's nDigits: 1 − 2^-24 < 1 in f32
         assert_eq!(encode_morton2(0b11, 0b01), 0b0111);
         assert_eq!(encode_morton2(0, 1), 2);
+    }
+
+    /// Dimension 0 with the fast Owen scrambler skips two bit reversals and gives the
+    /// same sample.
+    #[test]
+    fn fast_owen_dimension_0_shortcut() {
+        let mut rng = 0x5eed_u64;
+        for _ in 0..100_000 {
+            rng = mix_bits(rng.wrapping_add(0x9e37_79b9_7f4a_7c15));
+            let (a, seed) = (rng >> (rng % 40), (rng >> 13) as u32);
+            let want = bits_to_unit(fast_owen_scramble(sobol_bits(a, 0), seed));
+            assert_eq!(
+                sobol_sample(a, 0, Scrambler::FastOwen(seed)),
+                want,
+                "{a} {seed}"
+            );
+        }
     }
 
     /// The bit reversal and the byte tables give what the generator matrices' columns give.
