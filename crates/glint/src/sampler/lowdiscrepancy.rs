@@ -404,6 +404,8 @@ pub struct DigitPermutationTable {
     /// (1/base)^n_digits formed as `scrambled_radical_inverse` forms it, one f32 product
     /// per digit.
     inv_base_n: f32,
+    /// ⌊(2⁶⁴ − 1) / base⌋ + 1, for dividing 32-bit indices by the base.
+    reciprocal: u64,
 }
 
 impl std::fmt::Debug for DigitPermutationTable {
@@ -444,48 +446,42 @@ impl DigitPermutationTable {
             zeros: zeros.into(),
             pow: pow.into(),
             inv_base_n,
+            reciprocal: u64::MAX / base as u64 + 1,
         }
     }
 
     /// pbrt-v4's `ScrambledRadicalInverse` with this permutation. Once the remaining
     /// digits of `a` are all zero their permuted values come from `zeros` in one step;
-    /// indices below 2³² (every pixel sample of a real render) divide in 32 bits.
+    /// indices below 2³² (every pixel sample of a real render) divide by a multiplication
+    /// with the base's 64-bit reciprocal (Lemire, Kaser and Kurz 2019, "Faster remainder
+    /// by direct computation": ⌊a / b⌋ = ⌊c·a / 2⁶⁴⌋ with c = ⌊(2⁶⁴ − 1) / b⌋ + 1, exact for
+    /// every 32-bit a) instead of a division of about 26 cycles per digit.
     #[inline]
     pub fn radical_inverse(&self, a: u64) -> f32 {
-        let reversed = if let Ok(a) = u32::try_from(a) {
-            self.reverse_digits(a)
+        let reversed = if a <= u32::MAX as u64 {
+            let c = self.reciprocal as u128;
+            self.reverse_digits(a, |a| ((c * a as u128) >> 64) as u64)
         } else {
-            self.reverse_digits(a)
+            let b = self.base as u64;
+            self.reverse_digits(a, |a| a / b)
         };
         (self.inv_base_n * reversed as f32).min(ONE_MINUS_EPSILON)
     }
 
+    /// The permuted digits of `a` as an integer, `div(x)` being ⌊x / base⌋ for the values
+    /// `a` takes.
     #[inline(always)]
-    fn reverse_digits<T>(&self, mut a: T) -> u64
-    where
-        T: Copy
-            + PartialEq
-            + From<u8>
-            + TryFrom<u32>
-            + Into<u64>
-            + std::ops::Div<Output = T>
-            + std::ops::Sub<Output = T>
-            + std::ops::Mul<Output = T>,
-    {
-        let zero = T::from(0);
-        let Ok(base) = T::try_from(self.base) else {
-            unreachable!("bases are below 2^16");
-        };
+    fn reverse_digits(&self, mut a: u64, div: impl Fn(u64) -> u64) -> u64 {
+        let base = self.base as u64;
         let n = self.n_digits as usize;
         let mut reversed = 0u64;
         for i in 0..n {
-            if a == zero {
+            if a == 0 {
                 return reversed * self.pow[n - i] + self.zeros[i];
             }
-            let next = a / base;
-            let digit: u64 = (a - next * base).into();
-            reversed = reversed * self.base as u64
-                + self.perm[i * self.base as usize + digit as usize] as u64;
+            let next = div(a);
+            let digit = a - next * base;
+            reversed = reversed * base + self.perm[i * self.base as usize + digit as usize] as u64;
             a = next;
         }
         reversed
@@ -579,6 +575,31 @@ mod tests {
                         "a {a} dim {d}"
                     );
                 }
+            }
+        }
+    }
+
+    /// The reciprocal division is exact for 32-bit indices: every base of the table, at
+    /// the extremes and multiples of the base ± 1, and random values.
+    #[test]
+    fn reciprocal_division_is_exact() {
+        let mut rng = 99u64;
+        for &b in PRIMES.iter() {
+            let c = (u64::MAX / b as u64 + 1) as u128;
+            let div = |a: u64| ((c * a as u128) >> 64) as u64;
+            let m = u32::MAX as u64;
+            let check = |a: u64| assert_eq!(div(a), a / b as u64, "{a} / {b}");
+            for a in [0, 1, b as u64 - 1, b as u64, b as u64 + 1, m - 1, m] {
+                check(a);
+            }
+            for k in [1u64, 2, 1000, m / b as u64] {
+                for a in [k * b as u64 - 1, k * b as u64, k * b as u64 + 1] {
+                    check(a.min(m));
+                }
+            }
+            for _ in 0..200 {
+                rng = mix_bits(rng.wrapping_add(0x9e37_79b9_7f4a_7c15));
+                check(rng & m);
             }
         }
     }
