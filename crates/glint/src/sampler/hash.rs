@@ -8,6 +8,16 @@ pub fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// splitmix64's stream increment (the golden ratio in 64 bits).
+const SPLITMIX_STEP: u64 = 0x9e37_79b9_7f4a_7c15;
+
+/// splitmix64's output at step `n` (n ≥ 1) of the stream starting at `base` (Steele et al.
+/// 2014): one 64-bit mix per value, a pure function of (base, n).
+#[inline]
+pub fn stream(base: u64, n: u64) -> u64 {
+    mix64(base.wrapping_add(n.wrapping_mul(SPLITMIX_STEP)))
+}
+
 /// Hash of a few integers, order-sensitive.
 #[inline]
 pub fn hash4(a: u64, b: u64, c: u64, d: u64) -> u64 {

@@ -1,6 +1,6 @@
 //! Independent uniform samples (pbrt-v4 `IndependentSampler`).
 
-use super::hash::{hash4, mix64, pixel_key, to_unit_f32};
+use super::hash::{hash4, pixel_key, stream, to_unit_f32};
 use glam::{IVec2, Vec2};
 
 #[derive(Clone, Debug)]
@@ -35,10 +35,7 @@ impl IndependentSampler {
     pub fn get_1d(&mut self) -> f32 {
         let d = self.dim;
         self.dim += 1;
-        let state = self
-            .base
-            .wrapping_add((d as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15));
-        to_unit_f32(mix64(state))
+        to_unit_f32(stream(self.base, d as u64 + 1))
     }
 
     #[inline]

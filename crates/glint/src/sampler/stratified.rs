@@ -6,7 +6,7 @@
 //! jitter); dimension d takes splitmix64's output at its own step of each (Steele et al.
 //! 2014), one 64-bit mix per value as in the independent sampler.
 
-use super::hash::{hash4, mix64, pixel_key, to_unit_f32};
+use super::hash::{hash4, mix64, pixel_key, stream, to_unit_f32};
 use crate::math::ONE_MINUS_EPSILON;
 use glam::{IVec2, Vec2};
 
@@ -23,9 +23,6 @@ pub struct StratifiedSampler {
     index: u32,
     dim: u32,
 }
-
-/// splitmix64's stream increment (the golden ratio in 64 bits).
-const STEP: u64 = 0x9e37_79b9_7f4a_7c15;
 
 /// A random permutation of [0, n) evaluated at `i` without storing it (Kensler 2013,
 /// "Correlated Multi-Jittered Sampling", §3, as pbrt-v4's `PermutationElement`).
@@ -112,7 +109,7 @@ impl StratifiedSampler {
     #[inline]
     fn stratum_and_jitter(&mut self, n: usize) -> (u32, [f32; 2]) {
         let d = self.dim as u64;
-        let h = mix64(self.pixel_base.wrapping_add((d + 1).wrapping_mul(STEP)));
+        let h = stream(self.pixel_base, d + 1);
         let spp = self.spp();
         // Sample indices past one full set of strata wrap around onto a fresh permutation.
         let (round, i) = div_rem(self.index, spp);
@@ -122,8 +119,7 @@ impl StratifiedSampler {
         if self.jitter {
             for (k, jk) in j.iter_mut().enumerate().take(n) {
                 // Steps 2d + k: dimensions advance by n ≤ 2, so no two values share one.
-                let step = (2 * d + k as u64 + 1).wrapping_mul(STEP);
-                *jk = to_unit_f32(mix64(self.sample_base.wrapping_add(step)));
+                *jk = to_unit_f32(stream(self.sample_base, 2 * d + k as u64 + 1));
             }
         }
         self.dim += n as u32;
