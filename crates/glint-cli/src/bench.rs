@@ -9,6 +9,7 @@ use glint::accel::{Accel, AccelKind, TraversalStats, TriangleRef};
 use glint::geometry::{Aabb, Ray};
 use glint::glam::Vec3;
 use glint::integrator::Integrator;
+use glint::math::XorShift64Star;
 use glint::render::{render, Callbacks, RenderOptions};
 use glint::scene::{BuildOptions, Scene};
 use glint::shape::triangle::intersect_triangle;
@@ -257,22 +258,12 @@ fn load_mesh(path: &std::path::Path) -> Result<RawMesh> {
     }
 }
 
-/// xorshift64*, fixed seed.
-struct Rng(u64);
-impl Rng {
-    fn next_f32(&mut self) -> f32 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn sphere(&mut self) -> Vec3 {
-        // Uniform on the unit sphere (Archimedes: z uniform in [-1, 1]).
-        let z = 1.0 - 2.0 * self.next_f32();
-        let phi = std::f32::consts::TAU * self.next_f32();
-        let s = (1.0 - z * z).max(0.0).sqrt();
-        Vec3::new(s * phi.cos(), s * phi.sin(), z)
-    }
+/// Uniform on the unit sphere (Archimedes: z uniform in [-1, 1]).
+fn sphere_dir(rng: &mut XorShift64Star) -> Vec3 {
+    let z = 1.0 - 2.0 * rng.next_f32();
+    let phi = std::f32::consts::TAU * rng.next_f32();
+    let s = (1.0 - z * z).max(0.0).sqrt();
+    Vec3::new(s * phi.cos(), s * phi.sin(), z)
 }
 
 fn coherent_rays(b: &Aabb, n: usize) -> RawRays {
@@ -295,10 +286,10 @@ fn coherent_rays(b: &Aabb, n: usize) -> RawRays {
 
 fn incoherent_rays(b: &Aabb, n: usize, seed: u64) -> RawRays {
     let (c, r) = b.bounding_sphere();
-    let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let mut rng = XorShift64Star(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
     let mut rays = RawRays::default();
     while rays.origins.len() < n {
-        let o = c + r * rng.sphere();
+        let o = c + r * sphere_dir(&mut rng);
         let t = b.min + b.diagonal() * Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
         let d = t - o;
         if d.length_squared() > 0.0 {

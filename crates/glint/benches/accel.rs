@@ -11,21 +11,16 @@ use glint::accel::wide::{simd, Kernel, WideNode};
 use glint::accel::{Accel, AccelKind};
 use glint::geometry::{Aabb, Ray};
 use glint::glam::Vec3;
+use glint::math::XorShift64Star;
 use glint::shape::triangle::{
     intersect_triangle, intersect_triangle_moller_trumbore, WatertightRay,
 };
 use std::hint::black_box;
 
-struct Rng(u64);
+struct Rng(XorShift64Star);
 impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
     fn f32(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+        self.0.next_f32()
     }
     fn vec(&mut self, a: f32, b: f32) -> Vec3 {
         Vec3::new(self.f32(), self.f32(), self.f32()) * (b - a) + Vec3::splat(a)
@@ -62,7 +57,7 @@ fn rays(rng: &mut Rng, n: usize) -> Vec<Ray> {
 }
 
 fn bench_primitives(c: &mut Criterion) {
-    let mut rng = Rng(1);
+    let mut rng = Rng(XorShift64Star(1));
     const N: usize = 1024;
     let boxes: Vec<Aabb> = (0..N)
         .map(|_| Aabb::new(rng.vec(-1.0, 1.0), rng.vec(-1.0, 1.0)))
@@ -172,7 +167,7 @@ fn bench_primitives(c: &mut Criterion) {
 }
 
 fn bench_bvh(c: &mut Criterion) {
-    let mut rng = Rng(2);
+    let mut rng = Rng(XorShift64Star(2));
     let tris = soup(&mut rng, 200_000);
     let bounds: Vec<Aabb> = tris
         .iter()

@@ -10,16 +10,13 @@ use glint::material::bsdf::{
     CoatedDiffuseBxdf, ConductorBxdf, DielectricBxdf, DiffuseBxdf, TrowbridgeReitz,
 };
 use glint::material::{Bsdf, Bxdf, TransportMode};
-use glint::math::Rgb;
+use glint::math::{Rgb, XorShift64Star};
 use std::hint::black_box;
 
-struct Rng(u64);
+struct Rng(XorShift64Star);
 impl Rng {
     fn f32(&mut self) -> f32 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 40) as f32 / (1u64 << 24) as f32
+        self.0.next_f32()
     }
     /// A direction in the upper hemisphere of the z axis (the surface below is z = 0).
     fn upper(&mut self) -> Vec3 {
@@ -77,7 +74,7 @@ fn bsdfs() -> Vec<(&'static str, Bsdf)> {
 }
 
 fn bench_bsdf(c: &mut Criterion) {
-    let mut rng = Rng(0x5eed);
+    let mut rng = Rng(XorShift64Star(0x5eed));
     let wo: Vec<Vec3> = (0..N).map(|_| rng.upper()).collect();
     let wi: Vec<Vec3> = (0..N).map(|_| rng.upper()).collect();
     let u: Vec<(f32, Vec2)> = (0..N)

@@ -5,12 +5,14 @@ pub mod distrib;
 pub mod erf;
 pub mod frame;
 pub mod rgb;
+pub mod rng;
 pub mod sampling;
 pub mod transform;
 
 pub use frame::Frame;
 pub use glam::{Mat4, Vec2, Vec3, Vec3A, Vec4};
 pub use rgb::Rgb;
+pub use rng::XorShift64Star;
 pub use transform::Transform;
 
 pub const PI: f32 = std::f32::consts::PI;
