@@ -21,6 +21,13 @@ pub struct Mesh {
     pub flip_normals: bool,
 }
 
+/// pbrt-v4's (u, v) at the vertices of a triangle without uvs.
+const DEFAULT_UVS: [Vec2; 3] = [
+    Vec2::new(0.0, 0.0),
+    Vec2::new(1.0, 0.0),
+    Vec2::new(1.0, 1.0),
+];
+
 impl Mesh {
     /// Transforms a mesh description into world space. Returns an error message if the
     /// description is inconsistent (the importers check this too, with locations).
@@ -150,22 +157,6 @@ impl Mesh {
         super::triangle::intersect_triangle(ray.o, ray.d, t_max, p0, p1, p2)
     }
 
-    fn tri_uvs(&self, i: usize) -> [Vec2; 3] {
-        if self.uvs.is_empty() {
-            [
-                Vec2::new(0.0, 0.0),
-                Vec2::new(1.0, 0.0),
-                Vec2::new(1.0, 1.0),
-            ]
-        } else {
-            [
-                self.uvs[self.indices[i] as usize],
-                self.uvs[self.indices[i + 1] as usize],
-                self.uvs[self.indices[i + 2] as usize],
-            ]
-        }
-    }
-
     /// Geometric normal of a triangle, cross(p0 − p2, p1 − p2) normalised, flipped for reverse
     /// orientation (pbrt-v4).
     #[inline]
@@ -186,25 +177,9 @@ impl Mesh {
             + b[2] * self.normals[self.indices[i + 2] as usize]
     }
 
-    /// Geometric and shading normal as pbrt-v4 orients them: with vertex normals, the
-    /// geometric normal is turned to the shading normal's side.
-    fn oriented_normal(&self, i: usize, b: [f32; 3], p: [Vec3; 3]) -> (Vec3, Vec3) {
-        let mut n = self.geometric_normal(p);
-        if self.normals.is_empty() {
-            return (n, n);
-        }
-        let ns = self.interpolated_normal(i, b).normalize_or_zero();
-        if ns == Vec3::ZERO {
-            return (n, n);
-        }
-        if n.dot(ns) < 0.0 {
-            n = -n;
-        }
-        (n, ns)
-    }
-
-    /// The geometric normal of [`Mesh::oriented_normal`] alone: only the side of the
-    /// interpolated vertex normal matters, so it is not normalised.
+    /// The geometric normal as [`Mesh::interaction`] orients it (turned to the side of the
+    /// interpolated vertex normal, as pbrt-v4 does): only that side matters, so the
+    /// interpolated normal is not normalised here.
     #[inline]
     fn facing_normal(&self, i: usize, b: [f32; 3], p: [Vec3; 3]) -> Vec3 {
         let n = self.geometric_normal(p);
@@ -215,17 +190,35 @@ impl Mesh {
         }
     }
 
+    /// The hit record of `hit` on triangle `tri`. Each vertex attribute is fetched once,
+    /// through one read of the triangle's indices (the vertex normals serve the shading
+    /// normal and its derivatives both).
     #[inline]
     pub fn interaction(&self, tri: u32, ray: &Ray, hit: &TriangleHit) -> SurfaceInteraction {
-        let i = 3 * tri as usize;
-        let p = self.vertices(tri);
+        let idx = self.triangle_indices(tri).map(|k| k as usize);
+        let p = idx.map(|k| self.positions[k]);
         let b = [hit.b0, hit.b1, hit.b2];
         let p_hit = b[0] * p[0] + b[1] * p[1] + b[2] * p[2];
         // pbrt-v4 eq. 6.31: the barycentric interpolation's rounding error.
         let p_error = gamma(7) * ((b[0] * p[0]).abs() + (b[1] * p[1]).abs() + (b[2] * p[2]).abs());
-        let uv = self.tri_uvs(i);
+        let uv = if self.uvs.is_empty() {
+            DEFAULT_UVS
+        } else {
+            idx.map(|k| self.uvs[k])
+        };
         let uv_hit = b[0] * uv[0] + b[1] * uv[1] + b[2] * uv[2];
-        let (n, ns) = self.oriented_normal(i, b, p);
+        let vn = (!self.normals.is_empty()).then(|| idx.map(|k| self.normals[k]));
+        let mut n = self.geometric_normal(p);
+        let mut ns = n;
+        if let Some(vn) = vn {
+            let interpolated = (b[0] * vn[0] + b[1] * vn[1] + b[2] * vn[2]).normalize_or_zero();
+            if interpolated != Vec3::ZERO {
+                ns = interpolated;
+                if n.dot(ns) < 0.0 {
+                    n = -n;
+                }
+            }
+        }
         // dp/du from the uv parameterisation; any tangent when it is degenerate.
         let duv02 = uv[0] - uv[2];
         let duv12 = uv[1] - uv[2];
@@ -249,26 +242,22 @@ impl Mesh {
         if dpdv.cross(n).length_squared() == 0.0 || !dpdv.is_finite() {
             dpdv = n.cross(dpdu);
         }
-        let (dndu, dndv) = self.normal_derivatives(i, duv02, duv12);
+        let (dndu, dndv) = vn.map_or((Vec3::ZERO, Vec3::ZERO), |vn| {
+            Self::normal_derivatives(vn, duv02, duv12)
+        });
         let mut si = SurfaceInteraction::new(ray, hit.t, (p_hit, p_error), (n, ns), uv_hit, dpdu)
             .with_derivatives(dpdv, dndu, dndv);
-        si.tangent = self.tangent_at(i, b);
+        if !self.tangents.is_empty() {
+            si.tangent = Self::tangent_at(idx.map(|k| self.tangents[k]), b);
+        }
         si
     }
 
-    /// The interpolated tangent frame at barycentrics `b` (zero without tangents): the
+    /// The vertex tangents `t` interpolated at barycentrics `b`: the
     /// tangent direction and, in w, the sign of its first vertex's bitangent (glTF's w is
     /// constant over a triangle; MikkTSpace splits vertices where it changes).
     #[inline]
-    fn tangent_at(&self, i: usize, b: [f32; 3]) -> Vec4 {
-        if self.tangents.is_empty() {
-            return Vec4::ZERO;
-        }
-        let t = [
-            self.tangents[self.indices[i] as usize],
-            self.tangents[self.indices[i + 1] as usize],
-            self.tangents[self.indices[i + 2] as usize],
-        ];
+    fn tangent_at(t: [Vec4; 3], b: [f32; 3]) -> Vec4 {
         let dir = b[0] * t[0].truncate() + b[1] * t[1].truncate() + b[2] * t[2].truncate();
         match dir.try_normalize() {
             Some(d) => d.extend(t[0].w),
@@ -280,16 +269,9 @@ impl Mesh {
     /// `Triangle::InteractionFromIntersection`; bump mapping bends them in). That normal is
     /// linear over the triangle, so they solve the same 2×2 system as ∂p/∂u and ∂p/∂v. With
     /// degenerate uvs pbrt-v4 still returns a frame around the normal's change, so that bump
-    /// mapping stays reasonable; zero without vertex normals.
-    fn normal_derivatives(&self, i: usize, duv02: Vec2, duv12: Vec2) -> (Vec3, Vec3) {
-        if self.normals.is_empty() {
-            return (Vec3::ZERO, Vec3::ZERO);
-        }
-        let n = [
-            self.normals[self.indices[i] as usize],
-            self.normals[self.indices[i + 1] as usize],
-            self.normals[self.indices[i + 2] as usize],
-        ];
+    /// mapping stays reasonable. `n` are the triangle's vertex normals.
+    #[inline]
+    fn normal_derivatives(n: [Vec3; 3], duv02: Vec2, duv12: Vec2) -> (Vec3, Vec3) {
         let det = duv02.x * duv12.y - duv02.y * duv12.x;
         if det.abs() < 1e-32 {
             let dn = (n[2] - n[0]).cross(n[1] - n[0]);
