@@ -11,11 +11,13 @@ pub fn sample_uniform_disk_concentric(u: Vec2) -> Vec2 {
     if o.x == 0.0 && o.y == 0.0 {
         return Vec2::ZERO;
     }
-    let (r, theta) = if o.x.abs() > o.y.abs() {
-        (o.x, (PI / 4.0) * (o.y / o.x))
-    } else {
-        (o.y, PI / 2.0 - (PI / 4.0) * (o.x / o.y))
-    };
+    // Both wedges' angles, then a select: which wedge a sample falls in is a coin toss, so
+    // a branch on it mispredicts half the time, and the spare division costs less.
+    let x_major = o.x.abs() > o.y.abs();
+    let theta_x = (PI / 4.0) * (o.y / o.x);
+    let theta_y = PI / 2.0 - (PI / 4.0) * (o.x / o.y);
+    let r = if x_major { o.x } else { o.y };
+    let theta = if x_major { theta_x } else { theta_y };
     r * Vec2::new(theta.cos(), theta.sin())
 }
 
