@@ -5,22 +5,23 @@
 use glint::accel::{Accel, AccelKind, TraversalStats};
 use glint::geometry::{Aabb, Ray};
 use glint::glam::Vec3;
+use glint::math::XorShift64Star;
 use glint::shape::triangle::intersect_triangle;
 use std::path::Path;
 
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/meshes/");
 
-/// xorshift64* with a fixed seed.
-struct Rng(u64);
+/// [`XorShift64Star`] from a fixed seed, with the draws these tests need.
+struct Rng(XorShift64Star);
 impl Rng {
+    fn new(seed: u64) -> Rng {
+        Rng(XorShift64Star(seed))
+    }
     fn next_u64(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+        self.0.next_u64()
     }
     fn f32(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+        self.0.next_f32()
     }
     fn below(&mut self, n: usize) -> usize {
         (self.next_u64() % n as u64) as usize
@@ -269,7 +270,7 @@ fn check_mesh(rel: &str, n_rays: usize) {
     assert_eq!(info.prim_count, tris.len());
     assert_eq!(bvh.bounds(), lin.bounds());
 
-    let mut rng = Rng(0x5eed ^ tris.len() as u64);
+    let mut rng = Rng::new(0x5eed ^ tris.len() as u64);
     let rays = rays(&mut rng, &tris, bvh.bounds(), n_rays);
     // The linear baseline is slow; spread the rays over the available cores.
     let threads = std::thread::available_parallelism()

@@ -4,20 +4,21 @@
 
 use glint::geometry::Ray;
 use glint::glam::Vec3;
+use glint::math::XorShift64Star;
 use glint::scene::{BuildOptions, Scene};
 use glint_io::parse_pbrt_str;
 use std::path::Path;
 
 const MESHES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/meshes/");
 
-/// xorshift64* with a fixed seed.
-struct Rng(u64);
+/// [`XorShift64Star`] from a fixed seed, with the draws these tests need.
+struct Rng(XorShift64Star);
 impl Rng {
+    fn new(seed: u64) -> Rng {
+        Rng(XorShift64Star(seed))
+    }
     fn f32(&mut self) -> f32 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 40) as f32 / (1u64 << 24) as f32
+        self.0.next_f32()
     }
     fn unit(&mut self) -> Vec3 {
         loop {
@@ -131,7 +132,7 @@ fn compare(inst: &Scene, flat: &Scene, n_instances: usize) {
     assert!((bi.min - bf.min).abs().max_element() < 1.0, "{bi:?} {bf:?}");
 
     let (c, r) = bf.bounding_sphere();
-    let mut rng = Rng(0x1234_5678_9abc_def1);
+    let mut rng = Rng::new(0x1234_5678_9abc_def1);
     let (mut hits, mut blocked) = (0, 0);
     for i in 0..40_000 {
         // Origins on the bounding sphere towards random points inside it.

@@ -243,17 +243,17 @@ pub fn intersect_triangle_moller_trumbore(
 pub(crate) mod tests {
     use super::*;
 
-    /// xorshift64* — a fixed-seed generator for reproducible tests.
-    struct Rng(u64);
+    /// [`XorShift64Star`] from a fixed seed, with the draws these tests need.
+    struct Rng(crate::math::XorShift64Star);
     impl Rng {
+        fn new(seed: u64) -> Rng {
+            Rng(crate::math::XorShift64Star(seed))
+        }
         fn next_u64(&mut self) -> u64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+            self.0.next_u64()
         }
         fn f32(&mut self) -> f32 {
-            (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+            self.0.next_f32()
         }
         fn range(&mut self, a: f32, b: f32) -> f32 {
             a + (b - a) * self.f32()
@@ -326,7 +326,7 @@ pub(crate) mod tests {
 
     #[test]
     fn degenerate_triangles_never_hit() {
-        let mut rng = Rng(0x1234_5678_9abc_def1);
+        let mut rng = Rng::new(0x1234_5678_9abc_def1);
         for _ in 0..2000 {
             let a = rng.vec(-1.0, 1.0);
             let b = rng.vec(-1.0, 1.0);
@@ -348,7 +348,7 @@ pub(crate) mod tests {
 
     #[test]
     fn watertight_agrees_with_moller_trumbore() {
-        let mut rng = Rng(0xdead_beef_cafe_f00d);
+        let mut rng = Rng::new(0xdead_beef_cafe_f00d);
         let mut hits = 0;
         let mut disagreements = 0;
         let n = 200_000;
@@ -532,7 +532,7 @@ pub(crate) mod tests {
     #[test]
     fn watertight_closed_icosphere() {
         let (v, f) = icosphere(2);
-        let mut rng = Rng(42);
+        let mut rng = Rng::new(42);
         let mut misses = 0;
         let mut n = 0;
         for i in 0..4000 {
@@ -558,7 +558,7 @@ pub(crate) mod tests {
         // A cube of 12 triangles; every ray from inside must hit, including rays through the
         // diagonals (shared edges) and corners (shared vertices).
         let (v, f) = cube();
-        let mut rng = Rng(7);
+        let mut rng = Rng::new(7);
         let mut misses = 0;
         let n = 20_000;
         for i in 0..n {
@@ -597,7 +597,7 @@ pub(crate) mod tests {
             })
             .collect();
         let tris: Vec<(Vec3, Vec3, Vec3)> = (0..k).map(|i| (c, rim[i], rim[(i + 1) % k])).collect();
-        let mut rng = Rng(99);
+        let mut rng = Rng::new(99);
         let mut misses = 0;
         for i in 0..20_000 {
             let o = Vec3::new(
@@ -627,7 +627,7 @@ pub(crate) mod tests {
         // A secondary ray leaving a hit point through pbrt-v4's error-bound offset
         // (gamma(7)·Σ|b_i p_i|, then `offset_ray_origin`) never re-hits its own triangle.
         use crate::geometry::offset_ray_origin;
-        let mut rng = Rng(5);
+        let mut rng = Rng::new(5);
         let mut spawned = 0;
         for _ in 0..20_000 {
             let c = rng.vec(-1000.0, 1000.0);

@@ -3,20 +3,21 @@
 use super::{Bvh, MAX_DEPTH, MAX_LEAF_SIZE};
 use crate::accel::{Accel, AccelKind, TraversalStats};
 use crate::geometry::{Aabb, Ray};
+use crate::math::XorShift64Star;
 use crate::shape::triangle::intersect_triangle;
 use glam::Vec3;
 
-/// xorshift64* with a fixed seed.
-pub(crate) struct Rng(pub u64);
+/// [`XorShift64Star`] from a fixed seed, with the draws these tests need.
+pub(crate) struct Rng(XorShift64Star);
 impl Rng {
+    pub(crate) fn new(seed: u64) -> Rng {
+        Rng(XorShift64Star(seed))
+    }
     pub(crate) fn next_u64(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+        self.0.next_u64()
     }
     pub(crate) fn f32(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+        self.0.next_f32()
     }
     pub(crate) fn range(&mut self, a: f32, b: f32) -> f32 {
         a + (b - a) * self.f32()
@@ -183,7 +184,7 @@ pub(crate) fn random_rays(rng: &mut Rng, tris: &[Tri], bounds: Aabb, n: usize) -
 }
 
 fn check_soup(seed: u64, n_tris: usize, n_rays: usize) {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let tris = soup(&mut rng, n_tris);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
     let bvh = Accel::build(AccelKind::Bvh2, &bounds);
@@ -252,7 +253,7 @@ fn bvh_matches_linear_medium_soup() {
 #[test]
 fn bvh_matches_linear_large_soup_parallel_build() {
     // Above the parallel-binning threshold.
-    let mut rng = Rng(3);
+    let mut rng = Rng::new(3);
     let tris = soup(&mut rng, 70_000);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
     let bvh = Accel::build(AccelKind::Bvh2, &bounds);
@@ -267,7 +268,7 @@ fn bvh_matches_linear_large_soup_parallel_build() {
 
 #[test]
 fn rays_from_inside() {
-    let mut rng = Rng(4);
+    let mut rng = Rng::new(4);
     let tris = soup(&mut rng, 1000);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
     let bvh = Accel::build(AccelKind::Bvh2, &bounds);
@@ -287,7 +288,7 @@ fn rays_from_inside() {
 
 #[test]
 fn deterministic_build() {
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     let tris = soup(&mut rng, 20_000);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
     let a = Bvh::build(&bounds);
@@ -415,7 +416,7 @@ fn depth_is_bounded_on_pathological_input() {
 
 #[test]
 fn stats_count_and_do_not_change_results() {
-    let mut rng = Rng(6);
+    let mut rng = Rng::new(6);
     let tris = soup(&mut rng, 5000);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
     let bvh = Accel::build(AccelKind::Bvh2, &bounds);
@@ -446,7 +447,7 @@ fn stats_count_and_do_not_change_results() {
 
 #[test]
 fn info_is_consistent() {
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     let tris = soup(&mut rng, 10_000);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
     let info = Accel::build(AccelKind::Bvh2, &bounds).info();

@@ -79,7 +79,7 @@ fn validate(w: &WideBvh, bounds: &[Aabb]) {
 }
 
 fn check_soup(seed: u64, n_tris: usize, n_rays: usize) {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let tris = soup(&mut rng, n_tris);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
     let wide = Accel::build(AccelKind::Bvh, &bounds);
@@ -180,7 +180,7 @@ fn simd_and_scalar_box_tests_are_bit_identical() {
     }
     #[cfg(target_arch = "x86_64")]
     {
-        let mut rng = Rng(11);
+        let mut rng = Rng::new(11);
         let specials = [0.0, -0.0, 1.0, -1.0, f32::INFINITY, f32::NEG_INFINITY];
         for i in 0..200_000 {
             let mut n = WideNode::EMPTY_NODE;
@@ -228,7 +228,7 @@ fn simd_and_scalar_box_tests_are_bit_identical() {
 fn mixed_triangles_and_other_primitives() {
     // Every third primitive is "not a triangle": the BVH hands it to the closure, which tests
     // it (with the same triangle test). Results must equal the linear scan.
-    let mut rng = Rng(21);
+    let mut rng = Rng::new(21);
     let tris = soup(&mut rng, 4000);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
     let w = WideBvh::build_with_triangles(&bounds, |i| (i % 3 != 0).then(|| tris[i as usize]));
@@ -360,7 +360,7 @@ fn check_watertight(w: &WideBvh, tris: &[Tri], seed: u64, n: usize, spread: f32)
     let w = w.clone();
     let mut scalar = w.clone();
     scalar.set_kernel(Kernel::Scalar);
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let mut misses = 0;
     for i in 0..n {
         let o = rng.vec(Vec3::splat(-spread), Vec3::splat(spread));
@@ -414,7 +414,7 @@ fn watertight_cube_through_the_bvh() {
 fn ordered_traversal_visits_fewer_nodes_than_binary() {
     // Not a timing test: a structural property. The wide tree has fewer nodes than the binary
     // one, and a closest-hit query visits fewer nodes.
-    let mut rng = Rng(41);
+    let mut rng = Rng::new(41);
     let tris = soup(&mut rng, 20_000);
     let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
     let bin = Accel::build(AccelKind::Bvh2, &bounds);

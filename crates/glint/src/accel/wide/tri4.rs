@@ -716,7 +716,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn sse_packet_test_matches_the_scalar_lane_loop() {
-        let mut rng = Rng(7);
+        let mut rng = Rng::new(7);
         let mut v3 = |s: f32| Vec3::new(rng.range(-s, s), rng.range(-s, s), rng.range(-s, s));
         let mut checked = 0;
         let mut hits = 0;
@@ -773,7 +773,7 @@ mod tests {
         if !std::arch::is_x86_feature_detected!("avx") {
             return;
         }
-        let mut rng = Rng(11);
+        let mut rng = Rng::new(11);
         let mut v3 = |s: f32| Vec3::new(rng.range(-s, s), rng.range(-s, s), rng.range(-s, s));
         let (mut checked, mut hits, mut second) = (0, 0, 0);
         for case in 0..3000 {
