@@ -253,9 +253,9 @@ impl Mesh {
         si
     }
 
-    /// The vertex tangents `t` interpolated at barycentrics `b`: the
-    /// tangent direction and, in w, the sign of its first vertex's bitangent (glTF's w is
-    /// constant over a triangle; MikkTSpace splits vertices where it changes).
+    /// The vertex tangents `t` interpolated at barycentrics `b`: the tangent direction and,
+    /// in w, the sign of its first vertex's bitangent (glTF's w is constant over a triangle;
+    /// MikkTSpace splits vertices where it changes).
     #[inline]
     fn tangent_at(t: [Vec4; 3], b: [f32; 3]) -> Vec4 {
         let dir = b[0] * t[0].truncate() + b[1] * t[1].truncate() + b[2] * t[2].truncate();
