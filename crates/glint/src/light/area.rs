@@ -391,8 +391,8 @@ fn sample_triangle_spherical(
         return TriangleSample::Spherical(None);
     };
     pdf *= tri_pdf;
-    let p = b[0] * v[0] + b[1] * v[1] + b[2] * v[2];
-    let p_error = gamma(6) * ((b[0] * v[0]).abs() + (b[1] * v[1]).abs() + (b[2] * v[2]).abs());
+    let (p, err) = crate::shape::triangle::barycentric_point(b, v);
+    let p_error = gamma(6) * err;
     let ok = pdf.is_finite() && pdf > 0.0;
     TriangleSample::Spherical(ok.then(|| ShapeSample {
         p,

@@ -1,6 +1,6 @@
 //! Triangle meshes, stored in world space (pbrt-v4 transforms meshes once at load time).
 
-use super::triangle::TriangleHit;
+use super::triangle::{barycentric, barycentric_point, TriangleHit};
 use super::ShapeSample;
 use crate::desc::TriangleMeshDesc;
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
@@ -171,19 +171,25 @@ impl Mesh {
 
     /// The vertex normals interpolated at `b`, not normalised.
     #[inline]
-    fn interpolated_normal(&self, i: usize, b: [f32; 3]) -> Vec3 {
-        b[0] * self.normals[self.indices[i] as usize]
-            + b[1] * self.normals[self.indices[i + 1] as usize]
-            + b[2] * self.normals[self.indices[i + 2] as usize]
+    fn interpolated_normal(&self, tri: u32, b: [f32; 3]) -> Vec3 {
+        let i = 3 * tri as usize;
+        barycentric(
+            b,
+            [
+                self.normals[self.indices[i] as usize],
+                self.normals[self.indices[i + 1] as usize],
+                self.normals[self.indices[i + 2] as usize],
+            ],
+        )
     }
 
     /// The geometric normal as [`Mesh::interaction`] orients it (turned to the side of the
     /// interpolated vertex normal, as pbrt-v4 does): only that side matters, so the
     /// interpolated normal is not normalised here.
     #[inline]
-    fn facing_normal(&self, i: usize, b: [f32; 3], p: [Vec3; 3]) -> Vec3 {
+    fn facing_normal(&self, tri: u32, b: [f32; 3], p: [Vec3; 3]) -> Vec3 {
         let n = self.geometric_normal(p);
-        if !self.normals.is_empty() && n.dot(self.interpolated_normal(i, b)) < 0.0 {
+        if !self.normals.is_empty() && n.dot(self.interpolated_normal(tri, b)) < 0.0 {
             -n
         } else {
             n
@@ -198,20 +204,19 @@ impl Mesh {
         let idx = self.triangle_indices(tri).map(|k| k as usize);
         let p = idx.map(|k| self.positions[k]);
         let b = [hit.b0, hit.b1, hit.b2];
-        let p_hit = b[0] * p[0] + b[1] * p[1] + b[2] * p[2];
-        // pbrt-v4 eq. 6.31: the barycentric interpolation's rounding error.
-        let p_error = gamma(7) * ((b[0] * p[0]).abs() + (b[1] * p[1]).abs() + (b[2] * p[2]).abs());
+        let (p_hit, err) = barycentric_point(b, p);
+        let p_error = gamma(7) * err;
         let uv = if self.uvs.is_empty() {
             DEFAULT_UVS
         } else {
             idx.map(|k| self.uvs[k])
         };
-        let uv_hit = b[0] * uv[0] + b[1] * uv[1] + b[2] * uv[2];
+        let uv_hit = barycentric(b, uv);
         let vn = (!self.normals.is_empty()).then(|| idx.map(|k| self.normals[k]));
         let mut n = self.geometric_normal(p);
         let mut ns = n;
         if let Some(vn) = vn {
-            let interpolated = (b[0] * vn[0] + b[1] * vn[1] + b[2] * vn[2]).normalize_or_zero();
+            let interpolated = barycentric(b, vn).normalize_or_zero();
             if interpolated != Vec3::ZERO {
                 ns = interpolated;
                 if n.dot(ns) < 0.0 {
@@ -258,7 +263,7 @@ impl Mesh {
     /// MikkTSpace splits vertices where it changes).
     #[inline]
     fn tangent_at(t: [Vec4; 3], b: [f32; 3]) -> Vec4 {
-        let dir = b[0] * t[0].truncate() + b[1] * t[1].truncate() + b[2] * t[2].truncate();
+        let dir = barycentric(b, t.map(|t| t.truncate()));
         match dir.try_normalize() {
             Some(d) => d.extend(t[0].w),
             None => Vec4::ZERO,
@@ -290,12 +295,11 @@ impl Mesh {
 
     /// Uniform sampling by area of one triangle (pdf per area).
     pub fn sample_area(&self, tri: u32, u: Vec2) -> ShapeSample {
-        let i = 3 * tri as usize;
         let p = self.vertices(tri);
         let b = sampling::sample_uniform_triangle(u);
-        let ps = b[0] * p[0] + b[1] * p[1] + b[2] * p[2];
-        let p_error = gamma(6) * ((b[0] * p[0]).abs() + (b[1] * p[1]).abs() + (b[2] * p[2]).abs());
-        let n = self.facing_normal(i, b, p);
+        let (ps, err) = barycentric_point(b, p);
+        let p_error = gamma(6) * err;
+        let n = self.facing_normal(tri, b, p);
         ShapeSample {
             p: ps,
             p_error,
@@ -314,7 +318,7 @@ impl Mesh {
     #[inline]
     pub fn normal_at_with(&self, tri: u32, b: [f32; 3], v: [Vec3; 3]) -> Vec3 {
         debug_assert_eq!(v, self.vertices(tri));
-        self.facing_normal(3 * tri as usize, b, v)
+        self.facing_normal(tri, b, v)
     }
 }
 

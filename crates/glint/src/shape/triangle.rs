@@ -36,6 +36,26 @@ pub(crate) fn difference_of_products_f64(a: f32, b: f32, c: f32, d: f32) -> f32 
     (a as f64 * b as f64 - c as f64 * d as f64) as f32
 }
 
+/// Σ bᵢ·vᵢ: a per-vertex attribute (position, uv, normal) interpolated at barycentrics `b`.
+#[inline(always)]
+pub fn barycentric<T>(b: [f32; 3], v: [T; 3]) -> T
+where
+    T: Copy + std::ops::Add<Output = T>,
+    f32: std::ops::Mul<T, Output = T>,
+{
+    b[0] * v[0] + b[1] * v[1] + b[2] * v[2]
+}
+
+/// The point at barycentrics `b` of the triangle `v`, with the bound on its rounding error
+/// in units of `gamma(n)` (pbrt-v4 eq. 6.31: Σ |bᵢ·vᵢ|); the caller scales it by the
+/// γ of its computation (7 for an intersection, 6 for a sampled point).
+#[inline(always)]
+pub fn barycentric_point(b: [f32; 3], v: [Vec3; 3]) -> (Vec3, Vec3) {
+    let p = barycentric(b, v);
+    let err = (b[0] * v[0]).abs() + (b[1] * v[1]).abs() + (b[2] * v[2]).abs();
+    (p, err)
+}
+
 #[inline(always)]
 fn permute(v: Vec3, kx: usize, ky: usize, kz: usize) -> Vec3 {
     Vec3::new(v[kx], v[ky], v[kz])
