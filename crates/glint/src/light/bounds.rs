@@ -307,6 +307,152 @@ impl ImportanceBounds {
     }
 }
 
+/// Four lanes of f32 with element-wise operations written as plain loops, which LLVM turns
+/// into SSE instructions; each lane performs exactly the scalar operation, in the same
+/// order, so a lane's result is bit-identical to the scalar code's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(16))]
+struct Lanes([f32; 4]);
+
+impl Lanes {
+    #[inline(always)]
+    fn splat(x: f32) -> Lanes {
+        Lanes([x; 4])
+    }
+
+    #[inline(always)]
+    fn map(self, f: impl Fn(f32) -> f32) -> Lanes {
+        Lanes(self.0.map(f))
+    }
+
+    #[inline(always)]
+    fn zip(self, o: Lanes, f: impl Fn(f32, f32) -> f32) -> Lanes {
+        Lanes(std::array::from_fn(|i| f(self.0[i], o.0[i])))
+    }
+
+    /// Lane-wise `if c { t } else { f }`, with `c` from `cond`.
+    #[inline(always)]
+    fn select(a: Lanes, b: Lanes, cond: impl Fn(f32, f32) -> bool, t: Lanes, f: Lanes) -> Lanes {
+        Lanes(std::array::from_fn(|i| {
+            if cond(a.0[i], b.0[i]) {
+                t.0[i]
+            } else {
+                f.0[i]
+            }
+        }))
+    }
+}
+
+macro_rules! lanes_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl std::ops::$tr for Lanes {
+            type Output = Lanes;
+            #[inline(always)]
+            fn $f(self, o: Lanes) -> Lanes {
+                self.zip(o, |a, b| a $op b)
+            }
+        }
+    };
+}
+lanes_op!(Add, add, +);
+lanes_op!(Sub, sub, -);
+lanes_op!(Mul, mul, *);
+lanes_op!(Div, div, /);
+
+/// The [`ImportanceBounds`] of a light-BVH node's two children, field by field in lanes 0
+/// and 1 (lanes 2 and 3 repeat lane 1), so [`ImportancePair::importance`] evaluates both
+/// children with one instruction sequence: every light sample does this at each level.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImportancePair {
+    centre: [Lanes; 3],
+    min_d2: Lanes,
+    radius2: Lanes,
+    w: [Lanes; 3],
+    phi: Lanes,
+    cos_theta_o: Lanes,
+    sin_theta_o: Lanes,
+    cos_theta_e: Lanes,
+    /// 1.0 for two-sided, 0.0 for one-sided.
+    two_sided: Lanes,
+}
+
+impl ImportancePair {
+    pub fn new(a: &ImportanceBounds, b: &ImportanceBounds) -> ImportancePair {
+        let lanes = |f: &dyn Fn(&ImportanceBounds) -> f32| Lanes([f(a), f(b), f(b), f(b)]);
+        ImportancePair {
+            centre: [0, 1, 2].map(|k| lanes(&|x| x.centre[k])),
+            min_d2: lanes(&|x| x.min_d2),
+            radius2: lanes(&|x| x.radius2),
+            w: [0, 1, 2].map(|k| lanes(&|x| x.w[k])),
+            phi: lanes(&|x| x.phi),
+            cos_theta_o: lanes(&|x| x.cos_theta_o),
+            sin_theta_o: lanes(&|x| x.sin_theta_o),
+            cos_theta_e: lanes(&|x| x.cos_theta_e),
+            two_sided: lanes(&|x| if x.two_sided { 1.0 } else { 0.0 }),
+        }
+    }
+
+    /// [`ImportanceBounds::importance`] of both children, bit-identical to calling it on
+    /// each: the same operations, with the early returns turned into selects.
+    #[inline]
+    pub fn importance(&self, p: Vec3, n: Vec3) -> [f32; 2] {
+        let zero = Lanes::splat(0.0);
+        let one = Lanes::splat(1.0);
+        let safe_sqrt = |x: Lanes| x.map(safe_sqrt);
+        let dot = |a: [Lanes; 3], b: [Lanes; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        // cos(θa − θb) and sin(θa − θb), clamped at θa ≤ θb to angle 0.
+        let gt = |a: f32, b: f32| a > b;
+        let cos_sub_clamped = |sin_a: Lanes, cos_a: Lanes, sin_b: Lanes, cos_b: Lanes| {
+            Lanes::select(cos_a, cos_b, gt, one, cos_a * cos_b + sin_a * sin_b)
+        };
+        let sin_sub_clamped = |sin_a: Lanes, cos_a: Lanes, sin_b: Lanes, cos_b: Lanes| {
+            Lanes::select(cos_a, cos_b, gt, zero, sin_a * cos_b - cos_a * sin_b)
+        };
+
+        let d = [0, 1, 2].map(|k| Lanes::splat(p[k]) - self.centre[k]);
+        let d2_centre = dot(d, d);
+        let d2 = d2_centre.zip(self.min_d2, f32::max);
+
+        // wi = normalize_or_zero(p − centre), as glam computes it.
+        let rcp = one / d2_centre.map(f32::sqrt);
+        let valid = |r: f32, _: f32| r.is_finite() && r > 0.0;
+        let wi = d.map(|dk| Lanes::select(rcp, rcp, valid, dk * rcp, zero));
+        let cos_w = dot(self.w, wi);
+        let cos_theta_w = Lanes::select(self.two_sided, zero, gt, cos_w.map(f32::abs), cos_w);
+        let sin_theta_w = safe_sqrt(one - cos_theta_w * cos_theta_w);
+
+        let lt = |a: f32, b: f32| a < b;
+        let cos_theta_b = Lanes::select(
+            d2_centre,
+            self.radius2,
+            lt,
+            Lanes::splat(-1.0),
+            safe_sqrt(one - self.radius2 / d2_centre),
+        );
+        let sin_theta_b = safe_sqrt(one - cos_theta_b * cos_theta_b);
+
+        let cos_theta_x =
+            cos_sub_clamped(sin_theta_w, cos_theta_w, self.sin_theta_o, self.cos_theta_o);
+        let sin_theta_x =
+            sin_sub_clamped(sin_theta_w, cos_theta_w, self.sin_theta_o, self.cos_theta_o);
+        let cos_theta_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
+
+        let mut importance = self.phi * cos_theta_p / d2;
+        if n != Vec3::ZERO {
+            let nl = [0, 1, 2].map(|k| Lanes::splat(n[k]));
+            let cos_theta_i = dot(wi, nl).map(f32::abs);
+            let sin_theta_i = safe_sqrt(one - cos_theta_i * cos_theta_i);
+            importance =
+                importance * cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
+        }
+        let le = |a: f32, b: f32| a <= b;
+        importance = Lanes::select(cos_theta_p, self.cos_theta_e, le, zero, importance);
+        importance = Lanes::select(d2, zero, le, zero, importance);
+        let out = importance.map(|x| if x.is_nan() { 0.0 } else { x.max(0.0) });
+        [out.0[0], out.0[1]]
+    }
+}
+
 /// The emission bounds of `light` (pbrt-v4 `Light::Bounds()`), or `None` for lights at
 /// infinity (distant, infinite), which the BVH light sampler handles separately.
 pub fn light_bounds(light: &Light, shapes: &Shapes) -> Option<LightBounds> {
@@ -501,5 +647,57 @@ mod tests {
         assert_eq!(u.bounds, Aabb::new(Vec3::ZERO, Vec3::ONE));
         assert!(u.two_sided);
         assert_eq!(LightBounds::default().union(&a), a);
+    }
+
+    /// The paired evaluation must pick exactly what the scalar one would, or light
+    /// sampling's pmf would no longer match its choices: compare bits over random bounds,
+    /// points inside and outside them, point lights, both sidednesses, and receivers with
+    /// and without a normal.
+    #[test]
+    fn paired_importance_is_bit_identical_to_scalar() {
+        let mut rng = crate::math::XorShift64Star(0x5eed_1234_abcd_0001);
+        let mut f = |lo: f32, hi: f32| lo + (hi - lo) * rng.next_f32();
+        let mut cases = 0;
+        let mut nonzero = 0;
+        for i in 0..4000 {
+            let bounds = |f: &mut dyn FnMut(f32, f32) -> f32| {
+                let c = Vec3::new(f(-2.0, 2.0), f(-2.0, 2.0), f(-2.0, 2.0));
+                // Every eighth light is a point (a degenerate box).
+                let e = if i % 8 == 0 {
+                    Vec3::ZERO
+                } else {
+                    Vec3::new(f(0.0, 1.0), f(0.0, 1.0), f(0.0, 1.0))
+                };
+                let w = Vec3::new(f(-1.0, 1.0), f(-1.0, 1.0), f(-1.0, 1.0));
+                LightBounds::new(
+                    Aabb::new(c - e, c + e),
+                    w,
+                    f(0.0, 10.0),
+                    f(-1.0, 1.0),
+                    f(-1.0, 1.0),
+                    f(0.0, 1.0) < 0.5,
+                )
+                .importance_bounds()
+            };
+            let (a, b) = (bounds(&mut f), bounds(&mut f));
+            let p = Vec3::new(f(-3.0, 3.0), f(-3.0, 3.0), f(-3.0, 3.0));
+            let n = match i % 3 {
+                0 => Vec3::ZERO,
+                _ => Vec3::new(f(-1.0, 1.0), f(-1.0, 1.0), f(-1.0, 1.0)).normalize_or(Vec3::Z),
+            };
+            let pair = ImportancePair::new(&a, &b).importance(p, n);
+            let scalar = [a.importance(p, n), b.importance(p, n)];
+            assert_eq!(pair.map(f32::to_bits), scalar.map(f32::to_bits), "case {i}");
+            // The receiver at a point light's position: no direction, no importance.
+            let at = ImportancePair::new(&a, &a).importance(a.centre, n);
+            assert_eq!(at[0].to_bits(), a.importance(a.centre, n).to_bits());
+            cases += 1;
+            nonzero += scalar.iter().filter(|&&x| x > 0.0).count();
+        }
+        // The cases exercise both outcomes, not only zeros.
+        assert!(
+            nonzero > cases / 2 && nonzero < 2 * cases,
+            "{nonzero} of {cases}"
+        );
     }
 }

@@ -16,7 +16,7 @@
 //! - `pmf` is 0 where `sample` cannot return the light (zero importance at a root leaf, or
 //!   a bounded light with no power, which is in neither the tree nor the infinite set).
 
-use super::bounds::{light_bounds, ImportanceBounds, LightBounds};
+use super::bounds::{light_bounds, ImportanceBounds, ImportancePair, LightBounds};
 use super::{Light, LightSampleContext};
 use crate::geometry::Aabb;
 use crate::math::{next_float_down, safe_sqrt, ONE_MINUS_EPSILON, PI};
@@ -27,8 +27,10 @@ struct Node {
     /// The bounds themselves, read only by the tree-invariant tests.
     #[cfg_attr(not(test), allow(dead_code))]
     lb: LightBounds,
-    /// `lb` as the sampling loops evaluate it.
+    /// `lb` as the sampling loops evaluate it (read for a leaf at the root).
     ib: ImportanceBounds,
+    /// Interior: both children's `ib`, evaluated together when choosing between them.
+    children: ImportancePair,
     /// Leaf: the light's index; interior: the second child's node index (the first child
     /// follows its parent).
     child_or_light: u32,
@@ -97,9 +99,11 @@ impl LightBvh {
     ) -> LightBounds {
         if lights.len() == 1 {
             let (light, lb) = lights[0];
+            let ib = lb.importance_bounds();
             self.nodes.push(Node {
                 lb,
-                ib: lb.importance_bounds(),
+                ib,
+                children: ImportancePair::new(&ib, &ib),
                 child_or_light: light,
                 is_leaf: true,
             });
@@ -175,9 +179,11 @@ impl LightBvh {
         }
 
         let node_index = self.nodes.len();
+        let placeholder = LightBounds::default().importance_bounds();
         self.nodes.push(Node {
             lb: LightBounds::default(),
-            ib: LightBounds::default().importance_bounds(),
+            ib: placeholder,
+            children: ImportancePair::new(&placeholder, &placeholder),
             child_or_light: 0,
             is_leaf: false,
         });
@@ -189,6 +195,10 @@ impl LightBvh {
         self.nodes[node_index] = Node {
             lb,
             ib: lb.importance_bounds(),
+            children: ImportancePair::new(
+                &self.nodes[node_index + 1].ib,
+                &self.nodes[child1 as usize].ib,
+            ),
             child_or_light: child1,
             is_leaf: false,
         };
@@ -237,10 +247,7 @@ impl LightBvh {
                 return None;
             }
             let c1 = node.child_or_light as usize;
-            let ci = [
-                self.nodes[index + 1].ib.importance(p, n),
-                self.nodes[c1].ib.importance(p, n),
-            ];
+            let ci = node.children.importance(p, n);
             if ci[0] == 0.0 && ci[1] == 0.0 {
                 return None;
             }
@@ -271,10 +278,7 @@ impl LightBvh {
                 break;
             }
             let c1 = node.child_or_light as usize;
-            let ci = [
-                self.nodes[index + 1].ib.importance(p, n),
-                self.nodes[c1].ib.importance(p, n),
-            ];
+            let ci = node.children.importance(p, n);
             let k = (trail & 1) as usize;
             if ci[k] == 0.0 {
                 return 0.0;
