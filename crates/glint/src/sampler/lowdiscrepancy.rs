@@ -173,16 +173,26 @@ pub fn owen_scramble(mut v: u32, seed: u32) -> u32 {
 
 /// The raw 32-bit Sobol' digits of sample `a` in `dimension` (no randomization).
 /// `dimension` must be below `N_SOBOL_DIMENSIONS`; indices up to 2^64 are defined.
-///
-/// Instead of XOR-ing one generator-matrix column per set bit of `a` (a loop whose varying
-/// trip count also costs a mispredicted exit), dimension 0 is the bit-reversed index (van
-/// der Corput) and the others are looked up one index byte at a time in a table built the
-/// first time the dimension is used (8 KiB each; a path of depth 8 uses about 50).
 #[inline]
 pub fn sobol_bits(a: u64, dimension: usize) -> u32 {
+    sobol_bits_reversed(a, dimension).reverse_bits()
+}
+
+/// [`sobol_bits`] with its bits in reverse order, the order in which pbrt-v4's fast Owen
+/// scrambler works, so that scrambler skips one of its two reversals (x86_64 has no
+/// bit-reversal instruction; each is a dozen). Reversal commutes with XOR, so the tables
+/// simply hold reversed digits.
+///
+/// Instead of XOR-ing one generator-matrix column per set bit of `a` (a loop whose varying
+/// trip count also costs a mispredicted exit), dimension 0 is the index itself (its
+/// digits are the bit-reversed index, van der Corput) and the others are looked up one
+/// index byte at a time in a table built the first time the dimension is used (8 KiB
+/// each; a path of depth 8 uses about 50).
+#[inline]
+fn sobol_bits_reversed(a: u64, dimension: usize) -> u32 {
     if dimension == 0 {
         // Columns 0..32 are 2^31, 2^30, …, 1 and the rest zero (sobolmatrices::build).
-        return (a as u32).reverse_bits();
+        return a as u32;
     }
     let t = sobol_byte_table(dimension);
     let mut v = 0u32;
@@ -211,8 +221,8 @@ fn sobol_bits_by_columns(mut a: u64, dimension: usize) -> u32 {
 
 type SobolByteTable = [[u32; 256]; 8];
 
-/// Dimension `d`'s digits by index byte: `t[k][b]` is what byte value b in byte k of the
-/// index contributes.
+/// Dimension `d`'s digits by index byte, bit-reversed: `t[k][b]` is what byte value b in
+/// byte k of the index contributes.
 #[inline]
 fn sobol_byte_table(d: usize) -> &'static SobolByteTable {
     static TABLES: [OnceLock<Box<SobolByteTable>>; N_SOBOL_DIMENSIONS] =
@@ -221,7 +231,7 @@ fn sobol_byte_table(d: usize) -> &'static SobolByteTable {
         let mut t = Box::new([[0u32; 256]; 8]);
         for (k, row) in t.iter_mut().enumerate() {
             for (b, e) in row.iter_mut().enumerate() {
-                *e = sobol_bits_by_columns((b as u64) << (8 * k), d);
+                *e = sobol_bits_by_columns((b as u64) << (8 * k), d).reverse_bits();
             }
         }
         t
@@ -231,12 +241,11 @@ fn sobol_byte_table(d: usize) -> &'static SobolByteTable {
 /// pbrt-v4's `SobolSample`: the randomized Sobol' sample as a float in [0, 1).
 #[inline]
 pub fn sobol_sample(a: u64, dimension: usize, s: Scrambler) -> f32 {
-    if let (0, Scrambler::FastOwen(seed)) = (dimension, s) {
-        // Dimension 0 is the bit-reversed index and the scrambler starts by reversing it
-        // back: skip both (x86_64 has no bit-reversal instruction; each is a dozen).
-        return bits_to_unit(fast_owen_reversed(a as u32, seed).reverse_bits());
-    }
-    bits_to_unit(s.apply(sobol_bits(a, dimension)))
+    let reversed = sobol_bits_reversed(a, dimension);
+    bits_to_unit(match s {
+        Scrambler::FastOwen(seed) => fast_owen_reversed(reversed, seed).reverse_bits(),
+        _ => s.apply(reversed.reverse_bits()),
+    })
 }
 
 /// `v · 2^-32` as an f32 in [0, 1), rounded toward zero. pbrt-v4 rounds to nearest and
@@ -544,19 +553,20 @@ mod tests {
         assert_eq!(encode_morton2(0, 1), 2);
     }
 
-    /// Dimension 0 with the fast Owen scrambler skips two bit reversals and gives the
-    /// same sample.
+    /// With the fast Owen scrambler, working on the reversed digits skips a pair of bit
+    /// reversals and must give the same sample as scrambling the digits themselves.
     #[test]
-    fn fast_owen_dimension_0_shortcut() {
+    fn fast_owen_on_reversed_digits_gives_the_same_sample() {
         let mut rng = 0x5eed_u64;
-        for _ in 0..100_000 {
+        for i in 0..100_000 {
             rng = mix_bits(rng.wrapping_add(0x9e37_79b9_7f4a_7c15));
             let (a, seed) = (rng >> (rng % 40), (rng >> 13) as u32);
-            let want = bits_to_unit(fast_owen_scramble(sobol_bits(a, 0), seed));
+            let d = [0, 1, 2, 9, 300][i % 5];
+            let want = bits_to_unit(fast_owen_scramble(sobol_bits(a, d), seed));
             assert_eq!(
-                sobol_sample(a, 0, Scrambler::FastOwen(seed)),
+                sobol_sample(a, d, Scrambler::FastOwen(seed)),
                 want,
-                "{a} {seed}"
+                "{a} {d} {seed}"
             );
         }
     }
