@@ -36,6 +36,9 @@ pub struct Sample2D {
     pub offset: [usize; 2],
 }
 
+/// Longest CDF that [`PiecewiseConstant1D`] searches by counting instead of bisecting.
+const SCAN_MAX_ENTRIES: usize = 129;
+
 /// A piecewise-constant function on [min, max] with `n` equal bins, and the distribution
 /// proportional to its absolute value.
 #[derive(Clone, Debug, PartialEq)]
@@ -110,8 +113,15 @@ impl PiecewiseConstant1D {
     /// Largest `i` in [0, n−1] with `cdf[i] <= u` (pbrt-v4 `FindInterval`).
     #[inline]
     fn find_interval(&self, u: f32) -> usize {
-        // partition_point gives the first index where cdf[i] > u.
-        let first_greater = self.cdf.partition_point(|&c| c <= u);
+        // The first index where cdf[i] > u. The CDF never decreases, so that is also the
+        // number of entries <= u: for short tables (pixel filters have 33 to 129 entries;
+        // every camera sample searches two) counting them is a few vector compares, where
+        // a binary search is a chain of dependent loads.
+        let first_greater = if self.cdf.len() <= SCAN_MAX_ENTRIES {
+            self.cdf.iter().map(|&c| u32::from(c <= u)).sum::<u32>() as usize
+        } else {
+            self.cdf.partition_point(|&c| c <= u)
+        };
         first_greater.saturating_sub(1).min(self.func.len() - 1)
     }
 
@@ -365,6 +375,37 @@ mod tests {
         assert!((d.integral() - 2.0 / 3.0).abs() < 1e-6);
         // Negative values are sampled by magnitude.
         assert!((d.pdf(0.9) - 1.5).abs() < 1e-5);
+    }
+
+    /// Counting the CDF entries <= u (short tables) finds the interval bisection finds,
+    /// including at the CDF's own values, in flat runs of zero-valued bins, and at 0 and
+    /// just below 1, for sizes on both sides of the switch.
+    #[test]
+    fn counted_search_matches_bisection() {
+        let mut rng = Pcg(0x0dd_ba11);
+        for n in [1, 2, 7, 32, 48, 64, 127, 128, 129, 200] {
+            let f: Vec<f32> = (0..n)
+                .map(|_| {
+                    let v = rng.uniform();
+                    if v < 0.3 {
+                        0.0
+                    } else {
+                        v
+                    }
+                })
+                .collect();
+            let d = PiecewiseConstant1D::new(&f);
+            let bisect = |u: f32| {
+                let first_greater = d.cdf.partition_point(|&c| c <= u);
+                first_greater.saturating_sub(1).min(n - 1)
+            };
+            let mut us: Vec<f32> = (0..2000).map(|_| rng.uniform()).collect();
+            us.extend(d.cdf.iter().copied());
+            us.extend([0.0, crate::math::ONE_MINUS_EPSILON, f32::NAN]);
+            for u in us {
+                assert_eq!(d.find_interval(u), bisect(u), "n {n} u {u}");
+            }
+        }
     }
 
     #[test]
