@@ -219,8 +219,8 @@ impl LightBounds {
 
 /// [`LightBounds`] with the box reduced to what the importance function needs (centre,
 /// half-diagonal, bounding-sphere radius) and sin θo precomputed: the light BVH evaluates
-/// two of these per level for every light sample (pbrt-v4 keeps `CompactLightBounds` in
-/// its nodes for the same reason).
+/// two of these per level for every light sample, as an [`ImportancePair`] (pbrt-v4 keeps
+/// `CompactLightBounds` in its nodes for the same reason).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImportanceBounds {
     centre: Vec3,
@@ -239,7 +239,9 @@ pub struct ImportanceBounds {
 impl ImportanceBounds {
     /// pbrt-v4 `LightBounds::Importance`: φ · cos θ′ / d², times the bounded cosine at the
     /// receiver, with θ′ the smallest angle between the emission cone and the direction
-    /// to `p`.
+    /// to `p`. This is the formula as pbrt-v4 writes it, one bounds at a time; sampling
+    /// evaluates it two at a time with [`ImportancePair`], whose results are tested to be
+    /// bit-identical to this one's.
     #[inline]
     pub fn importance(&self, p: Vec3, n: Vec3) -> f32 {
         let pc = self.centre;

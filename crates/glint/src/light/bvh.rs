@@ -16,7 +16,7 @@
 //! - `pmf` is 0 where `sample` cannot return the light (zero importance at a root leaf, or
 //!   a bounded light with no power, which is in neither the tree nor the infinite set).
 
-use super::bounds::{light_bounds, ImportanceBounds, ImportancePair, LightBounds};
+use super::bounds::{light_bounds, ImportancePair, LightBounds};
 use super::{Light, LightSampleContext};
 use crate::geometry::Aabb;
 use crate::math::{next_float_down, safe_sqrt, ONE_MINUS_EPSILON, PI};
@@ -27,9 +27,8 @@ struct Node {
     /// The bounds themselves, read only by the tree-invariant tests.
     #[cfg_attr(not(test), allow(dead_code))]
     lb: LightBounds,
-    /// `lb` as the sampling loops evaluate it (read for a leaf at the root).
-    ib: ImportanceBounds,
-    /// Interior: both children's `ib`, evaluated together when choosing between them.
+    /// Interior: both children's bounds, evaluated together when choosing between them;
+    /// a leaf: its own bounds twice (read when it is the root).
     children: ImportancePair,
     /// Leaf: the light's index; interior: the second child's node index (the first child
     /// follows its parent).
@@ -102,7 +101,6 @@ impl LightBvh {
             let ib = lb.importance_bounds();
             self.nodes.push(Node {
                 lb,
-                ib,
                 children: ImportancePair::new(&ib, &ib),
                 child_or_light: light,
                 is_leaf: true,
@@ -182,7 +180,6 @@ impl LightBvh {
         let placeholder = LightBounds::default().importance_bounds();
         self.nodes.push(Node {
             lb: LightBounds::default(),
-            ib: placeholder,
             children: ImportancePair::new(&placeholder, &placeholder),
             child_or_light: 0,
             is_leaf: false,
@@ -194,11 +191,7 @@ impl LightBvh {
         let lb = b0.union(&b1);
         self.nodes[node_index] = Node {
             lb,
-            ib: lb.importance_bounds(),
-            children: ImportancePair::new(
-                &self.nodes[node_index + 1].ib,
-                &self.nodes[child1 as usize].ib,
-            ),
+            children: ImportancePair::new(&b0.importance_bounds(), &b1.importance_bounds()),
             child_or_light: child1,
             is_leaf: false,
         };
@@ -241,7 +234,7 @@ impl LightBvh {
         loop {
             let node = &self.nodes[index];
             if node.is_leaf {
-                if index > 0 || node.ib.importance(p, n) > 0.0 {
+                if index > 0 || node.children.importance(p, n)[0] > 0.0 {
                     return Some((node.child_or_light, pmf * (1.0 - p_inf)));
                 }
                 return None;
@@ -272,7 +265,7 @@ impl LightBvh {
             let node = &self.nodes[index];
             if node.is_leaf {
                 debug_assert_eq!(node.child_or_light, light);
-                if index == 0 && node.ib.importance(p, n) <= 0.0 {
+                if index == 0 && node.children.importance(p, n)[0] <= 0.0 {
                     return 0.0;
                 }
                 break;
