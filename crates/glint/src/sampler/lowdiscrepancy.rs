@@ -415,7 +415,17 @@ pub struct DigitPermutationTable {
     inv_base_n: f32,
     /// ⌊(2⁶⁴ − 1) / base⌋ + 1, for dividing 32-bit indices by the base.
     reciprocal: u64,
+    /// For bases up to [`PAIR_BASE_MAX`], digits two at a time:
+    /// `pairs[k · base² + d₀ + base · d₁]` = perm_{2k}(d₀) · base + perm_{2k+1}(d₁), the
+    /// permuted pair of digits 2k (d₀) and 2k + 1 (d₁) as one base² digit. Empty otherwise.
+    pairs: Box<[u16]>,
+    /// ⌊(2⁶⁴ − 1) / base²⌋ + 1 (with `pairs`).
+    reciprocal2: u64,
 }
+
+/// Largest base whose digit pairs [`DigitPermutationTable`] tabulates: base² entries per pair
+/// (961 for 31, 2 KiB), a table per dimension for the first eleven dimensions.
+const PAIR_BASE_MAX: u32 = 31;
 
 impl std::fmt::Debug for DigitPermutationTable {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -443,6 +453,15 @@ impl DigitPermutationTable {
         for i in (0..n as usize).rev() {
             zeros[i] = zeros[i + 1] + perm[i * base as usize] as u64 * pow[n as usize - 1 - i];
         }
+        let b = base as usize;
+        let pairs: Box<[u16]> = if base <= PAIR_BASE_MAX {
+            (0..n as usize / 2)
+                .flat_map(|k| (0..b * b).map(move |d| (k, d % b, d / b)))
+                .map(|(k, d0, d1)| perm[2 * k * b + d0] * base as u16 + perm[(2 * k + 1) * b + d1])
+                .collect()
+        } else {
+            Box::new([])
+        };
         let inv_base = 1.0f32 / base as f32;
         let mut inv_base_n = 1.0f32;
         for _ in 0..n {
@@ -456,6 +475,8 @@ impl DigitPermutationTable {
             pow: pow.into(),
             inv_base_n,
             reciprocal: u64::MAX / base as u64 + 1,
+            pairs,
+            reciprocal2: u64::MAX / (base as u64 * base as u64) + 1,
         }
     }
 
@@ -464,10 +485,13 @@ impl DigitPermutationTable {
     /// indices below 2³² (every pixel sample of a real render) divide by a multiplication
     /// with the base's 64-bit reciprocal (Lemire, Kaser and Kurz 2019, "Faster remainder
     /// by direct computation": ⌊a / b⌋ = ⌊c·a / 2⁶⁴⌋ with c = ⌊(2⁶⁴ − 1) / b⌋ + 1, exact for
-    /// every 32-bit a) instead of a division of about 26 cycles per digit.
+    /// every 32-bit a) instead of a division of about 26 cycles per digit. Small bases
+    /// take their digits in pairs (`pairs`), which halves that chain of multiplications.
     #[inline]
     pub fn radical_inverse(&self, a: u64) -> f32 {
-        let reversed = if a <= u32::MAX as u64 {
+        let reversed = if a <= u32::MAX as u64 && !self.pairs.is_empty() {
+            self.reverse_digit_pairs(a)
+        } else if a <= u32::MAX as u64 {
             let c = self.reciprocal as u128;
             self.reverse_digits(a, |a| ((c * a as u128) >> 64) as u64)
         } else {
@@ -492,6 +516,37 @@ impl DigitPermutationTable {
             let digit = a - next * base;
             reversed = reversed * base + self.perm[i * self.base as usize + digit as usize] as u64;
             a = next;
+        }
+        reversed
+    }
+
+    /// [`Self::reverse_digits`] two digits at a time for a 32-bit `a`: the same integer,
+    /// since appending the pair's permuted base² digit is appending its two digits.
+    #[inline(always)]
+    fn reverse_digit_pairs(&self, mut a: u64) -> u64 {
+        let base = self.base as u64;
+        let base2 = base * base;
+        let (c, c2) = (self.reciprocal as u128, self.reciprocal2 as u128);
+        let n = self.n_digits as usize;
+        let mut reversed = 0u64;
+        let mut i = 0;
+        while i + 1 < n {
+            if a == 0 {
+                return reversed * self.pow[n - i] + self.zeros[i];
+            }
+            let next = ((c2 * a as u128) >> 64) as u64;
+            let pair = a - next * base2;
+            reversed = reversed * base2 + self.pairs[i / 2 * base2 as usize + pair as usize] as u64;
+            a = next;
+            i += 2;
+        }
+        if i < n {
+            if a == 0 {
+                return reversed * self.pow[n - i] + self.zeros[i];
+            }
+            let next = ((c * a as u128) >> 64) as u64;
+            let digit = a - next * base;
+            reversed = reversed * base + self.perm[i * self.base as usize + digit as usize] as u64;
         }
         reversed
     }
