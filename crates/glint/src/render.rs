@@ -157,7 +157,10 @@ pub struct SplatBuffer {
     filter: crate::filter::Filter,
     inv_integral: f32,
     max_cv: f32,
-    rgb: Vec<AtomicU32>,
+    /// Per pixel two words: red and green, then blue and an unused zero, so a pixel takes
+    /// two compare-and-swaps rather than three (each is a locked instruction of about 20
+    /// cycles, and BDPT splats up to nine pixels per light-tracing vertex).
+    rgb: Vec<AtomicU64>,
 }
 
 impl SplatBuffer {
@@ -168,7 +171,7 @@ impl SplatBuffer {
             filter: scene.filter.clone(),
             inv_integral: if integral > 0.0 { 1.0 / integral } else { 0.0 },
             max_cv: scene.film.max_component_value,
-            rgb: (0..3 * bounds.area()).map(|_| AtomicU32::new(0)).collect(),
+            rgb: (0..2 * bounds.area()).map(|_| AtomicU64::new(0)).collect(),
         }
     }
 
@@ -186,11 +189,11 @@ impl SplatBuffer {
         (x0, x1, y0, y1)
     }
 
-    /// Index of pixel (x, y)'s red sum; (x, y) inside the bounds.
+    /// Index of pixel (x, y)'s red-and-green word; (x, y) inside the bounds.
     #[inline]
     fn index(&self, x: i32, y: i32) -> usize {
         let b = self.bounds;
-        3 * ((y - b.y0) as usize * b.width() as usize + (x - b.x0) as usize)
+        2 * ((y - b.y0) as usize * b.width() as usize + (x - b.x0) as usize)
     }
 
     /// Starts loading the sums a splat at raster position `p` will add to. Light-tracing
@@ -205,8 +208,8 @@ impl SplatBuffer {
         }
         for y in y0..y1 {
             // A row's sums are contiguous: its first and last cover it for footprints up
-            // to 16 pixels wide (64-byte lines, 12 bytes per pixel).
-            for i in [self.index(x0, y), self.index(x1 - 1, y) + 2] {
+            // to 8 pixels wide (64-byte lines, 16 bytes per pixel).
+            for i in [self.index(x0, y), self.index(x1 - 1, y) + 1] {
                 if let Some(a) = self.rgb.get(i) {
                     crate::prefetch::prefetch_line(a.as_ptr().cast_const().cast());
                 }
@@ -230,19 +233,37 @@ impl SplatBuffer {
                     continue;
                 }
                 let i = self.index(x, y);
-                for c in 0..3 {
-                    atomic_add_f32(&self.rgb[i + c], w * l[c]);
-                }
+                atomic_add_f32_pair(&self.rgb[i], w * l[0], w * l[1]);
+                atomic_add_f32_pair(&self.rgb[i + 1], w * l[2], 0.0);
             }
         }
     }
 
-    /// The splats so far times `scale`, row-major over the bounds.
+    /// The splats so far times `scale`, row-major over the bounds, three values per pixel.
     pub fn snapshot(&self, scale: f32) -> Vec<f32> {
         self.rgb
-            .iter()
-            .map(|a| f32::from_bits(a.load(Ordering::Relaxed)) * scale)
+            .chunks_exact(2)
+            .flat_map(|px| {
+                let [rg, b] = [0, 1].map(|k| px[k].load(Ordering::Relaxed));
+                [rg as u32, (rg >> 32) as u32, b as u32].map(|v| f32::from_bits(v) * scale)
+            })
             .collect()
+    }
+}
+
+/// Adds `v0` and `v1` to the two f32 stored in `a` (low and high half), in one
+/// compare-and-swap loop.
+#[inline]
+fn atomic_add_f32_pair(a: &AtomicU64, v0: f32, v1: f32) {
+    let mut cur = a.load(Ordering::Relaxed);
+    loop {
+        let lo = f32::from_bits(cur as u32) + v0;
+        let hi = f32::from_bits((cur >> 32) as u32) + v1;
+        let new = u64::from(lo.to_bits()) | (u64::from(hi.to_bits()) << 32);
+        match a.compare_exchange_weak(cur, new, Ordering::Relaxed, Ordering::Relaxed) {
+            Ok(_) => return,
+            Err(c) => cur = c,
+        }
     }
 }
 
