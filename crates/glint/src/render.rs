@@ -255,29 +255,20 @@ impl SplatBuffer {
 /// compare-and-swap loop.
 #[inline]
 fn atomic_add_f32_pair(a: &AtomicU64, v0: f32, v1: f32) {
-    let mut cur = a.load(Ordering::Relaxed);
-    loop {
+    let add = |cur: u64| {
         let lo = f32::from_bits(cur as u32) + v0;
         let hi = f32::from_bits((cur >> 32) as u32) + v1;
-        let new = u64::from(lo.to_bits()) | (u64::from(hi.to_bits()) << 32);
-        match a.compare_exchange_weak(cur, new, Ordering::Relaxed, Ordering::Relaxed) {
-            Ok(_) => return,
-            Err(c) => cur = c,
-        }
-    }
+        Some(u64::from(lo.to_bits()) | (u64::from(hi.to_bits()) << 32))
+    };
+    // The closure never declines, so the update always succeeds.
+    let _ = a.fetch_update(Ordering::Relaxed, Ordering::Relaxed, add);
 }
 
 /// Adds `v` to the f32 stored in `a` (a compare-and-swap loop).
 #[inline]
 pub(crate) fn atomic_add_f32(a: &AtomicU32, v: f32) {
-    let mut cur = a.load(Ordering::Relaxed);
-    loop {
-        let new = (f32::from_bits(cur) + v).to_bits();
-        match a.compare_exchange_weak(cur, new, Ordering::Relaxed, Ordering::Relaxed) {
-            Ok(_) => return,
-            Err(c) => cur = c,
-        }
-    }
+    let add = |cur: u32| Some((f32::from_bits(cur) + v).to_bits());
+    let _ = a.fetch_update(Ordering::Relaxed, Ordering::Relaxed, add);
 }
 
 /// Radiance as the film's sensor records it: pbrt-v4's imaging ratio, then its white

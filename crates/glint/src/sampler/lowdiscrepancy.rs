@@ -489,26 +489,30 @@ impl DigitPermutationTable {
     /// take their digits in pairs (`pairs`), which halves that chain of multiplications.
     #[inline]
     pub fn radical_inverse(&self, a: u64) -> f32 {
-        let reversed = if a <= u32::MAX as u64 && !self.pairs.is_empty() {
-            self.reverse_digit_pairs(a)
-        } else if a <= u32::MAX as u64 {
-            let c = self.reciprocal as u128;
-            self.reverse_digits(a, |a| ((c * a as u128) >> 64) as u64)
-        } else {
+        let reversed = if a > u32::MAX as u64 {
             let b = self.base as u64;
-            self.reverse_digits(a, |a| a / b)
+            self.reverse_digits(0, 0, a, |a| a / b)
+        } else if self.pairs.is_empty() {
+            self.reverse_digits(0, 0, a, |a| div_by_reciprocal(a, self.reciprocal))
+        } else {
+            self.reverse_digit_pairs(a)
         };
         (self.inv_base_n * reversed as f32).min(ONE_MINUS_EPSILON)
     }
 
-    /// The permuted digits of `a` as an integer, `div(x)` being ⌊x / base⌋ for the values
-    /// `a` takes.
+    /// The permuted digits of `a` as an integer, from digit `i` on, appended to the
+    /// `reversed` of the digits before it; `div(x)` is ⌊x / base⌋ for the values `a` takes.
     #[inline(always)]
-    fn reverse_digits(&self, mut a: u64, div: impl Fn(u64) -> u64) -> u64 {
+    fn reverse_digits(
+        &self,
+        i: usize,
+        mut reversed: u64,
+        mut a: u64,
+        div: impl Fn(u64) -> u64,
+    ) -> u64 {
         let base = self.base as u64;
         let n = self.n_digits as usize;
-        let mut reversed = 0u64;
-        for i in 0..n {
+        for i in i..n {
             if a == 0 {
                 return reversed * self.pow[n - i] + self.zeros[i];
             }
@@ -520,13 +524,12 @@ impl DigitPermutationTable {
         reversed
     }
 
-    /// [`Self::reverse_digits`] two digits at a time for a 32-bit `a`: the same integer,
-    /// since appending the pair's permuted base² digit is appending its two digits.
+    /// [`Self::reverse_digits`] two digits at a time for a 32-bit `a` (an odd last digit
+    /// alone): the same integer, since appending the pair's permuted base² digit is
+    /// appending its two digits.
     #[inline(always)]
     fn reverse_digit_pairs(&self, mut a: u64) -> u64 {
-        let base = self.base as u64;
-        let base2 = base * base;
-        let (c, c2) = (self.reciprocal as u128, self.reciprocal2 as u128);
+        let base2 = self.base as u64 * self.base as u64;
         let n = self.n_digits as usize;
         let mut reversed = 0u64;
         let mut i = 0;
@@ -534,22 +537,20 @@ impl DigitPermutationTable {
             if a == 0 {
                 return reversed * self.pow[n - i] + self.zeros[i];
             }
-            let next = ((c2 * a as u128) >> 64) as u64;
+            let next = div_by_reciprocal(a, self.reciprocal2);
             let pair = a - next * base2;
             reversed = reversed * base2 + self.pairs[i / 2 * base2 as usize + pair as usize] as u64;
             a = next;
             i += 2;
         }
-        if i < n {
-            if a == 0 {
-                return reversed * self.pow[n - i] + self.zeros[i];
-            }
-            let next = ((c * a as u128) >> 64) as u64;
-            let digit = a - next * base;
-            reversed = reversed * base + self.perm[i * self.base as usize + digit as usize] as u64;
-        }
-        reversed
+        self.reverse_digits(i, reversed, a, |a| div_by_reciprocal(a, self.reciprocal))
     }
+}
+
+/// ⌊a / d⌋ for a 32-bit `a`, from `c` = ⌊(2⁶⁴ − 1) / d⌋ + 1 (Lemire, Kaser and Kurz 2019).
+#[inline(always)]
+fn div_by_reciprocal(a: u64, c: u64) -> u64 {
+    ((c as u128 * a as u128) >> 64) as u64
 }
 
 /// pbrt-v4's `ScrambledRadicalInverse` (random digit permutations, all `n_digits` digits,
@@ -650,8 +651,8 @@ mod tests {
     fn reciprocal_division_is_exact() {
         let mut rng = 99u64;
         for &b in PRIMES.iter() {
-            let c = (u64::MAX / b as u64 + 1) as u128;
-            let div = |a: u64| ((c * a as u128) >> 64) as u64;
+            let c = u64::MAX / b as u64 + 1;
+            let div = |a: u64| div_by_reciprocal(a, c);
             let m = u32::MAX as u64;
             let check = |a: u64| assert_eq!(div(a), a / b as u64, "{a} / {b}");
             for a in [0, 1, b as u64 - 1, b as u64, b as u64 + 1, m - 1, m] {

@@ -56,21 +56,12 @@ pub fn permutation_element(mut i: u32, l: u32, p: u32) -> u32 {
             break;
         }
     }
-    modulo(i.wrapping_add(p), l)
+    div_rem(i.wrapping_add(p), l).1
 }
 
-/// `a % l`, by a mask when `l` is a power of two: sample counts usually are, and a 32-bit
-/// division costs about 26 cycles where the mask costs one (the compiler cannot know `l`).
-#[inline(always)]
-pub(crate) fn modulo(a: u32, l: u32) -> u32 {
-    if l.is_power_of_two() {
-        a & (l - 1)
-    } else {
-        a % l
-    }
-}
-
-/// `(a / l, a % l)`, by a shift and a mask when `l` is a power of two.
+/// `(a / l, a % l)`, by a shift and a mask when `l` is a power of two: sample counts
+/// usually are, and a 32-bit division costs about 26 cycles where the mask costs one (the
+/// compiler cannot know `l`).
 #[inline(always)]
 pub(crate) fn div_rem(a: u32, l: u32) -> (u32, u32) {
     if l.is_power_of_two() {
