@@ -13,7 +13,7 @@ use crate::math::Rgb;
 use crate::scene::Scene;
 use glam::{IVec2, Vec2};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -254,20 +254,13 @@ impl SplatBuffer {
 /// Adds `v0` and `v1` to the two f32 stored in `a` (low and high half), in one
 /// compare-and-swap loop.
 #[inline]
-fn atomic_add_f32_pair(a: &AtomicU64, v0: f32, v1: f32) {
+pub(crate) fn atomic_add_f32_pair(a: &AtomicU64, v0: f32, v1: f32) {
     let add = |cur: u64| {
         let lo = f32::from_bits(cur as u32) + v0;
         let hi = f32::from_bits((cur >> 32) as u32) + v1;
         Some(u64::from(lo.to_bits()) | (u64::from(hi.to_bits()) << 32))
     };
     // The closure never declines, so the update always succeeds.
-    let _ = a.fetch_update(Ordering::Relaxed, Ordering::Relaxed, add);
-}
-
-/// Adds `v` to the f32 stored in `a` (a compare-and-swap loop).
-#[inline]
-pub(crate) fn atomic_add_f32(a: &AtomicU32, v: f32) {
-    let add = |cur: u32| Some((f32::from_bits(cur) + v).to_bits());
     let _ = a.fetch_update(Ordering::Relaxed, Ordering::Relaxed, add);
 }
 

@@ -21,7 +21,7 @@ use crate::geometry::{Aabb, Ray};
 use crate::light::{LightSampleContext, LightSampler, SceneSphere};
 use crate::material::{Bsdf, TransportMode};
 use crate::math::{Rgb, PI};
-use crate::render::{atomic_add_f32, sensor_rgb, Callbacks, RenderOptions, RenderStats};
+use crate::render::{atomic_add_f32_pair, sensor_rgb, Callbacks, RenderOptions, RenderStats};
 use crate::sampler::lowdiscrepancy::{mix_bits, DigitPermutationTable, PRIME_TABLE_SIZE};
 use crate::scene::Scene;
 use glam::{IVec2, IVec3, Vec2, Vec3};
@@ -64,43 +64,49 @@ struct PixelState {
     radius: f32,
 }
 
-/// The three channels of Φ and the photon count M of every pixel for one iteration.
+/// The three channels of Φ and the photon count M of every pixel for one iteration, in two
+/// 64-bit words per pixel, (r | g) and (b | M), so a deposit is two compare-and-swaps.
 struct Deposits {
-    phi: Vec<[AtomicU32; 3]>,
-    m: Vec<AtomicU32>,
+    words: Vec<[AtomicU64; 2]>,
 }
 
 impl Deposits {
     fn new(n: usize) -> Deposits {
         Deposits {
-            phi: (0..n)
-                .map(|_| [AtomicU32::new(0), AtomicU32::new(0), AtomicU32::new(0)])
+            words: (0..n)
+                .map(|_| [AtomicU64::new(0), AtomicU64::new(0)])
                 .collect(),
-            m: (0..n).map(|_| AtomicU32::new(0)).collect(),
         }
     }
 
     #[inline]
     fn add(&self, i: usize, v: Rgb) {
-        for (c, a) in self.phi[i].iter().enumerate() {
-            atomic_add_f32(a, v[c]);
-        }
-        self.m[i].fetch_add(1, Ordering::Relaxed);
+        let [rg, bm] = &self.words[i];
+        atomic_add_f32_pair(rg, v.r, v.g);
+        let add = |cur: u64| {
+            let b = f32::from_bits(cur as u32) + v.b;
+            Some(u64::from(b.to_bits()) | ((cur >> 32) + 1) << 32)
+        };
+        // The closure never declines, so the update always succeeds.
+        let _ = bm.fetch_update(Ordering::Relaxed, Ordering::Relaxed, add);
     }
 
     /// Φ and M of pixel `i`, reset to zero for the next iteration.
     fn take(&self, i: usize) -> (Rgb, u32) {
-        let phi = &self.phi[i];
-        let get = |a: &AtomicU32| f32::from_bits(a.swap(0, Ordering::Relaxed));
-        let v = Rgb::new(get(&phi[0]), get(&phi[1]), get(&phi[2]));
-        (v, self.m[i].swap(0, Ordering::Relaxed))
+        let [rg, bm] = self.words[i]
+            .each_ref()
+            .map(|w| w.swap(0, Ordering::Relaxed));
+        let f = |bits: u64| f32::from_bits(bits as u32);
+        (Rgb::new(f(rg), f(rg >> 32), f(bm)), (bm >> 32) as u32)
     }
 }
 
 /// A uniform grid over the visible points, hashed into buckets stored compactly: the
 /// points whose radius overlaps the cells of bucket b are `items[start[b]..start[b + 1]]`,
 /// each with its position and squared radius so the distance test reads only the list
-/// (the visible point itself, with its BSDF, is fetched for hits only).
+/// (the visible point itself, with its BSDF, is fetched for hits only). One grid is rebuilt
+/// in place every iteration, so its buffers are allocated (and their pages faulted in) once.
+#[derive(Default)]
 struct VisibleGrid {
     bounds: Aabb,
     res: IVec3,
@@ -117,8 +123,14 @@ struct GridItem {
 
 impl VisibleGrid {
     /// pbrt-v4's grid: the cell size about the largest radius, so a point's sphere covers
-    /// at most 3 cells per axis.
-    fn build(vps: &[Option<VisiblePoint>], state: &[PixelState]) -> Option<VisibleGrid> {
+    /// at most 3 cells per axis. Returns false when there is no point to find.
+    ///
+    /// A counting sort without an intermediate list of (bucket, point) pairs: the points'
+    /// buckets are counted (in parallel), then recomputed to place each point, which costs
+    /// less than writing and rereading the pairs (about 19 per point). The order of a
+    /// bucket's items does not matter: a photon adds to each point it finds once, and a
+    /// point's sum runs in photon order.
+    fn rebuild(&mut self, vps: &[Option<VisiblePoint>], state: &[PixelState]) -> bool {
         let mut bounds = Aabb::EMPTY;
         let mut max_r = 0.0f32;
         for (vp, s) in vps.iter().zip(state) {
@@ -129,77 +141,90 @@ impl VisibleGrid {
             }
         }
         if bounds.is_empty() || max_r <= 0.0 {
-            return None;
+            return false;
         }
         let diag = bounds.diagonal();
         let max_diag = diag.max_element();
         // Capped so that the cell indices and their products stay far from overflow.
         let base = (max_diag / max_r).clamp(1.0, (1 << 20) as f32) as i32;
-        let res = IVec3::new(
+        self.res = IVec3::new(
             ((base as f32 * diag.x / max_diag) as i32).max(1),
             ((base as f32 * diag.y / max_diag) as i32).max(1),
             ((base as f32 * diag.z / max_diag) as i32).max(1),
         );
+        self.bounds = bounds;
         let n_buckets = vps.len().max(1);
-        let mut grid = VisibleGrid {
-            bounds,
-            res,
-            start: Vec::new(),
-            items: Vec::new(),
-        };
-        // (bucket, pixel) pairs, each pixel once per bucket even when two of its cells hash
-        // to the same bucket (a photon would otherwise count twice there).
-        let pairs: Vec<(u32, u32)> = vps
-            .par_iter()
+        let counts: Vec<AtomicU32> = (0..n_buckets).map(|_| AtomicU32::new(0)).collect();
+        vps.par_iter()
             .zip(state.par_iter())
-            .enumerate()
-            .flat_map_iter(|(i, (vp, s))| {
-                let mut buckets: Vec<u32> = Vec::new();
+            .for_each_init(Vec::new, |buf, (vp, s)| {
                 if let Some(vp) = vp {
-                    let r = Vec3::splat(s.radius);
-                    let (lo, _) = grid.cell(vp.p - r);
-                    let (hi, _) = grid.cell(vp.p + r);
-                    for z in lo.z..=hi.z {
-                        for y in lo.y..=hi.y {
-                            for x in lo.x..=hi.x {
-                                buckets.push(bucket(IVec3::new(x, y, z), n_buckets));
-                            }
-                        }
+                    for &b in self.point_buckets(vp.p, s.radius, n_buckets, buf) {
+                        counts[b as usize].fetch_add(1, Ordering::Relaxed);
                     }
-                    buckets.sort_unstable();
-                    buckets.dedup();
                 }
-                buckets.into_iter().map(move |b| (b, i as u32))
-            })
-            .collect();
-        let mut start = vec![0u32; n_buckets + 1];
-        for &(b, _) in &pairs {
-            start[b as usize + 1] += 1;
+            });
+        self.start.clear();
+        self.start.reserve(n_buckets + 1);
+        self.start.push(0);
+        let mut total = 0u32;
+        for c in &counts {
+            total += c.load(Ordering::Relaxed);
+            self.start.push(total);
         }
-        for b in 0..n_buckets {
-            start[b + 1] += start[b];
-        }
-        let mut fill = start.clone();
+        drop(counts);
+
+        // Every slot is written below, so stale items from the last iteration are harmless.
         let empty = GridItem {
             p: Vec3::ZERO,
             r2: -1.0,
             pixel: 0,
         };
-        let mut items = vec![empty; pairs.len()];
-        for &(b, i) in &pairs {
-            let r = state[i as usize].radius;
-            if let Some(vp) = &vps[i as usize] {
-                items[fill[b as usize] as usize] = GridItem {
+        let mut items = std::mem::take(&mut self.items);
+        items.resize(total as usize, empty);
+        let mut fill = self.start.clone();
+        let mut buf = Vec::new();
+        for (i, (vp, s)) in vps.iter().zip(state).enumerate() {
+            if let Some(vp) = vp {
+                let item = GridItem {
                     p: vp.p,
-                    r2: r * r,
-                    pixel: i,
+                    r2: s.radius * s.radius,
+                    pixel: i as u32,
                 };
+                for &b in self.point_buckets(vp.p, s.radius, n_buckets, &mut buf) {
+                    items[fill[b as usize] as usize] = item;
+                    fill[b as usize] += 1;
+                }
             }
-            fill[b as usize] += 1;
         }
-        grid.start = start;
-        grid.items = items;
-        Some(grid)
+        self.items = items;
+        true
+    }
+
+    /// The buckets of the cells that the sphere of radius `r` about `p` overlaps, sorted,
+    /// each once even when two of its cells hash to the same bucket (a photon would
+    /// otherwise count twice there); `buf` is scratch space.
+    #[inline]
+    fn point_buckets<'a>(
+        &self,
+        p: Vec3,
+        r: f32,
+        n_buckets: usize,
+        buf: &'a mut Vec<u32>,
+    ) -> &'a [u32] {
+        buf.clear();
+        let (lo, _) = self.cell(p - Vec3::splat(r));
+        let (hi, _) = self.cell(p + Vec3::splat(r));
+        for z in lo.z..=hi.z {
+            for y in lo.y..=hi.y {
+                for x in lo.x..=hi.x {
+                    buf.push(bucket(IVec3::new(x, y, z), n_buckets));
+                }
+            }
+        }
+        buf.sort_unstable();
+        buf.dedup();
+        buf
     }
 
     /// pbrt-v4 `ToGrid`: the cell of `p`, clamped into the grid, and whether `p` was inside.
@@ -327,6 +352,7 @@ impl SppmIntegrator {
         ];
         let mut vps: Vec<Option<VisiblePoint>> = vec![None; n_pixels];
         let deposits = Deposits::new(n_pixels);
+        let mut grid = VisibleGrid::default();
         // pbrt-v4 shoots photons from lights chosen by power.
         let (center, radius) = if scene.bounds.is_empty() {
             (Vec3::ZERO, 1.0)
@@ -389,7 +415,7 @@ impl SppmIntegrator {
             }
 
             // 2. The grid over them, and 3. photons.
-            if let Some(grid) = VisibleGrid::build(&vps, &state) {
+            if grid.rebuild(&vps, &state) {
                 const CHUNK: u64 = 4096;
                 (0..photons.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
                     if cancel.load(Ordering::Relaxed) {
@@ -681,5 +707,94 @@ impl SppmIntegrator {
             depth += 1;
         }
         bad
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::bsdf::diffuse::DiffuseBxdf;
+    use crate::material::Bxdf;
+    use crate::math::rng::XorShift64Star;
+
+    /// Every visible point within its radius of a query point is among the grid's
+    /// candidates there exactly once, and every candidate is a point of the grid with its
+    /// own position and radius: the brute-force search is the oracle.
+    #[test]
+    fn grid_candidates_hold_each_point_in_reach_once() {
+        let mut rng = XorShift64Star(7);
+        let mut r = || rng.next_f32();
+        let bsdf = Bsdf::new(
+            Vec3::Z,
+            Vec3::X,
+            Vec3::Z,
+            Bxdf::Diffuse(DiffuseBxdf { r: Rgb::splat(0.5) }),
+        );
+        // Clustered and sparse points, some pixels without one, radii from 0.002 to 0.1.
+        let n = 3000;
+        let mut vps = Vec::with_capacity(n);
+        let mut state = Vec::with_capacity(n);
+        for i in 0..n {
+            let p = if i % 2 == 0 {
+                Vec3::new(r(), r(), r()) * 0.2
+            } else {
+                Vec3::new(r(), r(), r()) * 2.0 - 1.0
+            };
+            vps.push((i % 7 != 3).then_some(VisiblePoint {
+                p,
+                wo: Vec3::Z,
+                bsdf,
+                beta: Rgb::splat(1.0),
+            }));
+            state.push(PixelState {
+                ld: [0.0; 3],
+                tau: Rgb::BLACK,
+                n: 0.0,
+                radius: 0.002 + 0.098 * r() * r(),
+            });
+        }
+        let mut grid = VisibleGrid::default();
+        // Rebuilt twice, the second time with smaller radii, as iterations do.
+        for pass in 0..2 {
+            if pass == 1 {
+                for s in &mut state {
+                    s.radius *= 0.5;
+                }
+            }
+            assert!(grid.rebuild(&vps, &state));
+            let mut found = 0;
+            for _ in 0..4000 {
+                let q = if r() < 0.5 {
+                    Vec3::new(r(), r(), r()) * 0.2
+                } else {
+                    Vec3::new(r(), r(), r()) * 2.0 - 1.0
+                };
+                let mut got: Vec<u32> = grid
+                    .candidates(q)
+                    .iter()
+                    .inspect(|it| {
+                        let i = it.pixel as usize;
+                        let vp = vps[i].as_ref().expect("candidate without a visible point");
+                        assert_eq!(it.p, vp.p);
+                        assert_eq!(it.r2, state[i].radius * state[i].radius);
+                    })
+                    .filter(|it| it.p.distance_squared(q) <= it.r2)
+                    .map(|it| it.pixel)
+                    .collect();
+                got.sort_unstable();
+                let want: Vec<u32> = (0..n)
+                    .filter(|&i| {
+                        vps[i].as_ref().is_some_and(|vp| {
+                            vp.p.distance_squared(q) <= state[i].radius * state[i].radius
+                        })
+                    })
+                    .map(|i| i as u32)
+                    .collect();
+                assert_eq!(got, want, "query {q}");
+                found += want.len();
+            }
+            // The queries must actually reach points for the comparison to mean anything.
+            assert!(found > 1000, "only {found} points in reach");
+        }
     }
 }
