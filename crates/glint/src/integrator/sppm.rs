@@ -21,6 +21,7 @@ use crate::geometry::{Aabb, Ray};
 use crate::light::{LightSampleContext, LightSampler, SceneSphere};
 use crate::material::{Bsdf, TransportMode};
 use crate::math::{Rgb, PI};
+use crate::prefetch::prefetch_line;
 use crate::render::{atomic_add_f32_pair, sensor_rgb, Callbacks, RenderOptions, RenderStats};
 use crate::sampler::lowdiscrepancy::{mix_bits, DigitPermutationTable, PRIME_TABLE_SIZE};
 use crate::scene::Scene;
@@ -99,6 +100,20 @@ impl Deposits {
         let f = |bits: u64| f32::from_bits(bits as u32);
         (Rgb::new(f(rg), f(rg >> 32), f(bm)), (bm >> 32) as u32)
     }
+}
+
+/// Grid candidates filtered at a time before their contributions are added.
+const REACH_CHUNK: usize = 16;
+
+/// Starts loading pixel `i`'s visible point (all its cache lines) and deposit words.
+#[inline]
+fn prefetch_pixel(vps: &[Option<VisiblePoint>], deposits: &Deposits, i: usize) {
+    let vp: *const i8 = (&vps[i] as *const Option<VisiblePoint>).cast();
+    let lines = std::mem::size_of::<Option<VisiblePoint>>().div_ceil(64);
+    for l in 0..lines {
+        prefetch_line(vp.wrapping_add(64 * l));
+    }
+    prefetch_line((&deposits.words[i] as *const [AtomicU64; 2]).cast());
 }
 
 /// A uniform grid over the visible points, hashed into buckets stored compactly: the
@@ -664,18 +679,30 @@ impl SppmIntegrator {
             };
             if depth > 0 {
                 let wi = -ray.d;
-                for item in grid.candidates(si.p) {
-                    if item.p.distance_squared(si.p) > item.r2 {
-                        continue;
+                // In chunks: first the points in reach, whose visible point and deposit
+                // are fetched ahead (each a cache miss at a random pixel), then their
+                // contributions, so the misses overlap instead of queueing behind the
+                // BSDF evaluations.
+                for chunk in grid.candidates(si.p).chunks(REACH_CHUNK) {
+                    let mut reached = [0u32; REACH_CHUNK];
+                    let mut n = 0;
+                    for item in chunk {
+                        if item.p.distance_squared(si.p) <= item.r2 {
+                            reached[n] = item.pixel;
+                            n += 1;
+                            prefetch_pixel(vps, deposits, item.pixel as usize);
+                        }
                     }
-                    let i = item.pixel as usize;
-                    let Some(vp) = &vps[i] else { continue };
-                    let phi = vp.beta * beta * vp.bsdf.f(vp.wo, wi, TransportMode::Radiance);
-                    if !phi.is_finite() {
-                        bad += 1;
-                        continue;
+                    for &i in &reached[..n] {
+                        let i = i as usize;
+                        let Some(vp) = &vps[i] else { continue };
+                        let phi = vp.beta * beta * vp.bsdf.f(vp.wo, wi, TransportMode::Radiance);
+                        if !phi.is_finite() {
+                            bad += 1;
+                            continue;
+                        }
+                        deposits.add(i, phi);
                     }
-                    deposits.add(i, phi);
                 }
             }
             let m = scene.material_at(&si);
