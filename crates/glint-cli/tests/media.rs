@@ -153,3 +153,71 @@ fn bdpt_passes_the_furnace_test() {
         assert_z(&format!("bdpt furnace channel {c}"), pixel_mean(&r, c), 0.8);
     }
 }
+
+/// Shadow segments in scenes without interface surfaces take an any-hit shortcut; it must
+/// give the transmittance of the full walk (closest hits, each surface's material looked up)
+/// bit for bit, in vacuum and in a medium, for bounded and unbounded segments. The walk is
+/// forced by a second copy of the scene with one shape made an interface far outside the
+/// segments' reach.
+#[test]
+fn shadow_transmittance_shortcut_matches_the_surface_walk() {
+    use glint::geometry::{interaction::SHADOW_EPSILON, Ray};
+    use glint::integrator::Tracer;
+    use glint::math::rng::XorShift64Star;
+    use glint::medium::VACUUM;
+    use glint::scene::{BuildOptions, Scene};
+    use glint_io::parse_pbrt_str;
+    use std::path::Path;
+
+    let scene = |far_shape_material: &str| -> Scene {
+        let src = format!(
+            "{}\
+            MakeNamedMedium \"fog\" \"string type\" \"homogeneous\"\n\
+                \"rgb sigma_a\" [0.3 0.6 0.9] \"rgb sigma_s\" [0.2 0.2 0.2] \"float scale\" 1\n\
+            Material \"diffuse\"\n\
+            AttributeBegin MediumInterface \"fog\" \"\" Shape \"sphere\" \"float radius\" 0.7 AttributeEnd\n\
+            AttributeBegin Translate 1.5 0 0 Shape \"disk\" \"float radius\" 0.6 AttributeEnd\n\
+            Shape \"trianglemesh\" \"point3 P\" [-2 -2 -1  2 -2 -1  0 2 1] \"integer indices\" [0 1 2]\n\
+            AttributeBegin Translate -1.5 1 0 Scale 0.5 0.5 0.5\n\
+              Shape \"cylinder\" \"float radius\" 1 \"float zmin\" -1 \"float zmax\" 1\n\
+            AttributeEnd\n\
+            AttributeBegin {far_shape_material} Translate 100 100 100\n\
+              Shape \"sphere\" \"float radius\" 1\n\
+            AttributeEnd\n",
+            common::ORTHO_HEAD
+        );
+        let loaded = parse_pbrt_str(&src, "t.pbrt", Path::new(".")).expect("parses");
+        Scene::build(&loaded.desc, &BuildOptions::default())
+            .expect("builds")
+            .0
+    };
+    let shortcut = scene("");
+    let walk = scene("Material \"interface\"");
+    assert!(!shortcut.has_interfaces && walk.has_interfaces);
+    assert!(!shortcut.media.is_empty());
+
+    let mut rng = XorShift64Star(11);
+    let mut point =
+        || glint::glam::Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 6.0 - 3.0;
+    let (mut blocked, mut clear, mut attenuated) = (0, 0, 0);
+    for k in 0..20_000 {
+        let (o, target) = (point(), point());
+        let (ray, t_end) = if k % 4 == 0 {
+            (Ray::new(o, (target - o).normalize()), f32::INFINITY)
+        } else {
+            (Ray::new(o, target - o), 1.0 - SHADOW_EPSILON)
+        };
+        let medium = if k % 2 == 0 { VACUUM } else { 0 };
+        let a = Tracer::new(&shortcut, false).transmittance(ray, t_end, medium);
+        let b = Tracer::new(&walk, false).transmittance(ray, t_end, medium);
+        let bits = |c: glint::math::Rgb| [c.r, c.g, c.b].map(f32::to_bits);
+        assert_eq!(bits(a), bits(b), "segment {o} -> {target}, medium {medium}");
+        match a {
+            c if c.is_black() => blocked += 1,
+            c if c == glint::math::Rgb::WHITE => clear += 1,
+            _ => attenuated += 1,
+        }
+    }
+    // Every kind of outcome must occur for the comparison to cover it.
+    assert!(blocked > 1000 && clear > 1000 && attenuated > 1000);
+}

@@ -95,6 +95,8 @@ pub struct Scene {
     /// Screen-space footprint estimation, present when some material has textures.
     pub differentials: Option<CameraDifferentials>,
     pub materials: Vec<Material>,
+    /// Whether some material is [`Material::Interface`] (a surface rays pass through).
+    pub has_interfaces: bool,
     pub lights: Vec<Light>,
     /// Indices of lights that escaping rays see.
     pub infinite_lights: Vec<u32>,
@@ -434,6 +436,7 @@ impl Scene {
                 instance_accel,
                 alphas,
                 differentials,
+                has_interfaces: materials.iter().any(|m| matches!(m, Material::Interface)),
                 materials,
                 lights,
                 infinite_lights,

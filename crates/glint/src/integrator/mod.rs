@@ -142,6 +142,18 @@ impl Tracer<'_> {
     pub fn transmittance(&mut self, mut ray: Ray, mut t_end: f32, mut medium: u32) -> Rgb {
         let scene = self.scene;
         let mut tr = Rgb::WHITE;
+        // Without interface surfaces any hit blocks the segment, so an any-hit query (no
+        // closest hit, no surface interaction) decides it, and the medium the segment starts
+        // in is the only one it crosses.
+        if !scene.has_interfaces {
+            if self.occluded(&ray, t_end) {
+                return Rgb::BLACK;
+            }
+            if let Some(m) = scene.media.get(medium as usize) {
+                tr *= m.transmittance(t_end * ray.d.length());
+            }
+            return tr;
+        }
         let end = t_end.is_finite().then(|| ray.at(t_end));
         for _ in 0..256 {
             self.counters.shadow_rays += 1;
