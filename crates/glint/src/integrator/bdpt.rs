@@ -765,15 +765,15 @@ impl BdptIntegrator {
         let lights = &ctx.scene().lights;
         // The vertices as this strategy sees them: the sampled endpoint replaces its
         // subpath's last vertex.
-        let qs: Option<Vertex> = match (s, sampled) {
+        let qs: Option<&Vertex> = match (s, sampled) {
             (0, _) => None,
-            (1, Some(v)) => Some(*v),
-            _ => Some(light[s - 1]),
+            (1, Some(v)) => Some(v),
+            _ => Some(&light[s - 1]),
         };
-        let pt: Option<Vertex> = match (tt, sampled) {
+        let pt: Option<&Vertex> = match (tt, sampled) {
             (0, _) => None,
-            (1, Some(v)) if s != 1 => Some(*v),
-            _ => Some(cam[tt - 1]),
+            (1, Some(v)) if s != 1 => Some(v),
+            _ => Some(&cam[tt - 1]),
         };
         let qs_minus = (s > 1).then(|| &light[s - 2]);
         let pt_minus = (tt > 1).then(|| &cam[tt - 2]);
