@@ -17,6 +17,7 @@ pub mod light;
 pub mod material;
 pub mod math;
 pub mod medium;
+mod memory;
 mod prefetch;
 pub mod prim_table;
 pub mod render;

@@ -212,6 +212,9 @@ impl VisibleGrid {
                 }
             }
         }
+        // Read at random by every photon: see `memory.rs` (after the first iteration the
+        // pages are huge already and the advice costs nothing).
+        crate::memory::back_with_huge_pages(&items);
         self.items = items;
         true
     }
@@ -367,6 +370,9 @@ impl SppmIntegrator {
         ];
         let mut vps: Vec<Option<VisiblePoint>> = vec![None; n_pixels];
         let deposits = Deposits::new(n_pixels);
+        // Both are read at random by the photons: see `memory.rs`.
+        crate::memory::back_with_huge_pages(&vps);
+        crate::memory::back_with_huge_pages(&deposits.words);
         let mut grid = VisibleGrid::default();
         // pbrt-v4 shoots photons from lights chosen by power.
         let (center, radius) = if scene.bounds.is_empty() {

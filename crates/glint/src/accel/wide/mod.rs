@@ -37,6 +37,7 @@ pub use simd::Kernel;
 use super::bvh::{Bvh, MAX_DEPTH, MAX_LEAF_SIZE, TRAVERSAL_COST};
 use super::AccelInfo;
 use crate::geometry::Aabb;
+use crate::memory::back_with_huge_pages;
 use crate::shape::triangle::is_degenerate;
 use glam::Vec3;
 pub use tri4::{Layout, TriangleRef, SHARED_LAYOUT_FROM};
@@ -366,6 +367,15 @@ impl WideBvh {
             max_depth: 0,
             sah_cost: 0.0,
         };
+        // Read at random by incoherent rays: see `memory.rs`.
+        back_with_huge_pages(&w.nodes);
+        match &w.prims {
+            Packets::Copies(p) => back_with_huge_pages(p),
+            Packets::Shared { packets, verts } => {
+                back_with_huge_pages(packets);
+                back_with_huge_pages(verts.as_slice());
+            }
+        }
         w.vertex_prefetch = match &w.prims {
             Packets::Shared { verts, .. } => verts.memory_bytes() >= PREFETCH_VERTICES_FROM,
             Packets::Copies(_) => false,

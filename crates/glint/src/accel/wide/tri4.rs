@@ -83,6 +83,10 @@ impl Vertices {
         i as u32
     }
 
+    pub(crate) fn as_slice(&self) -> &[f32] {
+        &self.0
+    }
+
     pub(crate) fn shrink_to_fit(&mut self) {
         self.0.shrink_to_fit();
     }

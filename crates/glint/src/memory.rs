@@ -1,0 +1,58 @@
+//! Memory hints for large arrays read at random (BVH nodes and leaves).
+//!
+//! Incoherent rays through a large mesh touch a new 4 KiB page at almost every node, so with
+//! ordinary pages the TLB misses on most of them and each miss adds a page walk to the cache
+//! miss. Backed by 2 MiB transparent huge pages, the same arrays need a few dozen TLB
+//! entries. Linux grants them where asked (`madvise`), but only to memory not yet touched,
+//! and an allocator reuses touched memory; so once an array is filled, its whole huge pages
+//! are also collapsed into huge pages in place (`MADV_COLLAPSE`, Linux 6.1). Embree asks for
+//! huge pages on Linux too (its `hugepages` device option, on by default there).
+
+/// The huge page size on x86_64 and aarch64 Linux.
+#[cfg(target_os = "linux")]
+const HUGE_PAGE: usize = 2 << 20;
+
+/// Asks the kernel to back the whole huge pages that `data` spans with huge pages, now.
+/// Contents are kept; where the kernel declines (THP disabled, an older kernel, no free huge
+/// page), the memory stays as it was. Elsewhere than Linux, nothing.
+#[cfg_attr(not(target_os = "linux"), allow(unused_variables))]
+pub(crate) fn back_with_huge_pages<T>(data: &[T]) {
+    #[cfg(target_os = "linux")]
+    {
+        let p = data.as_ptr() as usize;
+        let start = p.next_multiple_of(HUGE_PAGE);
+        let end = p.saturating_add(std::mem::size_of_val(data)) / HUGE_PAGE * HUGE_PAGE;
+        if end > start {
+            let (addr, len) = (start as *mut libc::c_void, end - start);
+            // SAFETY: the range lies inside `data`'s live allocation; both advices only change
+            // how its pages are backed (the collapse copies them into huge pages), never their
+            // contents or validity. A refusal changes nothing and is ignored.
+            unsafe {
+                libc::madvise(addr, len, libc::MADV_HUGEPAGE);
+                #[cfg(target_env = "gnu")]
+                libc::madvise(addr, len, libc::MADV_COLLAPSE);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The advice keeps contents: arrays below, at and above a huge page, written before and
+    /// read after, and written again after.
+    #[test]
+    fn huge_page_advice_keeps_contents() {
+        let value = |i: usize| (i as u32).wrapping_mul(2654435761);
+        for n in [0usize, 1, 1000, 1 << 19, 3 << 20] {
+            let mut v: Vec<u32> = (0..n).map(value).collect();
+            back_with_huge_pages(&v);
+            assert!(v.iter().enumerate().all(|(i, &x)| x == value(i)));
+            for x in v.iter_mut() {
+                *x = !*x;
+            }
+            assert!(v.iter().enumerate().all(|(i, &x)| x == !value(i)));
+        }
+    }
+}
