@@ -12,11 +12,26 @@
 #[cfg(target_os = "linux")]
 const HUGE_PAGE: usize = 2 << 20;
 
+/// An empty vector with room for `n` elements, whose untouched memory is advised to be backed
+/// by huge pages as it is first written (cheaper than collapsing it afterwards; memory the
+/// allocator reuses was touched already, which [`back_with_huge_pages`] then mends).
+pub(crate) fn vec_with_huge_pages<T>(n: usize) -> Vec<T> {
+    let mut v = Vec::with_capacity(n);
+    advise(v.spare_capacity_mut(), false);
+    v
+}
+
 /// Asks the kernel to back the whole huge pages that `data` spans with huge pages, now.
 /// Contents are kept; where the kernel declines (THP disabled, an older kernel, no free huge
 /// page), the memory stays as it was. Elsewhere than Linux, nothing.
 #[cfg_attr(not(target_os = "linux"), allow(unused_variables))]
 pub(crate) fn back_with_huge_pages<T>(data: &[T]) {
+    advise(data, true);
+}
+
+/// `MADV_HUGEPAGE` over the whole huge pages of `data`, then, with `collapse`, `MADV_COLLAPSE`.
+#[cfg_attr(not(target_os = "linux"), allow(unused_variables))]
+fn advise<T>(data: &[T], collapse: bool) {
     #[cfg(target_os = "linux")]
     {
         let p = data.as_ptr() as usize;
@@ -30,7 +45,9 @@ pub(crate) fn back_with_huge_pages<T>(data: &[T]) {
             unsafe {
                 libc::madvise(addr, len, libc::MADV_HUGEPAGE);
                 #[cfg(target_env = "gnu")]
-                libc::madvise(addr, len, libc::MADV_COLLAPSE);
+                if collapse {
+                    libc::madvise(addr, len, libc::MADV_COLLAPSE);
+                }
             }
         }
     }
@@ -41,7 +58,7 @@ mod tests {
     use super::*;
 
     /// The advice keeps contents: arrays below, at and above a huge page, written before and
-    /// read after, and written again after.
+    /// read after, and written again after; reserved with the advice, then filled.
     #[test]
     fn huge_page_advice_keeps_contents() {
         let value = |i: usize| (i as u32).wrapping_mul(2654435761);
@@ -53,6 +70,12 @@ mod tests {
                 *x = !*x;
             }
             assert!(v.iter().enumerate().all(|(i, &x)| x == !value(i)));
+
+            let mut w: Vec<u32> = vec_with_huge_pages(n);
+            assert!(w.is_empty() && w.capacity() >= n);
+            w.extend((0..n).map(value));
+            back_with_huge_pages(&w);
+            assert!(w.iter().enumerate().all(|(i, &x)| x == value(i)));
         }
     }
 }

@@ -37,7 +37,7 @@ pub use simd::Kernel;
 use super::bvh::{Bvh, MAX_DEPTH, MAX_LEAF_SIZE, TRAVERSAL_COST};
 use super::AccelInfo;
 use crate::geometry::Aabb;
-use crate::memory::back_with_huge_pages;
+use crate::memory::{back_with_huge_pages, vec_with_huge_pages};
 use crate::shape::triangle::is_degenerate;
 use glam::Vec3;
 pub use tri4::{Layout, TriangleRef, SHARED_LAYOUT_FROM};
@@ -258,14 +258,21 @@ impl WideBvh {
         let info = bin.info();
         let has_tris = tri_of.iter().any(|t| t.is_some());
         let has_others = tri_of.iter().any(|t| t.is_none());
-        let mut nodes = Vec::with_capacity(bin.nodes.len() / 3 + 1);
+        // The triangles in leaf order, gathered in parallel: read by primitive index inside
+        // the (sequential) leaf packing below, each would be a cache miss there.
+        let tri_of: Vec<Option<TriangleRef>> = bin
+            .prim_indices
+            .par_iter()
+            .map(|&i| tri_of[i as usize])
+            .collect();
+        let mut nodes = vec_with_huge_pages(bin.nodes.len() / 3 + 1);
         let n_packets = bin.prim_indices.len() / LANES + info.leaf_count;
-        let mut copies = Vec::with_capacity(if layout == Layout::Copies {
+        let mut copies = vec_with_huge_pages(if layout == Layout::Copies {
             n_packets
         } else {
             0
         });
-        let mut packets = Vec::with_capacity(if layout == Layout::Shared {
+        let mut packets = vec_with_huge_pages(if layout == Layout::Shared {
             n_packets
         } else {
             0
@@ -274,23 +281,24 @@ impl WideBvh {
         // Per mesh id: its vertex index → stored vertex index (u32::MAX: not stored yet).
         let mut stored: Vec<Vec<u32>> = Vec::new();
         let mut leaf = |first: u32, count: u32| {
-            let ps = &bin.prim_indices[first as usize..(first + count) as usize];
+            let range = first as usize..(first + count) as usize;
+            let (ps, ts) = (&bin.prim_indices[range.clone()], &tri_of[range]);
             if layout == Layout::Copies {
                 let at = copies.len() as u32;
-                for chunk in ps.chunks(LANES) {
+                for (chunk, tris) in ps.chunks(LANES).zip(ts.chunks(LANES)) {
                     let mut p = Tri4::EMPTY;
-                    for (lane, &i) in chunk.iter().enumerate() {
-                        p.set(lane, i, tri_of[i as usize].map(|t| t.v));
+                    for (lane, (&i, t)) in chunk.iter().zip(tris).enumerate() {
+                        p.set(lane, i, t.map(|t| t.v));
                     }
                     copies.push(p);
                 }
                 return (at, 0);
             }
             let at = packets.len() as u32;
-            for chunk in ps.chunks(LANES) {
+            for (chunk, tris) in ps.chunks(LANES).zip(ts.chunks(LANES)) {
                 let mut p = Tri4i::EMPTY;
-                for (lane, &i) in chunk.iter().enumerate() {
-                    let Some(t) = tri_of[i as usize] else {
+                for (lane, (&i, &t)) in chunk.iter().zip(tris).enumerate() {
+                    let Some(t) = t else {
                         p.prim[lane] = i | OTHER;
                         continue;
                     };
