@@ -11,7 +11,7 @@
 
 use super::{Bvh, Node, MAX_DEPTH, MAX_LEAF_SIZE};
 use crate::geometry::Aabb;
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
 /// Centroid bins per axis.
@@ -199,40 +199,76 @@ impl BinMap {
     }
     #[inline]
     fn bin(&self, c: Vec3, axis: usize) -> usize {
-        // `as usize` saturates (NaN → 0), and the last boundary maps into the last bin.
-        (((c[axis] - self.min[axis]) * self.scale[axis]) as usize).min(BINS - 1)
+        // Clamped first, in floats (NaN → 0: `max` returns the other operand), so the last
+        // boundary maps into the last bin and the conversion is a plain truncation: the same
+        // bin as a saturating `as usize` then `min`, without its range fix-ups (which cost a
+        // seventh of the build: this runs four times per primitive per level).
+        let v = ((c[axis] - self.min[axis]) * self.scale[axis])
+            .max(0.0)
+            .min((BINS - 1) as f32);
+        v as u32 as usize
     }
 }
 
+/// A bin while primitives are added: its bounds in SIMD registers (`Vec3A`), two min/max
+/// instructions per primitive where `Aabb::grow` takes six scalar selects. Bounds are free of
+/// NaN (`build` drops such primitives), so the SIMD min/max gives the same bounds, up to the
+/// sign of a zero, which no surface area sees; bins only price splits, so the tree is the same.
+#[derive(Clone, Copy)]
+struct BinAcc {
+    lo: Vec3A,
+    hi: Vec3A,
+    count: u32,
+}
+
+type BinAccs = [[BinAcc; BINS]; 3];
+
+const EMPTY_ACC: BinAcc = BinAcc {
+    lo: Vec3A::INFINITY,
+    hi: Vec3A::NEG_INFINITY,
+    count: 0,
+};
+
 fn bin_prims(prims: &[Prim], map: &BinMap) -> Bins {
     let bin_chunk = |chunk: &[Prim]| {
-        let mut bins = [[Bin::default(); BINS]; 3];
+        let mut bins: BinAccs = [[EMPTY_ACC; BINS]; 3];
         for p in chunk {
+            let (lo, hi) = (Vec3A::from(p.bounds.min), Vec3A::from(p.bounds.max));
             for (axis, axis_bins) in bins.iter_mut().enumerate() {
                 let b = &mut axis_bins[map.bin(p.centroid, axis)];
                 b.count += 1;
-                b.bounds.grow(&p.bounds);
+                b.lo = b.lo.min(lo);
+                b.hi = b.hi.max(hi);
             }
         }
         bins
     };
-    let merge = |mut a: Bins, b: Bins| {
-        for axis in 0..3 {
-            for i in 0..BINS {
-                a[axis][i].count += b[axis][i].count;
-                a[axis][i].bounds.grow(&b[axis][i].bounds);
-            }
+    let merge = |mut a: BinAccs, b: BinAccs| {
+        for (a, b) in a.iter_mut().flatten().zip(b.iter().flatten()) {
+            a.count += b.count;
+            a.lo = a.lo.min(b.lo);
+            a.hi = a.hi.max(b.hi);
         }
         a
     };
-    if prims.len() >= PARALLEL_BINNING {
+    let accs = if prims.len() >= PARALLEL_BINNING {
         prims
             .par_chunks(CHUNK)
             .map(bin_chunk)
-            .reduce(|| [[Bin::default(); BINS]; 3], merge)
+            .reduce(|| [[EMPTY_ACC; BINS]; 3], merge)
     } else {
         bin_chunk(prims)
-    }
+    };
+    // An empty bin's (+∞, −∞) is `Aabb::EMPTY`.
+    accs.map(|axis| {
+        axis.map(|b| Bin {
+            bounds: Aabb {
+                min: b.lo.into(),
+                max: b.hi.into(),
+            },
+            count: b.count,
+        })
+    })
 }
 
 /// SAH constants: the cost of a traversal step relative to one leaf test, and how many
@@ -394,4 +430,40 @@ fn build_node(prims: &mut [Prim], first: usize, depth: usize, ct: Cost) -> (Buil
             depth: lc.depth.max(rc.depth),
         },
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The clamped truncation picks the bin the saturating conversion did: `as usize` (NaN
+    /// and negatives to 0), then the last boundary and beyond into the last bin.
+    #[test]
+    fn bin_matches_the_saturating_conversion() {
+        let map = BinMap::new(&Aabb::new(Vec3::splat(-1.0), Vec3::new(1.0, 3.0, 1e30)));
+        let mut xs = vec![
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -0.0,
+            0.0,
+            f32::MIN_POSITIVE,
+            f32::MAX,
+            f32::MIN,
+            -1.0,
+            1.0,
+            3.0,
+            1e30,
+        ];
+        let mut rng = crate::math::rng::XorShift64Star(3);
+        xs.extend((0..10_000).map(|_| (rng.next_f32() * 2.4 - 1.2) * 4.0));
+        for &x in &xs {
+            let c = Vec3::splat(x);
+            for axis in 0..3 {
+                let reference =
+                    (((c[axis] - map.min[axis]) * map.scale[axis]) as usize).min(BINS - 1);
+                assert_eq!(map.bin(c, axis), reference, "x = {x}, axis {axis}");
+            }
+        }
+    }
 }
