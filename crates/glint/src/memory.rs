@@ -1,4 +1,5 @@
-//! Memory hints for large arrays read at random (BVH nodes and leaves).
+//! Memory hints for large arrays read at random (BVH nodes and leaves, SPPM's grid and
+//! visible points).
 //!
 //! Incoherent rays through a large mesh touch a new 4 KiB page at almost every node, so with
 //! ordinary pages the TLB misses on most of them and each miss adds a page walk to the cache
@@ -24,13 +25,15 @@ pub(crate) fn vec_with_huge_pages<T>(n: usize) -> Vec<T> {
 /// Asks the kernel to back the whole huge pages that `data` spans with huge pages, now.
 /// Contents are kept; where the kernel declines (THP disabled, an older kernel, no free huge
 /// page), the memory stays as it was. Elsewhere than Linux, nothing.
-#[cfg_attr(not(target_os = "linux"), allow(unused_variables))]
 pub(crate) fn back_with_huge_pages<T>(data: &[T]) {
     advise(data, true);
 }
 
 /// `MADV_HUGEPAGE` over the whole huge pages of `data`, then, with `collapse`, `MADV_COLLAPSE`.
-#[cfg_attr(not(target_os = "linux"), allow(unused_variables))]
+#[cfg_attr(
+    not(all(target_os = "linux", target_env = "gnu")),
+    allow(unused_variables)
+)]
 fn advise<T>(data: &[T], collapse: bool) {
     #[cfg(target_os = "linux")]
     {

@@ -1,5 +1,5 @@
 //! Software prefetch: a hint to start loading a cache line that will be read soon, so its
-//! miss overlaps other work (BVH traversal, film splats).
+//! miss overlaps other work (BVH traversal, film splats, SPPM photon lookups).
 
 /// Hints the cache to load the line at `p` (nothing off x86_64).
 #[inline(always)]
