@@ -22,6 +22,17 @@ pub(crate) fn vec_with_huge_pages<T>(n: usize) -> Vec<T> {
     v
 }
 
+/// Collects `items` into a vector reserved by [`vec_with_huge_pages`], written in place (for
+/// the build's large temporary arrays: faulting in fresh memory 4 KiB at a time cost a tenth
+/// of a large BVH build).
+pub(crate) fn collect_with_huge_pages<T: Send>(
+    items: impl rayon::iter::IndexedParallelIterator<Item = T>,
+) -> Vec<T> {
+    let mut v = vec_with_huge_pages(items.len());
+    items.collect_into_vec(&mut v);
+    v
+}
+
 /// Asks the kernel to back the whole huge pages that `data` spans with huge pages, now.
 /// Contents are kept; where the kernel declines (THP disabled, an older kernel, no free huge
 /// page), the memory stays as it was. Elsewhere than Linux, nothing.

@@ -6,11 +6,16 @@
 //! [`MAX_LEAF_SIZE`] primitives). When the SAH cannot split (all centroids coincide, or the node
 //! has no area) a node that is too big for a leaf is split at the median by count. Subtrees
 //! above [`PARALLEL_SUBTREE`] primitives are built with `rayon::join`, and nodes above
-//! [`PARALLEL_BINNING`] primitives bin and bound in parallel chunks. The tree is then
-//! flattened depth-first into [`Node`]s.
+//! [`PARALLEL_BINNING`] primitives bin and bound in parallel chunks; smaller subtrees are
+//! built sequentially straight into flat node arrays, and smaller nodes hand their halves the
+//! halves' bounds (from the bins) and centroid bounds (gathered while partitioning), so that
+//! each level reads the primitives twice (binning, partition) rather than three times. The
+//! tree is then flattened depth-first into [`Node`]s. The tree does not depend on the
+//! thread count.
 
 use super::{Bvh, Node, MAX_DEPTH, MAX_LEAF_SIZE};
 use crate::geometry::Aabb;
+use crate::memory::collect_with_huge_pages;
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
@@ -40,6 +45,9 @@ enum BuildNode {
         axis: u8,
         children: Box<(BuildNode, BuildNode)>,
     },
+    /// A subtree built sequentially, already flat ([`build_flat`]): its interior nodes'
+    /// offsets count from its own first node.
+    Flat(Vec<Node>),
 }
 
 /// Node count, leaf count and max depth of a subtree.
@@ -50,49 +58,34 @@ struct Counts {
     depth: usize,
 }
 
-#[derive(Clone, Copy)]
-struct Bin {
-    bounds: Aabb,
-    count: u32,
-}
-
-impl Default for Bin {
-    fn default() -> Self {
-        Bin {
-            bounds: Aabb::EMPTY,
-            count: 0,
-        }
-    }
-}
-
-type Bins = [[Bin; BINS]; 3];
-
 pub(super) fn build(bounds: &[Aabb], traversal_cost: f32, block: u32) -> Bvh {
     assert!(
         bounds.len() < u32::MAX as usize,
         "too many primitives for one BVH"
     );
-    let make = |(i, b): (usize, &Aabb)| {
-        let ok = !b.is_empty() && !b.min.is_nan() && !b.max.is_nan();
-        ok.then(|| {
-            let mut c = b.centroid();
-            // Infinite bounds: keep the primitive, bin it anywhere.
-            for k in 0..3 {
-                if !c[k].is_finite() {
-                    c[k] = 0.0;
-                }
+    let keep = |b: &Aabb| !b.is_empty() && !b.min.is_nan() && !b.max.is_nan();
+    let prim = |(i, b): (usize, &Aabb)| {
+        let mut c = b.centroid();
+        // Infinite bounds: keep the primitive, bin it anywhere.
+        for k in 0..3 {
+            if !c[k].is_finite() {
+                c[k] = 0.0;
             }
-            Prim {
-                bounds: *b,
-                centroid: c,
-                index: i as u32,
-            }
-        })
+        }
+        Prim {
+            bounds: *b,
+            centroid: c,
+            index: i as u32,
+        }
     };
-    let mut prims: Vec<Prim> = if bounds.len() >= PARALLEL_BINNING {
-        bounds.par_iter().enumerate().filter_map(make).collect()
-    } else {
+    let make = |(i, b): (usize, &Aabb)| keep(b).then(|| prim((i, b)));
+    // Usually every primitive is kept: then the array is written in place, in parallel.
+    let mut prims: Vec<Prim> = if bounds.len() < PARALLEL_BINNING {
         bounds.iter().enumerate().filter_map(make).collect()
+    } else if bounds.par_iter().all(keep) {
+        collect_with_huge_pages(bounds.par_iter().enumerate().map(prim))
+    } else {
+        bounds.par_iter().enumerate().filter_map(make).collect()
     };
 
     if prims.is_empty() {
@@ -106,7 +99,7 @@ pub(super) fn build(bounds: &[Aabb], traversal_cost: f32, block: u32) -> Bvh {
         traversal: traversal_cost,
         block: block.max(1),
     };
-    let (root, counts) = build_node(&mut prims, 0, 0, cost);
+    let (root, counts) = build_node(&mut prims, 0, 0, cost, None);
     let mut nodes = Vec::with_capacity(counts.nodes);
     flatten(&root, &mut nodes);
     debug_assert_eq!(nodes.len(), counts.nodes);
@@ -161,6 +154,13 @@ fn flatten(n: &BuildNode, out: &mut Vec<Node>) {
             out[idx].offset = out.len() as u32;
             flatten(&children.1, out);
         }
+        BuildNode::Flat(nodes) => out.extend(nodes.iter().map(|n| {
+            let mut n = *n;
+            if !n.is_leaf() {
+                n.offset += idx as u32;
+            }
+            n
+        })),
     }
 }
 
@@ -184,6 +184,9 @@ fn node_bounds(prims: &[Prim]) -> (Aabb, Aabb) {
 struct BinMap {
     min: Vec3,
     scale: Vec3,
+    /// `min` and `scale` in SIMD registers, for [`BinMap::bins3`].
+    min_a: Vec3A,
+    scale_a: Vec3A,
 }
 
 impl BinMap {
@@ -195,7 +198,12 @@ impl BinMap {
                 scale[k] = BINS as f32 / ext[k];
             }
         }
-        BinMap { min: cb.min, scale }
+        BinMap {
+            min: cb.min,
+            scale,
+            min_a: cb.min.into(),
+            scale_a: scale.into(),
+        }
     }
     #[inline]
     fn bin(&self, c: Vec3, axis: usize) -> usize {
@@ -207,6 +215,37 @@ impl BinMap {
             .max(0.0)
             .min((BINS - 1) as f32);
         v as u32 as usize
+    }
+    /// [`BinMap::bin`] on all three axes at once: the same IEEE operations lane by lane (the
+    /// SIMD `max` also returns its second operand, 0, for NaN), so the same bins.
+    #[inline]
+    fn bins3(&self, c: Vec3A) -> [usize; 3] {
+        let v = ((c - self.min_a) * self.scale_a)
+            .max(Vec3A::ZERO)
+            .min(Vec3A::splat((BINS - 1) as f32));
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_mm_cvttps_epi32, _mm_storeu_si128};
+            let mut lanes = [0u32; 4];
+            // SAFETY: SSE2 is part of x86_64; the store writes 16 bytes into `lanes`, which
+            // has 16. Every lane, the padding one too, was clamped into [0, BINS − 1] (NaN
+            // to 0), where truncation is exact.
+            unsafe {
+                _mm_storeu_si128(
+                    lanes.as_mut_ptr().cast(),
+                    _mm_cvttps_epi32(std::arch::x86_64::__m128::from(v)),
+                );
+            }
+            [lanes[0] as usize, lanes[1] as usize, lanes[2] as usize]
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            [
+                v.x as u32 as usize,
+                v.y as u32 as usize,
+                v.z as u32 as usize,
+            ]
+        }
     }
 }
 
@@ -229,46 +268,58 @@ const EMPTY_ACC: BinAcc = BinAcc {
     count: 0,
 };
 
-fn bin_prims(prims: &[Prim], map: &BinMap) -> Bins {
+/// Primitives from this many on are binned into two sets of bins, alternately, merged at the
+/// end: consecutive primitives often fall into the same bins, and with one set each would
+/// wait for the previous one's update of them.
+const TWO_BIN_SETS_FROM: usize = 256;
+
+fn bin_prims(prims: &[Prim], map: &BinMap) -> BinAccs {
+    #[inline(always)]
+    fn add(bins: &mut BinAccs, p: &Prim, map: &BinMap) {
+        let (lo, hi) = (Vec3A::from(p.bounds.min), Vec3A::from(p.bounds.max));
+        for (axis, &i) in map.bins3(p.centroid.into()).iter().enumerate() {
+            let b = &mut bins[axis][i];
+            b.count += 1;
+            b.lo = b.lo.min(lo);
+            b.hi = b.hi.max(hi);
+        }
+    }
     let bin_chunk = |chunk: &[Prim]| {
         let mut bins: BinAccs = [[EMPTY_ACC; BINS]; 3];
-        for p in chunk {
-            let (lo, hi) = (Vec3A::from(p.bounds.min), Vec3A::from(p.bounds.max));
-            for (axis, axis_bins) in bins.iter_mut().enumerate() {
-                let b = &mut axis_bins[map.bin(p.centroid, axis)];
-                b.count += 1;
-                b.lo = b.lo.min(lo);
-                b.hi = b.hi.max(hi);
+        if chunk.len() < TWO_BIN_SETS_FROM {
+            for p in chunk {
+                add(&mut bins, p, map);
             }
+            return bins;
         }
-        bins
-    };
-    let merge = |mut a: BinAccs, b: BinAccs| {
-        for (a, b) in a.iter_mut().flatten().zip(b.iter().flatten()) {
-            a.count += b.count;
-            a.lo = a.lo.min(b.lo);
-            a.hi = a.hi.max(b.hi);
+        let mut other: BinAccs = [[EMPTY_ACC; BINS]; 3];
+        let pairs = chunk.chunks_exact(2);
+        for p in pairs.remainder() {
+            add(&mut bins, p, map);
         }
-        a
+        for pair in pairs {
+            add(&mut bins, &pair[0], map);
+            add(&mut other, &pair[1], map);
+        }
+        merge_bins(bins, &other)
     };
-    let accs = if prims.len() >= PARALLEL_BINNING {
+    if prims.len() >= PARALLEL_BINNING {
         prims
             .par_chunks(CHUNK)
             .map(bin_chunk)
-            .reduce(|| [[EMPTY_ACC; BINS]; 3], merge)
+            .reduce(|| [[EMPTY_ACC; BINS]; 3], |a, b| merge_bins(a, &b))
     } else {
         bin_chunk(prims)
-    };
-    // An empty bin's (+∞, −∞) is `Aabb::EMPTY`.
-    accs.map(|axis| {
-        axis.map(|b| Bin {
-            bounds: Aabb {
-                min: b.lo.into(),
-                max: b.hi.into(),
-            },
-            count: b.count,
-        })
-    })
+    }
+}
+
+fn merge_bins(mut a: BinAccs, b: &BinAccs) -> BinAccs {
+    for (a, b) in a.iter_mut().flatten().zip(b.iter().flatten()) {
+        a.count += b.count;
+        a.lo = a.lo.min(b.lo);
+        a.hi = a.hi.max(b.hi);
+    }
+    a
 }
 
 /// SAH constants: the cost of a traversal step relative to one leaf test, and how many
@@ -288,8 +339,27 @@ impl Cost {
     }
 }
 
+impl BinAcc {
+    fn grow(&mut self, o: &BinAcc) {
+        self.lo = self.lo.min(o.lo);
+        self.hi = self.hi.max(o.hi);
+    }
+    /// [`Aabb::surface_area`] of the bounds, non-empty, with the same operations.
+    fn surface_area(&self) -> f32 {
+        let d = self.hi - self.lo;
+        2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
+    }
+    fn bounds(&self) -> Aabb {
+        // An empty bin's (+∞, −∞) is `Aabb::EMPTY`.
+        Aabb {
+            min: self.lo.into(),
+            max: self.hi.into(),
+        }
+    }
+}
+
 /// The cheapest SAH split: (cost, axis, last bin on the left side).
-fn best_split(bins: &Bins, map: &BinMap, area: f32, c: Cost) -> Option<(f32, usize, usize)> {
+fn best_split(bins: &BinAccs, map: &BinMap, area: f32, c: Cost) -> Option<(f32, usize, usize)> {
     let mut best: Option<(f32, usize, usize)> = None;
     for (axis, bins) in bins.iter().enumerate() {
         if map.scale[axis] == 0.0 {
@@ -297,10 +367,10 @@ fn best_split(bins: &Bins, map: &BinMap, area: f32, c: Cost) -> Option<(f32, usi
         }
         // Right-to-left sweep: cost contribution of the right side for a split after bin i.
         let mut right = [0.0f32; BINS];
-        let mut b = Aabb::EMPTY;
+        let mut b = EMPTY_ACC;
         let mut n = 0u32;
         for i in (1..BINS).rev() {
-            b.grow(&bins[i].bounds);
+            b.grow(&bins[i]);
             n += bins[i].count;
             right[i - 1] = if n > 0 {
                 c.tests(n) * b.surface_area()
@@ -308,10 +378,10 @@ fn best_split(bins: &Bins, map: &BinMap, area: f32, c: Cost) -> Option<(f32, usi
                 f32::NAN
             };
         }
-        let mut b = Aabb::EMPTY;
+        let mut b = EMPTY_ACC;
         let mut n = 0u32;
         for i in 0..BINS - 1 {
-            b.grow(&bins[i].bounds);
+            b.grow(&bins[i]);
             n += bins[i].count;
             if n == 0 || right[i].is_nan() {
                 continue;
@@ -335,6 +405,30 @@ fn partition(prims: &mut [Prim], pred: impl Fn(&Prim) -> bool) -> usize {
         }
     }
     i
+}
+
+/// [`partition`], also returning the centroid bounds of the two sides (front, back). SIMD
+/// min/max: centroids are finite, and only the sign of a zero could differ from
+/// `Aabb::union_point`'s, which no bin or surface area sees.
+fn partition_centroids(prims: &mut [Prim], pred: impl Fn(&Prim) -> bool) -> (usize, [Aabb; 2]) {
+    let (mut llo, mut lhi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+    let (mut rlo, mut rhi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+    let mut i = 0;
+    for j in 0..prims.len() {
+        let c = Vec3A::from(prims[j].centroid);
+        if pred(&prims[j]) {
+            prims.swap(i, j);
+            i += 1;
+            (llo, lhi) = (llo.min(c), lhi.max(c));
+        } else {
+            (rlo, rhi) = (rlo.min(c), rhi.max(c));
+        }
+    }
+    let aabb = |lo: Vec3A, hi: Vec3A| Aabb {
+        min: lo.into(),
+        max: hi.into(),
+    };
+    (i, [aabb(llo, lhi), aabb(rlo, rhi)])
 }
 
 fn ceil_log2(n: usize) -> usize {
@@ -361,12 +455,26 @@ fn leaf(bounds: Aabb, first: usize, count: usize, depth: usize) -> (BuildNode, C
     )
 }
 
-/// Builds the subtree over `prims`, which start at `first` in the whole primitive array.
-fn build_node(prims: &mut [Prim], first: usize, depth: usize, ct: Cost) -> (BuildNode, Counts) {
+/// How a node over some primitives is built.
+enum Split {
+    Leaf(Aabb),
+    /// Split into `prims[..mid]` and `prims[mid..]` (already partitioned) along `axis`;
+    /// with the halves' bounds and centroid bounds where the split found them.
+    Interior {
+        bounds: Aabb,
+        axis: usize,
+        mid: usize,
+        halves: Option<[(Aabb, Aabb); 2]>,
+    },
+}
+
+/// Decides the node over `prims` (at `depth`) and, for an interior node, partitions them.
+/// `nb`: their bounds and centroid bounds, if known.
+fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Aabb, Aabb)>) -> Split {
     let n = prims.len();
-    let (bounds, cbounds) = node_bounds(prims);
+    let (bounds, cbounds) = nb.unwrap_or_else(|| node_bounds(prims));
     if n == 1 {
-        return leaf(bounds, first, n, depth);
+        return Split::Leaf(bounds);
     }
 
     let area = bounds.surface_area();
@@ -376,60 +484,148 @@ fn build_node(prims: &mut [Prim], first: usize, depth: usize, ct: Cost) -> (Buil
     let median_depth = ceil_log2(n.div_ceil(MAX_LEAF_SIZE));
     let sah_allowed = depth + median_depth + 1 < MAX_DEPTH;
 
-    let mut mid = None;
-    let mut axis = cbounds.max_extent_axis();
+    let axis = cbounds.max_extent_axis();
     if sah_allowed && area > 0.0 && area.is_finite() && map.scale != Vec3::ZERO {
         let bins = bin_prims(prims, &map);
         if let Some((cost, a, split)) = best_split(&bins, &map, area, ct) {
             let leaf_cost = ct.tests(n as u32);
             if n <= MAX_LEAF_SIZE && leaf_cost <= cost {
-                return leaf(bounds, first, n, depth);
+                return Split::Leaf(bounds);
             }
-            let m = partition(prims, |p| map.bin(p.centroid, a) <= split);
+            let goes_left = |p: &Prim| map.bin(p.centroid, a) <= split;
+            // Small nodes also gather their halves' centroid bounds while partitioning, and
+            // take the halves' bounds from the bins, sparing each half a pass over its
+            // primitives. Large ones leave that to the halves, which do it in parallel.
+            let (m, halves) = if n < PARALLEL_BINNING {
+                let (m, [cl, cr]) = partition_centroids(prims, goes_left);
+                let side = |bins: &[BinAcc]| {
+                    let mut b = EMPTY_ACC;
+                    bins.iter().for_each(|x| b.grow(x));
+                    b.bounds()
+                };
+                let (lb, rb) = (side(&bins[a][..=split]), side(&bins[a][split + 1..]));
+                (m, Some([(lb, cl), (rb, cr)]))
+            } else {
+                (partition(prims, goes_left), None)
+            };
             debug_assert!(m > 0 && m < n);
             if m > 0 && m < n {
-                mid = Some(m);
-                axis = a;
+                return Split::Interior {
+                    bounds,
+                    axis: a,
+                    mid: m,
+                    halves,
+                };
             }
         }
     }
-    let mid = match mid {
-        Some(m) => m,
-        None => {
-            if n <= MAX_LEAF_SIZE {
-                return leaf(bounds, first, n, depth);
-            }
-            // Median split by count along the widest centroid axis.
-            let m = n / 2;
-            prims.select_nth_unstable_by(m, |a, b| a.centroid[axis].total_cmp(&b.centroid[axis]));
-            m
-        }
-    };
+    if n <= MAX_LEAF_SIZE {
+        return Split::Leaf(bounds);
+    }
+    // Median split by count along the widest centroid axis.
+    let mid = n / 2;
+    prims.select_nth_unstable_by(mid, |a, b| a.centroid[axis].total_cmp(&b.centroid[axis]));
+    Split::Interior {
+        bounds,
+        axis,
+        mid,
+        halves: None,
+    }
+}
 
-    let (left, right) = prims.split_at_mut(mid);
-    let ((l, lc), (r, rc)) = if n >= PARALLEL_SUBTREE {
-        rayon::join(
-            || build_node(left, first, depth + 1, ct),
-            || build_node(right, first + mid, depth + 1, ct),
-        )
-    } else {
-        (
-            build_node(left, first, depth + 1, ct),
-            build_node(right, first + mid, depth + 1, ct),
-        )
-    };
-    (
-        BuildNode::Interior {
+/// Builds the subtree over `prims`, which start at `first` in the whole primitive array:
+/// large subtrees as a tree whose halves are built in parallel, small ones sequentially and
+/// flat ([`build_flat`]), with no allocation per node.
+fn build_node(
+    prims: &mut [Prim],
+    first: usize,
+    depth: usize,
+    ct: Cost,
+    nb: Option<(Aabb, Aabb)>,
+) -> (BuildNode, Counts) {
+    if prims.len() < PARALLEL_SUBTREE {
+        let mut nodes = Vec::new();
+        let counts = build_flat(prims, first, depth, ct, nb, &mut nodes);
+        return (BuildNode::Flat(nodes), counts);
+    }
+    match split(prims, depth, ct, nb) {
+        Split::Leaf(bounds) => leaf(bounds, first, prims.len(), depth),
+        Split::Interior {
             bounds,
-            axis: axis as u8,
-            children: Box::new((l, r)),
-        },
-        Counts {
-            nodes: 1 + lc.nodes + rc.nodes,
-            leaves: lc.leaves + rc.leaves,
-            depth: lc.depth.max(rc.depth),
-        },
-    )
+            axis,
+            mid,
+            halves,
+        } => {
+            let (left, right) = prims.split_at_mut(mid);
+            let (lb, rb) = (halves.map(|h| h[0]), halves.map(|h| h[1]));
+            let ((l, lc), (r, rc)) = rayon::join(
+                || build_node(left, first, depth + 1, ct, lb),
+                || build_node(right, first + mid, depth + 1, ct, rb),
+            );
+            (
+                BuildNode::Interior {
+                    bounds,
+                    axis: axis as u8,
+                    children: Box::new((l, r)),
+                },
+                Counts {
+                    nodes: 1 + lc.nodes + rc.nodes,
+                    leaves: lc.leaves + rc.leaves,
+                    depth: lc.depth.max(rc.depth),
+                },
+            )
+        }
+    }
+}
+
+/// Builds the subtree over `prims` (starting at `first`) sequentially, appending its nodes
+/// to `out` depth first; an interior node's `offset` is its second child's index in `out`.
+fn build_flat(
+    prims: &mut [Prim],
+    first: usize,
+    depth: usize,
+    ct: Cost,
+    nb: Option<(Aabb, Aabb)>,
+    out: &mut Vec<Node>,
+) -> Counts {
+    let node = |b: &Aabb, offset: u32, count: usize, axis: usize| Node {
+        min: b.min.to_array(),
+        max: b.max.to_array(),
+        offset,
+        count: count as u16,
+        axis: axis as u8,
+        _pad: 0,
+    };
+    match split(prims, depth, ct, nb) {
+        Split::Leaf(bounds) => {
+            debug_assert!(!prims.is_empty() && prims.len() <= MAX_LEAF_SIZE);
+            out.push(node(&bounds, first as u32, prims.len(), 0));
+            Counts {
+                nodes: 1,
+                leaves: 1,
+                depth,
+            }
+        }
+        Split::Interior {
+            bounds,
+            axis,
+            mid,
+            halves,
+        } => {
+            let at = out.len();
+            out.push(node(&bounds, 0, 0, axis));
+            let (left, right) = prims.split_at_mut(mid);
+            let (lb, rb) = (halves.map(|h| h[0]), halves.map(|h| h[1]));
+            let lc = build_flat(left, first, depth + 1, ct, lb, out);
+            out[at].offset = out.len() as u32;
+            let rc = build_flat(right, first + mid, depth + 1, ct, rb, out);
+            Counts {
+                nodes: 1 + lc.nodes + rc.nodes,
+                leaves: lc.leaves + rc.leaves,
+                depth: lc.depth.max(rc.depth),
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -464,6 +660,13 @@ mod tests {
                     (((c[axis] - map.min[axis]) * map.scale[axis]) as usize).min(BINS - 1);
                 assert_eq!(map.bin(c, axis), reference, "x = {x}, axis {axis}");
             }
+        }
+        // The three-lane form picks each axis's bin, with a different value on each axis.
+        for (i, &x) in xs.iter().enumerate() {
+            let (y, z) = (xs[(i * 7 + 3) % xs.len()], xs[(i * 13 + 5) % xs.len()]);
+            let c = Vec3::new(x, y, z);
+            let expected = [map.bin(c, 0), map.bin(c, 1), map.bin(c, 2)];
+            assert_eq!(map.bins3(c.into()), expected, "c = {c}");
         }
     }
 }
