@@ -21,10 +21,12 @@
 //! Collapse: starting from a binary node's two children, the interior child with the largest
 //! surface area is repeatedly replaced by its own two children until there are [`WIDTH`] or
 //! only leaves remain (the greedy rule of Wald et al. 2008 §3). The binary builder's SAH decides
-//! leaf sizes (at most [`MAX_LEAF_SIZE`]).
+//! leaf sizes (at most [`MAX_LEAF_SIZE`]). The leaves' packets are built beforehand, in
+//! parallel ([`pack`]).
 //!
 //! [`WatertightRay`]: crate::shape::triangle::WatertightRay
 
+mod pack;
 pub mod simd;
 mod traverse;
 pub(crate) mod tri4;
@@ -37,7 +39,7 @@ pub use simd::Kernel;
 use super::bvh::{Bvh, MAX_DEPTH, MAX_LEAF_SIZE, TRAVERSAL_COST};
 use super::AccelInfo;
 use crate::geometry::Aabb;
-use crate::memory::{back_with_huge_pages, vec_with_huge_pages};
+use crate::memory::{back_with_huge_pages, collect_with_huge_pages, vec_with_huge_pages};
 use crate::shape::triangle::is_degenerate;
 use glam::Vec3;
 pub use tri4::{Layout, TriangleRef, SHARED_LAYOUT_FROM};
@@ -238,110 +240,53 @@ impl WideBvh {
             "too many primitives for one BVH"
         );
         use rayon::prelude::*;
-        let tri_of: Vec<Option<TriangleRef>> = (0..bounds.len() as u32)
+        // Which primitives are triangles, and whether any is degenerate (those are left out
+        // of the tree). The triangles themselves are fetched once the leaf order is known.
+        const TRI: u8 = 1;
+        const OTHER_PRIM: u8 = 2;
+        const DEGENERATE: u8 = 4;
+        let kind = |i: u32| match triangle(i).map(Into::into) {
+            Some(TriangleRef { v: [a, b, c], .. }) if is_degenerate(a, b, c) => TRI | DEGENERATE,
+            Some(_) => TRI,
+            None => OTHER_PRIM,
+        };
+        let kinds = (0..bounds.len() as u32)
             .into_par_iter()
-            .map(|i| triangle(i).map(Into::into))
-            .collect();
-        let degenerate = |t: &Option<TriangleRef>| matches!(t, Some(TriangleRef { v: [a, b, c], .. }) if is_degenerate(*a, *b, *c));
+            .map(kind)
+            .reduce(|| 0, |a, b| a | b);
+        let (has_tris, has_others) = (kinds & TRI != 0, kinds & OTHER_PRIM != 0);
         let filtered: Vec<Aabb>;
-        let bounds = if tri_of.iter().any(degenerate) {
-            filtered = bounds
-                .iter()
-                .zip(&tri_of)
-                .map(|(b, t)| if degenerate(t) { Aabb::EMPTY } else { *b })
-                .collect();
+        let bounds = if kinds & DEGENERATE != 0 {
+            filtered = collect_with_huge_pages(bounds.par_iter().enumerate().map(|(i, b)| {
+                if kind(i as u32) & DEGENERATE != 0 {
+                    Aabb::EMPTY
+                } else {
+                    *b
+                }
+            }));
             &filtered[..]
         } else {
             bounds
         };
         let bin = Bvh::build_with_block_cost(bounds, WIDE_TRAVERSAL_COST, LANES as u32);
         let info = bin.info();
-        let has_tris = tri_of.iter().any(|t| t.is_some());
-        let has_others = tri_of.iter().any(|t| t.is_none());
-        // The triangles in leaf order, gathered in parallel: read by primitive index inside
-        // the (sequential) leaf packing below, each would be a cache miss there.
-        let tri_of: Vec<Option<TriangleRef>> = bin
-            .prim_indices
-            .par_iter()
-            .map(|&i| tri_of[i as usize])
-            .collect();
+        // The triangles in leaf order, fetched in parallel, then packed in parallel.
+        let tri_of: Vec<Option<TriangleRef>> = collect_with_huge_pages(
+            bin.prim_indices
+                .par_iter()
+                .map(|&i| triangle(i).map(Into::into)),
+        );
+        let packed = pack::pack(&bin, &tri_of, layout);
+        drop(tri_of);
         let mut nodes = vec_with_huge_pages(bin.nodes.len() / 3 + 1);
-        let n_packets = bin.prim_indices.len() / LANES + info.leaf_count;
-        let mut copies = vec_with_huge_pages(if layout == Layout::Copies {
-            n_packets
-        } else {
-            0
-        });
-        let mut packets = vec_with_huge_pages(if layout == Layout::Shared {
-            n_packets
-        } else {
-            0
-        });
-        let mut verts = Vertices::default();
-        // Per mesh id: its vertex index → stored vertex index (u32::MAX: not stored yet).
-        let mut stored: Vec<Vec<u32>> = Vec::new();
-        let mut leaf = |first: u32, count: u32| {
-            let range = first as usize..(first + count) as usize;
-            let (ps, ts) = (&bin.prim_indices[range.clone()], &tri_of[range]);
-            if layout == Layout::Copies {
-                let at = copies.len() as u32;
-                for (chunk, tris) in ps.chunks(LANES).zip(ts.chunks(LANES)) {
-                    let mut p = Tri4::EMPTY;
-                    for (lane, (&i, t)) in chunk.iter().zip(tris).enumerate() {
-                        p.set(lane, i, t.map(|t| t.v));
-                    }
-                    copies.push(p);
-                }
-                return (at, 0);
-            }
-            let at = packets.len() as u32;
-            for (chunk, tris) in ps.chunks(LANES).zip(ts.chunks(LANES)) {
-                let mut p = Tri4i::EMPTY;
-                for (lane, (&i, &t)) in chunk.iter().zip(tris).enumerate() {
-                    let Some(t) = t else {
-                        p.prim[lane] = i | OTHER;
-                        continue;
-                    };
-                    p.prim[lane] = i;
-                    for k in 0..3 {
-                        p.v[k][lane] = match t.shared {
-                            None => verts.push(t.v[k]),
-                            Some((mesh, idx)) => {
-                                let m = mesh as usize;
-                                if m >= stored.len() {
-                                    stored.resize_with(m + 1, Vec::new);
-                                }
-                                let map = &mut stored[m];
-                                let j = idx[k] as usize;
-                                if j >= map.len() {
-                                    map.resize(j + 1, u32::MAX);
-                                }
-                                if map[j] == u32::MAX {
-                                    map[j] = verts.push(t.v[k]);
-                                }
-                                debug_assert_eq!(verts.get(map[j]), t.v[k]);
-                                map[j]
-                            }
-                        };
-                    }
-                }
-                packets.push(p);
-            }
-            let top = packets[at as usize..]
-                .iter()
-                .flat_map(|p| p.v.iter().flatten())
-                .max()
-                .copied()
-                .unwrap_or(0);
-            (at, if top < 1 << (32 - COUNT_BITS) { top } else { 0 })
-        };
+        let mut leaf = |i: usize| packed.leaves[i];
         let mut bounds_all = Aabb::EMPTY;
         if let Some(root) = bin.nodes.first() {
             bounds_all = root.bounds();
             if root.is_leaf() {
                 let mut n = WideNode::EMPTY_NODE;
                 n.set_bounds(0, &root.bounds());
-                let (at, hint) = leaf(root.offset, root.count as u32);
+                let (at, hint) = leaf(0);
                 n.child[0] = at;
                 n.count[0] = root.count as u32 | hint << COUNT_BITS;
                 nodes.push(n);
@@ -349,19 +294,8 @@ impl WideBvh {
                 collapse(&bin, 0, &mut nodes, &mut leaf);
             }
         }
-        drop(stored);
         nodes.shrink_to_fit();
-        let prims = match layout {
-            Layout::Copies => {
-                copies.shrink_to_fit();
-                Packets::Copies(copies)
-            }
-            Layout::Shared => {
-                packets.shrink_to_fit();
-                verts.shrink_to_fit();
-                Packets::Shared { packets, verts }
-            }
-        };
+        let prims = packed.prims;
         let mut w = WideBvh {
             nodes,
             prims,
@@ -489,13 +423,13 @@ impl WideBvh {
 }
 
 /// Emits the wide node for binary interior node `idx` (and, recursively, its subtree);
-/// returns its index. `leaf(first, count)` stores a leaf's primitives and returns its first
-/// packet and its [`vertex_hint`].
+/// returns its index. `leaf(i)` gives binary leaf `i`'s first packet and its
+/// [`vertex_hint`].
 fn collapse(
     bin: &Bvh,
     idx: usize,
     out: &mut Vec<WideNode>,
-    leaf: &mut impl FnMut(u32, u32) -> (u32, u32),
+    leaf: &mut impl FnMut(usize) -> (u32, u32),
 ) -> u32 {
     let slot = out.len();
     out.push(WideNode::EMPTY_NODE);
@@ -526,7 +460,7 @@ fn collapse(
         let node = &nodes[c];
         let (child, count) = if node.is_leaf() {
             debug_assert!(node.count as usize <= MAX_LEAF_SIZE);
-            let (at, hint) = leaf(node.offset, node.count as u32);
+            let (at, hint) = leaf(c);
             (at, node.count as u32 | hint << COUNT_BITS)
         } else {
             (collapse(bin, c, out, leaf), 0)

@@ -67,28 +67,16 @@ impl Tri4i {
 #[derive(Clone, Debug)]
 pub(crate) struct Vertices(Vec<f32>);
 
-impl Default for Vertices {
-    fn default() -> Self {
-        Vertices(vec![f32::NAN, f32::NAN, f32::NAN, 0.0])
-    }
-}
-
 impl Vertices {
-    /// Appends a vertex; returns its index.
-    pub(crate) fn push(&mut self, p: Vec3) -> u32 {
-        let pad = self.0.pop();
-        debug_assert_eq!(pad, Some(0.0));
-        let i = self.0.len() / 3;
-        self.0.extend_from_slice(&[p.x, p.y, p.z, 0.0]);
-        i as u32
+    /// The vertices in `coords`: the NaN vertex, three floats per vertex, one of padding.
+    pub(crate) fn from_coords(coords: Vec<f32>) -> Vertices {
+        debug_assert!(coords.len() % 3 == 1 && coords[..3].iter().all(|c| c.is_nan()));
+        debug_assert_eq!(coords.last(), Some(&0.0));
+        Vertices(coords)
     }
 
     pub(crate) fn as_slice(&self) -> &[f32] {
         &self.0
-    }
-
-    pub(crate) fn shrink_to_fit(&mut self) {
-        self.0.shrink_to_fit();
     }
 
     pub(crate) fn memory_bytes(&self) -> usize {
@@ -282,7 +270,7 @@ pub(crate) fn intersect4i_sse(
     let base = verts.0.as_ptr();
     let n = verts.0.len();
     let slot = |k: usize| {
-        // SAFETY: every index in a packet was returned by `Vertices::push` (or is 0), so
+        // SAFETY: every index in a packet numbers a stored vertex (or is 0), so
         // floats `3i..3i + 4` exist (the array keeps one float of padding after the last
         // vertex); SSE is part of the x86_64 baseline.
         unsafe {
