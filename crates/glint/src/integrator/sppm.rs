@@ -27,7 +27,7 @@ use crate::sampler::lowdiscrepancy::{mix_bits, DigitPermutationTable, PRIME_TABL
 use crate::scene::Scene;
 use glam::{IVec2, IVec3, Vec2, Vec3};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -136,13 +136,31 @@ struct GridItem {
     pixel: u32,
 }
 
+/// The grid's items as the threads of [`VisibleGrid::rebuild`] write them: each its own slots.
+#[derive(Clone, Copy)]
+struct ItemsPtr(*mut GridItem);
+
+impl ItemsPtr {
+    /// # Safety
+    /// Slot `i` must lie in the items, and no other thread may touch it meanwhile.
+    unsafe fn write(self, i: usize, item: GridItem) {
+        // SAFETY: the caller's contract.
+        unsafe { self.0.add(i).write(item) }
+    }
+}
+
+// SAFETY: only used for writes to slots that one thread owns (see `VisibleGrid::rebuild`).
+unsafe impl Send for ItemsPtr {}
+// SAFETY: as above.
+unsafe impl Sync for ItemsPtr {}
+
 impl VisibleGrid {
     /// pbrt-v4's grid: the cell size about the largest radius, so a point's sphere covers
     /// at most 3 cells per axis. Returns false when there is no point to find.
     ///
     /// A counting sort without an intermediate list of (bucket, point) pairs: the points'
-    /// buckets are counted (in parallel), then recomputed to place each point, which costs
-    /// less than writing and rereading the pairs (about 19 per point). The order of a
+    /// buckets are counted, then recomputed to place each point, which costs less than
+    /// writing and rereading the pairs (about 19 per point); both passes in parallel. The order of a
     /// bucket's items does not matter: a photon adds to each point it finds once, and a
     /// point's sum runs in photon order.
     fn rebuild(&mut self, vps: &[Option<VisiblePoint>], state: &[PixelState]) -> bool {
@@ -169,25 +187,39 @@ impl VisibleGrid {
         );
         self.bounds = bounds;
         let n_buckets = vps.len().max(1);
-        let counts: Vec<AtomicU32> = (0..n_buckets).map(|_| AtomicU32::new(0)).collect();
-        vps.par_iter()
-            .zip(state.par_iter())
-            .for_each_init(Vec::new, |buf, (vp, s)| {
-                if let Some(vp) = vp {
-                    for &b in self.point_buckets(vp.p, s.radius, n_buckets, buf) {
-                        counts[b as usize].fetch_add(1, Ordering::Relaxed);
+        // A counting sort in parallel: each thread's share of the pixels counts its points per
+        // bucket, the counts become each share's first slot per bucket, and each share then
+        // places its points. A bucket's items come out in pixel order, as sequentially.
+        let shares = rayon::current_num_threads().clamp(1, vps.len().max(1));
+        let share_len = vps.len().div_ceil(shares);
+        let share = |k: usize| k * share_len..vps.len().min((k + 1) * share_len);
+        let mut slots: Vec<Vec<u32>> = (0..shares)
+            .into_par_iter()
+            .map(|k| {
+                let mut count = vec![0u32; n_buckets];
+                let mut buf = Vec::new();
+                for i in share(k) {
+                    if let Some(vp) = &vps[i] {
+                        for &b in self.point_buckets(vp.p, state[i].radius, n_buckets, &mut buf) {
+                            count[b as usize] += 1;
+                        }
                     }
                 }
-            });
+                count
+            })
+            .collect();
         self.start.clear();
         self.start.reserve(n_buckets + 1);
         self.start.push(0);
         let mut total = 0u32;
-        for c in &counts {
-            total += c.load(Ordering::Relaxed);
+        for b in 0..n_buckets {
+            for share in slots.iter_mut() {
+                let n = share[b];
+                share[b] = total;
+                total += n;
+            }
             self.start.push(total);
         }
-        drop(counts);
 
         // Every slot is written below, so stale items from the last iteration are harmless.
         let empty = GridItem {
@@ -197,21 +229,28 @@ impl VisibleGrid {
         };
         let mut items = std::mem::take(&mut self.items);
         items.resize(total as usize, empty);
-        let mut fill = self.start.clone();
-        let mut buf = Vec::new();
-        for (i, (vp, s)) in vps.iter().zip(state).enumerate() {
-            if let Some(vp) = vp {
-                let item = GridItem {
-                    p: vp.p,
-                    r2: s.radius * s.radius,
-                    pixel: i as u32,
-                };
-                for &b in self.point_buckets(vp.p, s.radius, n_buckets, &mut buf) {
-                    items[fill[b as usize] as usize] = item;
-                    fill[b as usize] += 1;
+        let dst = ItemsPtr(items.as_mut_ptr());
+        slots.into_par_iter().enumerate().for_each(|(k, mut next)| {
+            let mut buf = Vec::new();
+            for i in share(k) {
+                if let Some(vp) = &vps[i] {
+                    let r = state[i].radius;
+                    let item = GridItem {
+                        p: vp.p,
+                        r2: r * r,
+                        pixel: i as u32,
+                    };
+                    for &b in self.point_buckets(vp.p, r, n_buckets, &mut buf) {
+                        let slot = &mut next[b as usize];
+                        // SAFETY: share k's slots for bucket b are the `count` ones from its
+                        // first, below `total` (the length of `items`), and no other share's;
+                        // each is written once, as the share recounts the same buckets.
+                        unsafe { dst.write(*slot as usize, item) };
+                        *slot += 1;
+                    }
                 }
             }
-        }
+        });
         // Read at random by every photon: see `memory.rs` (after the first iteration the
         // pages are huge already and the advice costs nothing).
         crate::memory::back_with_huge_pages(&items);
@@ -436,7 +475,10 @@ impl SppmIntegrator {
             }
 
             // 2. The grid over them, and 3. photons.
-            if grid.rebuild(&vps, &state) {
+            let t_grid = std::time::Instant::now();
+            let built = grid.rebuild(&vps, &state);
+            eprintln!("GRID {:.3}", t_grid.elapsed().as_secs_f64());
+            if built {
                 const CHUNK: u64 = 4096;
                 (0..photons.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
                     if cancel.load(Ordering::Relaxed) {
