@@ -288,24 +288,29 @@ mod tests {
     fn shared_vertices_are_numbered_in_order_of_first_use() {
         let (va, fa) = grid(120, 90, 0.0);
         let (vb, fb) = grid(80, 70, 5.0);
-        // (vertices, mesh id and indices, or neither for another primitive)
-        let mut prims: Vec<Option<([Vec3; 3], Option<(u32, [u32; 3])>)>> = Vec::new();
+        // Triangles with or without their mesh and indices; `None`: another primitive.
+        let mut prims: Vec<Option<TriangleRef>> = Vec::new();
         for (i, f) in fa.iter().enumerate() {
-            let v = f.map(|k| va[k as usize]);
-            prims.push(Some((v, (i % 11 != 0).then_some((0, *f)))));
+            prims.push(Some(TriangleRef {
+                v: f.map(|k| va[k as usize]),
+                shared: (i % 11 != 0).then_some((0, *f)),
+            }));
             if i % 97 == 0 {
                 prims.push(None);
             }
         }
         for f in &fb {
-            prims.push(Some((f.map(|k| vb[k as usize]), Some((3, *f)))));
+            prims.push(Some(TriangleRef {
+                v: f.map(|k| vb[k as usize]),
+                shared: Some((3, *f)),
+            }));
         }
         assert!(prims.len() > 2 * CHUNK);
         let bounds: Vec<_> = prims
             .iter()
             .enumerate()
             .map(|(i, p)| match p {
-                Some((v, _)) => tri_bounds(v),
+                Some(t) => tri_bounds(&t.v),
                 // Another primitive: a small box of its own.
                 None => crate::geometry::Aabb::new(
                     Vec3::new(i as f32 * 1e-3, -3.0, -3.0),
@@ -313,11 +318,7 @@ mod tests {
                 ),
             })
             .collect();
-        let w = WideBvh::build_with_layout(
-            &bounds,
-            |i| prims[i as usize].map(|(v, shared)| TriangleRef { v, shared }),
-            Layout::Shared,
-        );
+        let w = WideBvh::build_with_layout(&bounds, |i| prims[i as usize], Layout::Shared);
         let Packets::Shared { packets, verts } = &w.prims else {
             panic!("shared layout")
         };
@@ -331,7 +332,7 @@ mod tests {
                     assert!(prim == PAD || prims[(prim & !OTHER) as usize].is_none());
                     continue;
                 }
-                let (v, shared) = prims[prim as usize].expect("a triangle");
+                let TriangleRef { v, shared } = prims[prim as usize].expect("a triangle");
                 for k in 0..3 {
                     let n = p.v[k][lane];
                     assert_eq!(verts.get(n), v[k], "prim {prim} vertex {k}");
