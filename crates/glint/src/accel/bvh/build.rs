@@ -58,6 +58,25 @@ struct Counts {
     depth: usize,
 }
 
+impl Counts {
+    /// A leaf at `depth`.
+    fn leaf(depth: usize) -> Counts {
+        Counts {
+            nodes: 1,
+            leaves: 1,
+            depth,
+        }
+    }
+    /// An interior node over subtrees `l` and `r`.
+    fn interior(l: Counts, r: Counts) -> Counts {
+        Counts {
+            nodes: 1 + l.nodes + r.nodes,
+            leaves: l.leaves + r.leaves,
+            depth: l.depth.max(r.depth),
+        }
+    }
+}
+
 pub(super) fn build(bounds: &[Aabb], traversal_cost: f32, block: u32) -> Bvh {
     assert!(
         bounds.len() < u32::MAX as usize,
@@ -447,11 +466,7 @@ fn leaf(bounds: Aabb, first: usize, count: usize, depth: usize) -> (BuildNode, C
             first: first as u32,
             count: count as u32,
         },
-        Counts {
-            nodes: 1,
-            leaves: 1,
-            depth,
-        },
+        Counts::leaf(depth),
     )
 }
 
@@ -568,11 +583,7 @@ fn build_node(
                     axis: axis as u8,
                     children: Box::new((l, r)),
                 },
-                Counts {
-                    nodes: 1 + lc.nodes + rc.nodes,
-                    leaves: lc.leaves + rc.leaves,
-                    depth: lc.depth.max(rc.depth),
-                },
+                Counts::interior(lc, rc),
             )
         }
     }
@@ -600,11 +611,7 @@ fn build_flat(
         Split::Leaf(bounds) => {
             debug_assert!(!prims.is_empty() && prims.len() <= MAX_LEAF_SIZE);
             out.push(node(&bounds, first as u32, prims.len(), 0));
-            Counts {
-                nodes: 1,
-                leaves: 1,
-                depth,
-            }
+            Counts::leaf(depth)
         }
         Split::Interior {
             bounds,
@@ -619,11 +626,7 @@ fn build_flat(
             let lc = build_flat(left, first, depth + 1, ct, lb, out);
             out[at].offset = out.len() as u32;
             let rc = build_flat(right, first + mid, depth + 1, ct, rb, out);
-            Counts {
-                nodes: 1 + lc.nodes + rc.nodes,
-                leaves: lc.leaves + rc.leaves,
-                depth: lc.depth.max(rc.depth),
-            }
+            Counts::interior(lc, rc)
         }
     }
 }
