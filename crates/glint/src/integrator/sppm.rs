@@ -160,9 +160,9 @@ impl VisibleGrid {
     ///
     /// A counting sort without an intermediate list of (bucket, point) pairs: the points'
     /// buckets are counted, then recomputed to place each point, which costs less than
-    /// writing and rereading the pairs (about 19 per point); both passes in parallel. The order of a
-    /// bucket's items does not matter: a photon adds to each point it finds once, and a
-    /// point's sum runs in photon order.
+    /// writing and rereading the pairs (about 19 per point); both passes in parallel. The
+    /// order of a bucket's items does not matter: a photon adds to each point it finds once,
+    /// and a point's sum runs in photon order.
     fn rebuild(&mut self, vps: &[Option<VisiblePoint>], state: &[PixelState]) -> bool {
         let mut bounds = Aabb::EMPTY;
         let mut max_r = 0.0f32;
@@ -475,10 +475,7 @@ impl SppmIntegrator {
             }
 
             // 2. The grid over them, and 3. photons.
-            let t_grid = std::time::Instant::now();
-            let built = grid.rebuild(&vps, &state);
-            eprintln!("GRID {:.3}", t_grid.elapsed().as_secs_f64());
-            if built {
+            if grid.rebuild(&vps, &state) {
                 const CHUNK: u64 = 4096;
                 (0..photons.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
                     if cancel.load(Ordering::Relaxed) {
