@@ -415,39 +415,23 @@ fn best_split(bins: &BinAccs, map: &BinMap, area: f32, c: Cost) -> Option<(f32, 
 }
 
 /// Lomuto partition: moves the elements satisfying `pred` to the front; returns their count.
-fn partition(prims: &mut [Prim], pred: impl Fn(&Prim) -> bool) -> usize {
+/// `seen(p, front)` is told each element's side (the halves' centroid bounds are gathered
+/// there; a no-op compiles away).
+fn partition(
+    prims: &mut [Prim],
+    pred: impl Fn(&Prim) -> bool,
+    mut seen: impl FnMut(&Prim, bool),
+) -> usize {
     let mut i = 0;
     for j in 0..prims.len() {
-        if pred(&prims[j]) {
+        let front = pred(&prims[j]);
+        seen(&prims[j], front);
+        if front {
             prims.swap(i, j);
             i += 1;
         }
     }
     i
-}
-
-/// [`partition`], also returning the centroid bounds of the two sides (front, back). SIMD
-/// min/max: centroids are finite, and only the sign of a zero could differ from
-/// `Aabb::union_point`'s, which no bin or surface area sees.
-fn partition_centroids(prims: &mut [Prim], pred: impl Fn(&Prim) -> bool) -> (usize, [Aabb; 2]) {
-    let (mut llo, mut lhi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
-    let (mut rlo, mut rhi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
-    let mut i = 0;
-    for j in 0..prims.len() {
-        let c = Vec3A::from(prims[j].centroid);
-        if pred(&prims[j]) {
-            prims.swap(i, j);
-            i += 1;
-            (llo, lhi) = (llo.min(c), lhi.max(c));
-        } else {
-            (rlo, rhi) = (rlo.min(c), rhi.max(c));
-        }
-    }
-    let aabb = |lo: Vec3A, hi: Vec3A| Aabb {
-        min: lo.into(),
-        max: hi.into(),
-    };
-    (i, [aabb(llo, lhi), aabb(rlo, rhi)])
 }
 
 fn ceil_log2(n: usize) -> usize {
@@ -512,16 +496,24 @@ fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Aabb, Aabb)>) -
             // take the halves' bounds from the bins, sparing each half a pass over its
             // primitives. Large ones leave that to the halves, which do it in parallel.
             let (m, halves) = if n < PARALLEL_BINNING {
-                let (m, [cl, cr]) = partition_centroids(prims, goes_left);
+                // Centroid bounds per side in SIMD min/max: centroids are finite, and only
+                // the sign of a zero could differ from `Aabb::union_point`'s, which no bin or
+                // surface area sees.
+                let (mut front_cb, mut back_cb) = (EMPTY_ACC, EMPTY_ACC);
+                let m = partition(prims, goes_left, |p, front| {
+                    let c = Vec3A::from(p.centroid);
+                    let side = if front { &mut front_cb } else { &mut back_cb };
+                    (side.lo, side.hi) = (side.lo.min(c), side.hi.max(c));
+                });
                 let side = |bins: &[BinAcc]| {
                     let mut b = EMPTY_ACC;
                     bins.iter().for_each(|x| b.grow(x));
                     b.bounds()
                 };
                 let (lb, rb) = (side(&bins[a][..=split]), side(&bins[a][split + 1..]));
-                (m, Some([(lb, cl), (rb, cr)]))
+                (m, Some([(lb, front_cb.bounds()), (rb, back_cb.bounds())]))
             } else {
-                (partition(prims, goes_left), None)
+                (partition(prims, goes_left, |_, _| {}), None)
             };
             debug_assert!(m > 0 && m < n);
             if m > 0 && m < n {

@@ -279,19 +279,18 @@ impl WideBvh {
         let packed = pack::pack(&bin, &tri_of, layout);
         drop(tri_of);
         let mut nodes = vec_with_huge_pages(bin.nodes.len() / 3 + 1);
-        let mut leaf = |i: usize| packed.leaves[i];
         let mut bounds_all = Aabb::EMPTY;
         if let Some(root) = bin.nodes.first() {
             bounds_all = root.bounds();
             if root.is_leaf() {
                 let mut n = WideNode::EMPTY_NODE;
                 n.set_bounds(0, &root.bounds());
-                let (at, hint) = leaf(0);
+                let (at, hint) = packed.leaves[0];
                 n.child[0] = at;
                 n.count[0] = root.count as u32 | hint << COUNT_BITS;
                 nodes.push(n);
             } else {
-                collapse(&bin, 0, &mut nodes, &mut leaf);
+                collapse(&bin, 0, &mut nodes, &packed.leaves);
             }
         }
         nodes.shrink_to_fit();
@@ -423,14 +422,9 @@ impl WideBvh {
 }
 
 /// Emits the wide node for binary interior node `idx` (and, recursively, its subtree);
-/// returns its index. `leaf(i)` gives binary leaf `i`'s first packet and its
-/// [`vertex_hint`].
-fn collapse(
-    bin: &Bvh,
-    idx: usize,
-    out: &mut Vec<WideNode>,
-    leaf: &mut impl FnMut(usize) -> (u32, u32),
-) -> u32 {
+/// returns its index. `leaves[i]` is binary leaf `i`'s first packet and its
+/// [`vertex_hint`] ([`pack::Packed::leaves`]).
+fn collapse(bin: &Bvh, idx: usize, out: &mut Vec<WideNode>, leaves: &[(u32, u32)]) -> u32 {
     let slot = out.len();
     out.push(WideNode::EMPTY_NODE);
     let nodes = &bin.nodes;
@@ -460,10 +454,10 @@ fn collapse(
         let node = &nodes[c];
         let (child, count) = if node.is_leaf() {
             debug_assert!(node.count as usize <= MAX_LEAF_SIZE);
-            let (at, hint) = leaf(c);
+            let (at, hint) = leaves[c];
             (at, node.count as u32 | hint << COUNT_BITS)
         } else {
-            (collapse(bin, c, out, leaf), 0)
+            (collapse(bin, c, out, leaves), 0)
         };
         let w = &mut out[slot];
         w.set_bounds(i, &node.bounds());
