@@ -213,6 +213,28 @@ fn main() {
         .collect();
     let us: Vec<Vec2> = (0..n).map(|_| Vec2::new(rng.f(), rng.f())).collect();
     let point = |b1: f32, b2: f32| v[0] * (1.0 - b1 - b2) + v[1] * b1 + v[2] * b2;
+    // Receivers i..i+8 (i..i+4) and their u, as lanes.
+    let lanes8 = |i: usize| {
+        let f =
+            |g: &dyn Fn(usize) -> f32| f32x8::from(std::array::from_fn::<f32, 8, _>(|k| g(i + k)));
+        let p = V8 {
+            x: f(&|j| ps[j].x),
+            y: f(&|j| ps[j].y),
+            z: f(&|j| ps[j].z),
+        };
+        (p, f(&|j| us[j].x), f(&|j| us[j].y))
+    };
+    let lanes4 = |i: usize| {
+        let f = |g: &dyn Fn(usize) -> f32| {
+            f64x4::from(std::array::from_fn::<f64, 4, _>(|k| g(i + k) as f64))
+        };
+        let p = V4 {
+            x: f(&|j| ps[j].x),
+            y: f(&|j| ps[j].y),
+            z: f(&|j| ps[j].z),
+        };
+        (p, f(&|j| us[j].x), f(&|j| us[j].y))
+    };
 
     let mut best_s = f64::MAX;
     let mut best_v = f64::MAX;
@@ -228,26 +250,14 @@ fn main() {
         best_s = best_s.min(t.elapsed().as_secs_f64());
         let t = Instant::now();
         for i in (0..n).step_by(8) {
-            let p = V8 {
-                x: f32x8::from(std::array::from_fn::<f32, 8, _>(|k| ps[i + k].x)),
-                y: f32x8::from(std::array::from_fn::<f32, 8, _>(|k| ps[i + k].y)),
-                z: f32x8::from(std::array::from_fn::<f32, 8, _>(|k| ps[i + k].z)),
-            };
-            let ux = f32x8::from(std::array::from_fn::<f32, 8, _>(|k| us[i + k].x));
-            let uy = f32x8::from(std::array::from_fn::<f32, 8, _>(|k| us[i + k].y));
+            let (p, ux, uy) = lanes8(i);
             let (b1, _b2, pdf) = simd_sample(v, p, ux, uy);
             sink += b1.reduce_add() + pdf.reduce_add();
         }
         best_v = best_v.min(t.elapsed().as_secs_f64());
         let t = Instant::now();
         for i in (0..n).step_by(4) {
-            let p = V4 {
-                x: f64x4::from(std::array::from_fn::<f64, 4, _>(|k| ps[i + k].x as f64)),
-                y: f64x4::from(std::array::from_fn::<f64, 4, _>(|k| ps[i + k].y as f64)),
-                z: f64x4::from(std::array::from_fn::<f64, 4, _>(|k| ps[i + k].z as f64)),
-            };
-            let ux = f64x4::from(std::array::from_fn::<f64, 4, _>(|k| us[i + k].x as f64));
-            let uy = f64x4::from(std::array::from_fn::<f64, 4, _>(|k| us[i + k].y as f64));
+            let (p, ux, uy) = lanes4(i);
             let (b1, _b2, pdf) = simd_sample4(v, p, ux, uy);
             sink += (b1.reduce_add() + pdf.reduce_add()) as f32;
         }
@@ -269,13 +279,7 @@ fn main() {
     let (mut max_err, mut sum_err, mut pdf_err, mut cnt) = (0.0f32, 0.0f64, 0.0f32, 0usize);
     let mut errs: Vec<f32> = Vec::new();
     for i in (0..n).step_by(8) {
-        let p = V8 {
-            x: f32x8::from(std::array::from_fn::<f32, 8, _>(|k| ps[i + k].x)),
-            y: f32x8::from(std::array::from_fn::<f32, 8, _>(|k| ps[i + k].y)),
-            z: f32x8::from(std::array::from_fn::<f32, 8, _>(|k| ps[i + k].z)),
-        };
-        let ux = f32x8::from(std::array::from_fn::<f32, 8, _>(|k| us[i + k].x));
-        let uy = f32x8::from(std::array::from_fn::<f32, 8, _>(|k| us[i + k].y));
+        let (p, ux, uy) = lanes8(i);
         let (b1, b2, pdf) = simd_sample(v, p, ux, uy);
         let (b1, b2, pdf) = (b1.to_array(), b2.to_array(), pdf.to_array());
         for k in 0..8 {
@@ -306,13 +310,7 @@ fn main() {
     // f64x4 accuracy
     let mut max4 = 0.0f64;
     for i in (0..n).step_by(4) {
-        let p = V4 {
-            x: f64x4::from(std::array::from_fn::<f64, 4, _>(|k| ps[i + k].x as f64)),
-            y: f64x4::from(std::array::from_fn::<f64, 4, _>(|k| ps[i + k].y as f64)),
-            z: f64x4::from(std::array::from_fn::<f64, 4, _>(|k| ps[i + k].z as f64)),
-        };
-        let ux = f64x4::from(std::array::from_fn::<f64, 4, _>(|k| us[i + k].x as f64));
-        let uy = f64x4::from(std::array::from_fn::<f64, 4, _>(|k| us[i + k].y as f64));
+        let (p, ux, uy) = lanes4(i);
         let (b1, b2, _) = simd_sample4(v, p, ux, uy);
         let (b1, b2) = (b1.to_array(), b2.to_array());
         for k in 0..4 {
