@@ -1,72 +1,14 @@
 //! Prototype for issue 5 (benchmarking only, not part of glint's build): spherical-triangle
 //! light sampling (Arvo 1995; glint's `math::sampling::SphericalTriangle`, pbrt-v4's
 //! `SampleSphericalTriangle`) for several receivers at once, in f32x8 and f64x4 lanes (the
-//! `wide` crate), against the scalar f64 code glint runs today. Prints ns per sample of each
+//! `wide` crate), against the scalar f64 code glint runs today (called from the glint crate). Prints ns per sample of each
 //! and the lanes' error against the scalar version. Run with
 //! `RUSTFLAGS="-C target-cpu=native" cargo run --release` in this folder.
-use glam::{DVec3, Vec2, Vec3};
+use glint::glam::{Vec2, Vec3};
+use glint::math::rng::XorShift64Star;
+use glint::math::sampling::sample_spherical_triangle as scalar_sample;
 use std::time::Instant;
 use wide::{f32x8, f64x4, CmpEq, CmpGt};
-
-// ---------------- scalar f64 (as glint's math::sampling::SphericalTriangle) ----------------
-#[inline(never)]
-fn scalar_sample(v: [Vec3; 3], p: Vec3, u: Vec2) -> Option<([f32; 3], f32)> {
-    let pd = p.as_dvec3();
-    let d = [
-        v[0].as_dvec3() - pd,
-        v[1].as_dvec3() - pd,
-        v[2].as_dvec3() - pd,
-    ];
-    let [a, b, c] = [d[0].normalize(), d[1].normalize(), d[2].normalize()];
-    let area = (2.0
-        * a.dot(b.cross(c))
-            .atan2(1.0 + a.dot(b) + a.dot(c) + b.dot(c)))
-    .abs();
-    if area <= 0.0 {
-        return None;
-    }
-    let (n_ab, n_ac) = (a.cross(b), a.cross(c));
-    let len = (n_ab.length_squared() * n_ac.length_squared()).sqrt();
-    if len == 0.0 {
-        return None;
-    }
-    let (sin_alpha, cos_alpha) = (a.dot(b.cross(c)).abs() / len, n_ab.dot(n_ac) / len);
-    let pdf = 1.0 / area;
-    let (s, co) = ((u.x as f64) * area).sin_cos();
-    let (sin_ap, cos_ap) = (-s, -co);
-    let sin_phi = -sin_ap * cos_alpha + cos_ap * sin_alpha;
-    let cos_phi = -cos_ap * cos_alpha - sin_ap * sin_alpha;
-    let k1 = cos_phi - cos_alpha;
-    let k2 = sin_phi + sin_alpha * a.dot(b);
-    let cos_bp = ((k2 * cos_phi - k1 * sin_phi) * cos_alpha - k2)
-        / ((k2 * sin_phi + k1 * cos_phi) * sin_alpha);
-    if cos_bp.is_nan() {
-        return None;
-    }
-    let cos_bp = cos_bp.clamp(-1.0, 1.0);
-    let sin_bp = (1.0 - cos_bp * cos_bp).max(0.0).sqrt();
-    let gs = |v: DVec3, w: DVec3| v - v.dot(w) * w;
-    let cp = cos_bp * a + sin_bp * gs(c, a).normalize_or_zero();
-    let cos_t = 1.0 - (u.y as f64) * (1.0 - cp.dot(b));
-    let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
-    let w = cos_t * b + sin_t * gs(cp, b).normalize_or_zero();
-    let [v0, v1, v2] = [v[0].as_dvec3(), v[1].as_dvec3(), v[2].as_dvec3()];
-    let (e1, e2) = (v1 - v0, v2 - v0);
-    let s1 = w.cross(e2);
-    let divisor = s1.dot(e1);
-    if divisor == 0.0 {
-        return Some(([1.0 / 3.0; 3], pdf as f32));
-    }
-    let s = pd - v0;
-    let mut b1 = (s.dot(s1) / divisor).clamp(0.0, 1.0);
-    let mut b2 = (w.dot(s.cross(e1)) / divisor).clamp(0.0, 1.0);
-    if b1 + b2 > 1.0 {
-        let sum = b1 + b2;
-        b1 /= sum;
-        b2 /= sum;
-    }
-    Some(([(1.0 - b1 - b2) as f32, b1 as f32, b2 as f32], pdf as f32))
-}
 
 trait RecipExact {
     fn recip_exact(self) -> Self;
@@ -188,17 +130,6 @@ macro_rules! lanes {
 }
 lanes!(f32x8, f32, V8, simd_sample);
 lanes!(f64x4, f64, V4, simd_sample4);
-struct Rng(u64);
-impl Rng {
-    fn f(&mut self) -> f32 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 40) as f32) / (1u64 << 24) as f32
-    }
-}
-
 fn main() {
     // The cornell-256 light's first triangle, receivers inside the box below it.
     let v = [
@@ -207,11 +138,19 @@ fn main() {
         Vec3::new(0.23, 1.98, 0.16),
     ];
     let n = 1 << 20;
-    let mut rng = Rng(7);
+    let mut rng = XorShift64Star(7);
     let ps: Vec<Vec3> = (0..n)
-        .map(|_| Vec3::new(2.0 * rng.f() - 1.0, 1.9 * rng.f(), 2.0 * rng.f() - 1.0))
+        .map(|_| {
+            Vec3::new(
+                2.0 * rng.next_f32() - 1.0,
+                1.9 * rng.next_f32(),
+                2.0 * rng.next_f32() - 1.0,
+            )
+        })
         .collect();
-    let us: Vec<Vec2> = (0..n).map(|_| Vec2::new(rng.f(), rng.f())).collect();
+    let us: Vec<Vec2> = (0..n)
+        .map(|_| Vec2::new(rng.next_f32(), rng.next_f32()))
+        .collect();
     let point = |b1: f32, b2: f32| v[0] * (1.0 - b1 - b2) + v[1] * b1 + v[2] * b2;
     // Receivers i..i+8 (i..i+4) and their u, as lanes.
     let lanes8 = |i: usize| {
