@@ -1,7 +1,7 @@
 //! Area lights with an emission image (pbrt-v4 `AreaLightSource "diffuse" "string filename"`):
 //! the radiance at (u, v) is the image at (u, 1 − v) (bilinear, clamped), directly seen and
 //! through light sampling; "power" normalises by the image's average luminance; "L" and
-//! "filename" together are an error.
+//! "filename" together are an error. Also: one-sided triangle lights know the side they light.
 
 mod common;
 use common::*;
@@ -206,4 +206,35 @@ fn l_with_filename_and_unreadable_images_are_located_errors() {
         .expect_err("a missing image is an error")
         .to_string();
     assert!(e.contains("t.pbrt:8:") && e.contains("nope.pfm"), "{e}");
+}
+
+/// A one-sided triangle light gets the early return for receivers behind it (see
+/// `EmittingSide`), per triangle of the mesh; a two-sided one and a sphere do not.
+#[test]
+fn one_sided_triangle_lights_know_the_side_they_light() {
+    let dir = temp_dir("side");
+    let sphere = "Shape \"sphere\" \"float radius\" 0.1\n";
+    for (light, shape, want) in [
+        ("\"rgb L\" [1 1 1]", QUAD, true),
+        ("\"rgb L\" [1 1 1] \"bool twosided\" true", QUAD, false),
+        ("\"rgb L\" [1 1 1]", sphere, false),
+    ] {
+        let src = format!(
+            "{HEAD}AttributeBegin\nAreaLightSource \"diffuse\" {light}\n{shape}AttributeEnd\n"
+        );
+        let loaded = glint_io::parse_pbrt_str(&src, "t.pbrt", &dir).unwrap();
+        let (scene, _) = Scene::build(&loaded.desc, &Default::default()).unwrap();
+        assert!(!scene.lights.is_empty());
+        for l in &scene.lights {
+            let glint::light::Light::DiffuseArea(al) = l else {
+                panic!("{l:?}")
+            };
+            assert_eq!(al.emitting_side.is_some(), want, "{light} {shape}");
+            if let Some(side) = al.emitting_side {
+                // The quad faces +z (towards the camera): behind is −z.
+                assert!(side.is_behind(Vec3::new(0.0, 0.0, -1.0)));
+                assert!(!side.is_behind(Vec3::new(0.0, 0.0, 1.0)));
+            }
+        }
+    }
 }

@@ -12,8 +12,8 @@ use crate::filter::Filter;
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
 use crate::instance::{Instance, ObjectGeometry};
 use crate::light::{
-    AreaShape, DiffuseAreaLight, DistantLight, EmissionImage, Light, LightSampler, PointLight,
-    SpotLight, UniformInfiniteLight,
+    AreaShape, DiffuseAreaLight, DistantLight, EmissionImage, EmittingSide, Light, LightSampler,
+    PointLight, SpotLight, UniformInfiniteLight,
 };
 use crate::material::Material;
 use crate::medium::{Medium, MediumInterface, VACUUM};
@@ -977,21 +977,24 @@ fn build_shapes(
             (Some(_), Some((lights, _))) => lights.len() as u32,
             _ => crate::prim_table::NONE,
         };
-        let mut emit = |shape: AreaShape, area_of_shape: f32| {
+        let mut emit = |shape: AreaShape, area_of_shape: f32, side: Option<EmittingSide>| {
             if let (Some(al), Some((lights, light_media))) = (&s.area_light, lights.as_mut()) {
                 light_media.push(MediumInterface {
                     inside: s.media.inside.unwrap_or(VACUUM),
                     outside: s.media.outside.unwrap_or(VACUUM),
                 });
-                lights.push(Light::DiffuseArea(DiffuseAreaLight::new(
-                    shape,
-                    al.l,
-                    al.scale,
-                    al.two_sided,
-                    al.power,
-                    area_of_shape,
-                    emission_image.clone(),
-                )));
+                lights.push(Light::DiffuseArea(
+                    DiffuseAreaLight::new(
+                        shape,
+                        al.l,
+                        al.scale,
+                        al.two_sided,
+                        al.power,
+                        area_of_shape,
+                        emission_image.clone(),
+                    )
+                    .with_emitting_side(side),
+                ));
             }
         };
         let (run, count) = match b {
@@ -1002,7 +1005,11 @@ fn build_shapes(
                 let n = m.num_triangles() as u32;
                 if s.area_light.is_some() {
                     for tri in 0..n {
-                        emit(AreaShape::Triangle { mesh, tri }, m.triangle_area(tri));
+                        emit(
+                            AreaShape::Triangle { mesh, tri },
+                            m.triangle_area(tri),
+                            EmittingSide::of_triangle(&m, tri),
+                        );
                     }
                 }
                 shapes.meshes.push(m);
@@ -1014,7 +1021,7 @@ fn build_shapes(
                 let n = m.num_patches() as u32;
                 if s.area_light.is_some() {
                     for patch in 0..n {
-                        emit(AreaShape::Bilinear { mesh, patch }, m.area(patch));
+                        emit(AreaShape::Bilinear { mesh, patch }, m.area(patch), None);
                     }
                 }
                 shapes.bilinear_meshes.push(m);
@@ -1022,19 +1029,19 @@ fn build_shapes(
             }
             BuiltShape::Sphere(sp) => {
                 let i = shapes.spheres.len() as u32;
-                emit(AreaShape::Sphere(i), sp.area());
+                emit(AreaShape::Sphere(i), sp.area(), None);
                 shapes.spheres.push(sp);
                 (RunShape::Sphere(i), 1)
             }
             BuiltShape::Disk(d) => {
                 let i = shapes.disks.len() as u32;
-                emit(AreaShape::Disk(i), d.area());
+                emit(AreaShape::Disk(i), d.area(), None);
                 shapes.disks.push(d);
                 (RunShape::Disk(i), 1)
             }
             BuiltShape::Cylinder(c) => {
                 let i = shapes.cylinders.len() as u32;
-                emit(AreaShape::Cylinder(i), c.area());
+                emit(AreaShape::Cylinder(i), c.area(), None);
                 shapes.cylinders.push(c);
                 (RunShape::Cylinder(i), 1)
             }

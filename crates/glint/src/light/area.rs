@@ -93,6 +93,53 @@ pub struct DiffuseAreaLight {
     pub l: Rgb,
     pub two_sided: bool,
     pub image: Option<Arc<EmissionImage>>,
+    /// For a one-sided flat emitter, the half-space it lights: receivers clearly behind it
+    /// get no light from any sample, so `sample_li` returns before sampling.
+    pub emitting_side: Option<EmittingSide>,
+}
+
+/// The plane of a flat one-sided emitter with its emitting normal. Every point sampled on
+/// the emitter lies on the plane up to rounding, and its radiance towards a receiver is
+/// zero when the normal faces away from it (pbrt-v4 `DiffuseAreaLight::L`), so a receiver
+/// behind the plane gets `None` from every light sample, whatever `u`. Such receivers are
+/// common: the ceiling around a ceiling light sees only its back (about a quarter of
+/// cornell-256's light samples).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EmittingSide {
+    n: Vec3,
+    centre: Vec3,
+    /// |centre|₁ plus the largest |vertex − centre|₁: with |p|₁, the scale of the
+    /// coordinates that the rounding of a sample point and of `L`'s sign test is relative to.
+    scale: f32,
+}
+
+/// How far behind the plane, relative to the coordinates' scale, a receiver must be for
+/// [`EmittingSide::is_behind`]. The sign `L` tests is computed with a relative error of a
+/// few ulps (≈ 1e-6 with the sample point's own rounding); 1e-4 leaves a hundredfold margin,
+/// and loses only receivers within 1e-4 of the plane.
+const BEHIND_MARGIN: f32 = 1e-4;
+
+impl EmittingSide {
+    /// Triangle `tri` of `m`, when its emitting normal is the same all over it.
+    pub fn of_triangle(m: &crate::shape::Mesh, tri: u32) -> Option<EmittingSide> {
+        let n = m.constant_facing_normal(tri)?;
+        let v = m.vertices(tri);
+        let centre = (v[0] + v[1] + v[2]) / 3.0;
+        let radius = v
+            .iter()
+            .map(|&q| (q - centre).abs().element_sum())
+            .fold(0.0, f32::max);
+        let scale = centre.abs().element_sum() + radius;
+        scale
+            .is_finite()
+            .then_some(EmittingSide { n, centre, scale })
+    }
+
+    /// Whether `p` is behind the plane by more than the rounding of the test `L` makes.
+    #[inline]
+    pub fn is_behind(&self, p: Vec3) -> bool {
+        self.n.dot(p - self.centre) < -BEHIND_MARGIN * (p.abs().element_sum() + self.scale)
+    }
 }
 
 impl DiffuseAreaLight {
@@ -122,7 +169,17 @@ impl DiffuseAreaLight {
             l: l * s,
             two_sided,
             image,
+            emitting_side: None,
         }
+    }
+
+    /// With the early return for receivers behind the emitter (one-sided triangles whose
+    /// emitting normal is constant; others are left as they are).
+    pub fn with_emitting_side(mut self, side: Option<EmittingSide>) -> Self {
+        if !self.two_sided {
+            self.emitting_side = side;
+        }
+        self
     }
 
     /// Radiance leaving the surface point with normal `n` and surface coordinates `uv`
@@ -228,6 +285,11 @@ impl DiffuseAreaLight {
         u: Vec2,
         shapes: &Shapes,
     ) -> Option<LightLiSample> {
+        if let Some(side) = &self.emitting_side {
+            if side.is_behind(ctx.p) {
+                return None;
+            }
+        }
         let ss = self.sample_shape(ctx, u, shapes)?;
         let d = ss.p - ctx.p;
         let dist = d.length();

@@ -14,7 +14,7 @@ pub mod spot;
 #[cfg(test)]
 mod tests;
 
-pub use area::{AreaShape, DiffuseAreaLight, EmissionImage};
+pub use area::{AreaShape, DiffuseAreaLight, EmissionImage, EmittingSide};
 pub use distant::DistantLight;
 pub use image_infinite::{EnvMapping, ImageInfiniteLight};
 pub use infinite::UniformInfiniteLight;

@@ -962,3 +962,130 @@ fn image_infinite_sample_le_flux_matches_its_radiance_integral() {
         );
     }
 }
+
+/// Whether two light samples are the same, bit for bit.
+fn same_sample(a: &Option<LightLiSample>, b: &Option<LightLiSample>) -> bool {
+    match (a, b) {
+        (None, None) => true,
+        (Some(a), Some(b)) => format!("{a:?}") == format!("{b:?}"),
+        _ => false,
+    }
+}
+
+/// The early return for receivers behind a one-sided triangle changes no sample: for random
+/// triangles (with and without vertex normals, either orientation) and receivers around them,
+/// many within 1e-3 of the plane, `sample_li` gives bit-identical results with and without
+/// it, and it does fire for most receivers behind.
+#[test]
+fn emitting_side_returns_early_only_where_every_sample_is_black() {
+    let mut rng = Rng(17);
+    let (mut behind, mut fired, mut lit) = (0, 0, 0);
+    for case in 0..400 {
+        let centre = Vec3::new(rng.f(), rng.f(), rng.f()) * 20.0 - 10.0;
+        let size = 0.01 + 3.0 * rng.f();
+        let v: Vec<Vec3> = (0..3)
+            .map(|_| centre + (Vec3::new(rng.f(), rng.f(), rng.f()) - 0.5) * size)
+            .collect();
+        let geometric = (v[0] - v[2]).cross(v[1] - v[2]).normalize();
+        // Vertex normals: none, all on the geometric normal's side, all against it.
+        let sign = [0.0, 1.0, -1.0][case % 3];
+        let normals = if sign == 0.0 {
+            Vec::new()
+        } else {
+            (0..3)
+                .map(|_| {
+                    let tilt = (Vec3::new(rng.f(), rng.f(), rng.f()) - 0.5) * 0.8;
+                    (sign * geometric + tilt).normalize()
+                })
+                .collect()
+        };
+        let mut shapes = Shapes::default();
+        shapes.meshes.push(Mesh {
+            positions: v.clone(),
+            normals,
+            indices: vec![0, 1, 2],
+            flip_normals: case % 2 == 1,
+            ..Default::default()
+        });
+        let side = EmittingSide::of_triangle(&shapes.meshes[0], 0);
+        let n = shapes.meshes[0].normal_at(0, [1.0 / 3.0; 3]);
+        assert!(side.is_some(), "case {case}: the facing normal is constant");
+        let plain = DiffuseAreaLight::new(
+            AreaShape::Triangle { mesh: 0, tri: 0 },
+            Rgb::splat(1.0),
+            1.0,
+            false,
+            None,
+            1.0,
+            None,
+        );
+        let early = plain.clone().with_emitting_side(side);
+        for k in 0..20 {
+            let off = Vec3::new(rng.f(), rng.f(), rng.f()) * 2.0 - 1.0;
+            let mut p = centre + off * 2.0 * size;
+            if k % 2 == 0 {
+                // Onto the plane, then within 1e-3 of it.
+                p -= n * n.dot(p - centre);
+                p += n * (rng.f() * 2e-3 - 1e-3);
+            }
+            let receiver_n = if k % 3 == 0 {
+                Vec3::ZERO
+            } else {
+                (Vec3::new(rng.f(), rng.f(), rng.f()) - 0.5).normalize()
+            };
+            let ctx = ctx_at(p, receiver_n);
+            let is_behind = n.dot(p - centre) < -1e-2 * size;
+            behind += is_behind as u32;
+            fired += (is_behind && early.emitting_side.unwrap().is_behind(p)) as u32;
+            for _ in 0..4 {
+                let u = rng.u2();
+                let (a, b) = (
+                    plain.sample_li(&ctx, u, &shapes),
+                    early.sample_li(&ctx, u, &shapes),
+                );
+                assert!(same_sample(&a, &b), "case {case}: p {p:?}: {a:?} vs {b:?}");
+                lit += a.is_some() as u32;
+            }
+        }
+    }
+    // The comparison is not vacuous: lit samples on one side, early returns on the other.
+    assert!(lit > 4000, "{lit} lit samples");
+    assert!(
+        fired as f32 > 0.9 * behind as f32,
+        "{fired} of {behind} behind"
+    );
+}
+
+/// Mixed vertex normals (some on each side of the geometric normal) flip the facing normal
+/// across the triangle, and a two-sided light lights both sides: neither gets the early
+/// return.
+#[test]
+fn emitting_side_is_left_out_where_it_would_be_wrong() {
+    let v = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+    let mixed = Mesh {
+        positions: v.clone(),
+        normals: vec![Vec3::Z, Vec3::Z, -Vec3::Z],
+        indices: vec![0, 1, 2],
+        ..Default::default()
+    };
+    assert_eq!(EmittingSide::of_triangle(&mixed, 0), None);
+    let plain = Mesh {
+        positions: v,
+        indices: vec![0, 1, 2],
+        ..Default::default()
+    };
+    let side = EmittingSide::of_triangle(&plain, 0);
+    assert!(side.unwrap().is_behind(Vec3::new(0.2, 0.2, -0.5)));
+    assert!(!side.unwrap().is_behind(Vec3::new(0.2, 0.2, 0.5)));
+    let two_sided = DiffuseAreaLight::new(
+        AreaShape::Triangle { mesh: 0, tri: 0 },
+        Rgb::splat(1.0),
+        1.0,
+        true,
+        None,
+        1.0,
+        None,
+    )
+    .with_emitting_side(side);
+    assert_eq!(two_sided.emitting_side, None);
+}

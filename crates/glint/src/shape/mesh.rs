@@ -196,6 +196,31 @@ impl Mesh {
         }
     }
 
+    /// The unit [`Mesh::facing_normal`] of triangle `tri` when it is the same at every point
+    /// of the triangle: always without vertex normals, and with them when all three lie
+    /// strictly on one side of the geometric normal (their interpolations then do too).
+    /// `None` for a degenerate triangle or vertex normals on both sides.
+    pub fn constant_facing_normal(&self, tri: u32) -> Option<Vec3> {
+        let p = self.vertices(tri);
+        let n = self.geometric_normal(p);
+        if n == Vec3::ZERO {
+            return None;
+        }
+        if self.normals.is_empty() {
+            return Some(n);
+        }
+        let sides = self
+            .triangle_indices(tri)
+            .map(|k| n.dot(self.normals[k as usize]));
+        if sides.iter().all(|&s| s > 0.0) {
+            Some(n)
+        } else if sides.iter().all(|&s| s < 0.0) {
+            Some(-n)
+        } else {
+            None
+        }
+    }
+
     /// The hit record of `hit` on triangle `tri`. Each vertex attribute is fetched once,
     /// through one read of the triangle's indices (the vertex normals serve the shading
     /// normal and its derivatives both).
