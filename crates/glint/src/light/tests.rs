@@ -1057,8 +1057,8 @@ fn emitting_side_returns_early_only_where_every_sample_is_black() {
 }
 
 /// Mixed vertex normals (some on each side of the geometric normal) flip the facing normal
-/// across the triangle, and a two-sided light lights both sides: neither gets the early
-/// return.
+/// across the triangle, one almost in its plane might, and a two-sided light lights both
+/// sides: none gets the early return.
 #[test]
 fn emitting_side_is_left_out_where_it_would_be_wrong() {
     let v = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
@@ -1069,6 +1069,12 @@ fn emitting_side_is_left_out_where_it_would_be_wrong() {
         ..Default::default()
     };
     assert_eq!(EmittingSide::of_triangle(&mixed, 0), None);
+    // A vertex normal almost in the plane: rounding could flip an interpolation's side.
+    let grazing = Mesh {
+        normals: vec![Vec3::Z, Vec3::Z, Vec3::new(1.0, 0.0, 1e-4)],
+        ..mixed.clone()
+    };
+    assert_eq!(EmittingSide::of_triangle(&grazing, 0), None);
     let plain = Mesh {
         positions: v,
         indices: vec![0, 1, 2],

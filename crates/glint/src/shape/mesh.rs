@@ -197,9 +197,10 @@ impl Mesh {
     }
 
     /// The unit [`Mesh::facing_normal`] of triangle `tri` when it is the same at every point
-    /// of the triangle: always without vertex normals, and with them when all three lie
-    /// strictly on one side of the geometric normal (their interpolations then do too).
-    /// `None` for a degenerate triangle or vertex normals on both sides.
+    /// of the triangle: always without vertex normals, and with them when all three lie on
+    /// one side of the geometric normal, each at more than 1e-3 of its length from the
+    /// plane, so that no rounding of an interpolated normal can turn the sign of its dot
+    /// product. `None` for a degenerate triangle or vertex normals on both sides.
     pub fn constant_facing_normal(&self, tri: u32) -> Option<Vec3> {
         let p = self.vertices(tri);
         let n = self.geometric_normal(p);
@@ -209,12 +210,13 @@ impl Mesh {
         if self.normals.is_empty() {
             return Some(n);
         }
-        let sides = self
-            .triangle_indices(tri)
-            .map(|k| n.dot(self.normals[k as usize]));
-        if sides.iter().all(|&s| s > 0.0) {
+        let sides = self.triangle_indices(tri).map(|k| {
+            let vn = self.normals[k as usize];
+            n.dot(vn) / vn.length()
+        });
+        if sides.iter().all(|&s| s > 1e-3) {
             Some(n)
-        } else if sides.iter().all(|&s| s < 0.0) {
+        } else if sides.iter().all(|&s| s < -1e-3) {
             Some(-n)
         } else {
             None
