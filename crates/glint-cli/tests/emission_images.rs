@@ -1,7 +1,7 @@
 //! Area lights with an emission image (pbrt-v4 `AreaLightSource "diffuse" "string filename"`):
 //! the radiance at (u, v) is the image at (u, 1 − v) (bilinear, clamped), directly seen and
 //! through light sampling; "power" normalises by the image's average luminance; "L" and
-//! "filename" together are an error. Also: one-sided triangle lights know the side they light.
+//! "filename" together are an error. Also: triangle lights know their plane.
 
 mod common;
 use common::*;
@@ -208,15 +208,16 @@ fn l_with_filename_and_unreadable_images_are_located_errors() {
     assert!(e.contains("t.pbrt:8:") && e.contains("nope.pfm"), "{e}");
 }
 
-/// A one-sided triangle light gets the early return for receivers behind it (see
-/// `EmittingSide`), per triangle of the mesh; a two-sided one and a sphere do not.
+/// Triangle lights get their plane ([`glint::light::LightPlane`]: the constant normal of
+/// their samples, and for one-sided ones the early return behind them), per triangle of
+/// the mesh, one- or two-sided; a sphere does not.
 #[test]
-fn one_sided_triangle_lights_know_the_side_they_light() {
+fn triangle_lights_know_their_plane() {
     let dir = temp_dir("side");
     let sphere = "Shape \"sphere\" \"float radius\" 0.1\n";
     for (light, shape, want) in [
         ("\"rgb L\" [1 1 1]", QUAD, true),
-        ("\"rgb L\" [1 1 1] \"bool twosided\" true", QUAD, false),
+        ("\"rgb L\" [1 1 1] \"bool twosided\" true", QUAD, true),
         ("\"rgb L\" [1 1 1]", sphere, false),
     ] {
         let src = format!(
@@ -229,11 +230,11 @@ fn one_sided_triangle_lights_know_the_side_they_light() {
             let glint::light::Light::DiffuseArea(al) = l else {
                 panic!("{l:?}")
             };
-            assert_eq!(al.emitting_side.is_some(), want, "{light} {shape}");
-            if let Some(side) = al.emitting_side {
+            assert_eq!(al.plane.is_some(), want, "{light} {shape}");
+            if let Some(plane) = al.plane {
                 // The quad faces +z (towards the camera): behind is −z.
-                assert!(side.is_behind(Vec3::new(0.0, 0.0, -1.0)));
-                assert!(!side.is_behind(Vec3::new(0.0, 0.0, 1.0)));
+                assert!(plane.is_behind(Vec3::new(0.0, 0.0, -1.0)));
+                assert!(!plane.is_behind(Vec3::new(0.0, 0.0, 1.0)));
             }
         }
     }

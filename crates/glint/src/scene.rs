@@ -12,7 +12,7 @@ use crate::filter::Filter;
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
 use crate::instance::{Instance, ObjectGeometry};
 use crate::light::{
-    AreaShape, DiffuseAreaLight, DistantLight, EmissionImage, EmittingSide, Light, LightSampler,
+    AreaShape, DiffuseAreaLight, DistantLight, EmissionImage, Light, LightPlane, LightSampler,
     PointLight, SpotLight, UniformInfiniteLight,
 };
 use crate::material::Material;
@@ -977,7 +977,7 @@ fn build_shapes(
             (Some(_), Some((lights, _))) => lights.len() as u32,
             _ => crate::prim_table::NONE,
         };
-        let mut emit = |shape: AreaShape, area_of_shape: f32, side: Option<EmittingSide>| {
+        let mut emit = |shape: AreaShape, area_of_shape: f32, side: Option<LightPlane>| {
             if let (Some(al), Some((lights, light_media))) = (&s.area_light, lights.as_mut()) {
                 light_media.push(MediumInterface {
                     inside: s.media.inside.unwrap_or(VACUUM),
@@ -993,7 +993,7 @@ fn build_shapes(
                         area_of_shape,
                         emission_image.clone(),
                     )
-                    .with_emitting_side(side),
+                    .with_plane(side),
                 ));
             }
         };
@@ -1008,7 +1008,7 @@ fn build_shapes(
                         emit(
                             AreaShape::Triangle { mesh, tri },
                             m.triangle_area(tri),
-                            EmittingSide::of_triangle(&m, tri),
+                            LightPlane::of_triangle(&m, tri),
                         );
                     }
                 }

@@ -93,19 +93,24 @@ pub struct DiffuseAreaLight {
     pub l: Rgb,
     pub two_sided: bool,
     pub image: Option<Arc<EmissionImage>>,
-    /// For a one-sided flat emitter, the half-space it lights: receivers clearly behind it
-    /// get no light from any sample, so `sample_li` returns before sampling.
-    pub emitting_side: Option<EmittingSide>,
+    /// For a triangle whose facing normal is the same all over it, its plane: light
+    /// samples take the normal from it, and, when the light is one-sided, receivers
+    /// clearly behind it get `None` before any sampling.
+    pub plane: Option<LightPlane>,
 }
 
-/// The plane of a flat one-sided emitter with its emitting normal. Every point sampled on
-/// the emitter lies on the plane up to rounding, and its radiance towards a receiver is
-/// zero when the normal faces away from it (pbrt-v4 `DiffuseAreaLight::L`), so a receiver
+/// The plane of a triangle emitter with its facing normal, when that normal is the same at
+/// every point ([`crate::shape::Mesh::constant_facing_normal`]): a light sample's normal is
+/// then this one, bit for bit, without computing it.
+///
+/// For a one-sided light it also gives an early return. Every point sampled on the
+/// emitter lies on the plane up to rounding, and its radiance towards a receiver is zero
+/// when the normal faces away from it (pbrt-v4 `DiffuseAreaLight::L`), so a receiver
 /// behind the plane gets `None` from every light sample, whatever `u`. Such receivers are
-/// common: the ceiling around a ceiling light sees only its back (about a quarter of
+/// common: the ceiling around a ceiling light sees only its back (about a sixth of
 /// cornell-256's light samples).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EmittingSide {
+pub struct LightPlane {
     n: Vec3,
     centre: Vec3,
     /// |centre|₁ plus the largest |vertex − centre|₁: with |p|₁, the scale of the
@@ -114,14 +119,14 @@ pub struct EmittingSide {
 }
 
 /// How far behind the plane, relative to the coordinates' scale, a receiver must be for
-/// [`EmittingSide::is_behind`]. The sign `L` tests is computed with a relative error of a
+/// [`LightPlane::is_behind`]. The sign `L` tests is computed with a relative error of a
 /// few ulps (≈ 1e-6 with the sample point's own rounding); 1e-4 leaves a hundredfold margin,
 /// and loses only receivers within 1e-4 of the plane.
 const BEHIND_MARGIN: f32 = 1e-4;
 
-impl EmittingSide {
-    /// Triangle `tri` of `m`, when its emitting normal is the same all over it.
-    pub fn of_triangle(m: &crate::shape::Mesh, tri: u32) -> Option<EmittingSide> {
+impl LightPlane {
+    /// Triangle `tri` of `m`, when its facing normal is the same all over it.
+    pub fn of_triangle(m: &crate::shape::Mesh, tri: u32) -> Option<LightPlane> {
         let n = m.constant_facing_normal(tri)?;
         let v = m.vertices(tri);
         let centre = (v[0] + v[1] + v[2]) / 3.0;
@@ -130,9 +135,7 @@ impl EmittingSide {
             .map(|&q| (q - centre).abs().element_sum())
             .fold(0.0, f32::max);
         let scale = centre.abs().element_sum() + radius;
-        scale
-            .is_finite()
-            .then_some(EmittingSide { n, centre, scale })
+        scale.is_finite().then_some(LightPlane { n, centre, scale })
     }
 
     /// Whether `p` is behind the plane by more than the rounding of the test `L` makes.
@@ -169,16 +172,13 @@ impl DiffuseAreaLight {
             l: l * s,
             two_sided,
             image,
-            emitting_side: None,
+            plane: None,
         }
     }
 
-    /// With the early return for receivers behind the emitter (one-sided triangles whose
-    /// emitting normal is constant; others are left as they are).
-    pub fn with_emitting_side(mut self, side: Option<EmittingSide>) -> Self {
-        if !self.two_sided {
-            self.emitting_side = side;
-        }
+    /// With the plane of a triangle emitter ([`LightPlane::of_triangle`]).
+    pub fn with_plane(mut self, plane: Option<LightPlane>) -> Self {
+        self.plane = plane;
         self
     }
 
@@ -262,7 +262,7 @@ impl DiffuseAreaLight {
             AreaShape::Sphere(i) => return shapes.spheres[i as usize].sample_from(ctx.p, u),
             AreaShape::Triangle { mesh, tri } => {
                 let m = &shapes.meshes[mesh as usize];
-                match sample_triangle_spherical(m, tri, ctx, u) {
+                match sample_triangle_spherical(m, tri, ctx, u, self.plane.map(|p| p.n)) {
                     TriangleSample::Spherical(s) => return s,
                     TriangleSample::ByArea => m.sample_area(tri, u),
                 }
@@ -285,8 +285,8 @@ impl DiffuseAreaLight {
         u: Vec2,
         shapes: &Shapes,
     ) -> Option<LightLiSample> {
-        if let Some(side) = &self.emitting_side {
-            if side.is_behind(ctx.p) {
+        if let (Some(plane), false) = (&self.plane, self.two_sided) {
+            if plane.is_behind(ctx.p) {
                 return None;
             }
         }
@@ -433,11 +433,14 @@ fn cos_warp_weights(st: &sampling::SphericalTriangle, ctx: &LightSampleContext) 
     [c1, c1, c0, c2]
 }
 
+/// A point on triangle `tri` of `m` by solid angle from `ctx`, or `ByArea` where pbrt-v4
+/// samples by area; `normal` is the triangle's facing normal where it is constant.
 fn sample_triangle_spherical(
     m: &crate::shape::Mesh,
     tri: u32,
     ctx: &LightSampleContext,
     u: Vec2,
+    normal: Option<Vec3>,
 ) -> TriangleSample {
     let v = m.vertices(tri);
     let Some(st) = spherical_view(v, ctx.p) else {
@@ -459,7 +462,7 @@ fn sample_triangle_spherical(
     TriangleSample::Spherical(ok.then(|| ShapeSample {
         p,
         p_error,
-        n: m.normal_at_with(tri, b, v),
+        n: normal.unwrap_or_else(|| m.normal_at_with(tri, b, v)),
         pdf,
     }))
 }

@@ -368,7 +368,7 @@ mod tests {
                     l: Rgb::new(k, 0.5 * k, 0.25 + k),
                     two_sided: false,
                     image: None,
-                    emitting_side: None,
+                    plane: None,
                 })
             })
             .collect();
@@ -391,7 +391,7 @@ mod tests {
             l: Rgb::splat(3.0),
             two_sided: false,
             image: None,
-            emitting_side: None,
+            plane: None,
         }));
         shapes.disks.push(Disk::new(
             Transform::translate(Vec3::new(-2.0, 6.0, 1.0)) * Transform::rotate(90.0, Vec3::X),
@@ -406,7 +406,7 @@ mod tests {
             l: Rgb::splat(2.0),
             two_sided: true,
             image: None,
-            emitting_side: None,
+            plane: None,
         }));
         lights.push(Light::Point(PointLight::new(
             Vec3::new(0.0, 3.0, 0.0),

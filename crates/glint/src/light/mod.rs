@@ -14,7 +14,7 @@ pub mod spot;
 #[cfg(test)]
 mod tests;
 
-pub use area::{AreaShape, DiffuseAreaLight, EmissionImage, EmittingSide};
+pub use area::{AreaShape, DiffuseAreaLight, EmissionImage, LightPlane};
 pub use distant::DistantLight;
 pub use image_infinite::{EnvMapping, ImageInfiniteLight};
 pub use infinite::UniformInfiniteLight;

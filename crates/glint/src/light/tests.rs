@@ -972,12 +972,14 @@ fn same_sample(a: &Option<LightLiSample>, b: &Option<LightLiSample>) -> bool {
     }
 }
 
-/// The early return for receivers behind a one-sided triangle changes no sample: for random
-/// triangles (with and without vertex normals, either orientation) and receivers around them,
-/// many within 1e-3 of the plane, `sample_li` gives bit-identical results with and without
-/// it, and it does fire for most receivers behind.
+/// A triangle light's [`LightPlane`] changes no sample: for random triangles (with and
+/// without vertex normals, either orientation, one- and two-sided) and receivers around
+/// them, many within 1e-3 of the plane, `sample_li` gives bit-identical results with and
+/// without it (its normal is the one computed per sample, its early return only skips
+/// samples that are black), and the early return does fire for most receivers behind a
+/// one-sided light.
 #[test]
-fn emitting_side_returns_early_only_where_every_sample_is_black() {
+fn plane_changes_no_light_sample() {
     let mut rng = Rng(17);
     let (mut behind, mut fired, mut lit) = (0, 0, 0);
     for case in 0..400 {
@@ -1007,19 +1009,20 @@ fn emitting_side_returns_early_only_where_every_sample_is_black() {
             flip_normals: case % 2 == 1,
             ..Default::default()
         });
-        let side = EmittingSide::of_triangle(&shapes.meshes[0], 0);
+        let side = LightPlane::of_triangle(&shapes.meshes[0], 0);
         let n = shapes.meshes[0].normal_at(0, [1.0 / 3.0; 3]);
         assert!(side.is_some(), "case {case}: the facing normal is constant");
+        let two_sided = case % 5 == 4;
         let plain = DiffuseAreaLight::new(
             AreaShape::Triangle { mesh: 0, tri: 0 },
             Rgb::splat(1.0),
             1.0,
-            false,
+            two_sided,
             None,
             1.0,
             None,
         );
-        let early = plain.clone().with_emitting_side(side);
+        let early = plain.clone().with_plane(side);
         for k in 0..20 {
             let off = Vec3::new(rng.f(), rng.f(), rng.f()) * 2.0 - 1.0;
             let mut p = centre + off * 2.0 * size;
@@ -1034,9 +1037,9 @@ fn emitting_side_returns_early_only_where_every_sample_is_black() {
                 (Vec3::new(rng.f(), rng.f(), rng.f()) - 0.5).normalize()
             };
             let ctx = ctx_at(p, receiver_n);
-            let is_behind = n.dot(p - centre) < -1e-2 * size;
+            let is_behind = n.dot(p - centre) < -1e-2 * size && !two_sided;
             behind += is_behind as u32;
-            fired += (is_behind && early.emitting_side.unwrap().is_behind(p)) as u32;
+            fired += (is_behind && early.plane.unwrap().is_behind(p)) as u32;
             for _ in 0..4 {
                 let u = rng.u2();
                 let (a, b) = (
@@ -1057,10 +1060,10 @@ fn emitting_side_returns_early_only_where_every_sample_is_black() {
 }
 
 /// Mixed vertex normals (some on each side of the geometric normal) flip the facing normal
-/// across the triangle, one almost in its plane might, and a two-sided light lights both
-/// sides: none gets the early return.
+/// across the triangle, and one almost in its plane might: neither gets a plane. A
+/// two-sided light with one still lights receivers behind it.
 #[test]
-fn emitting_side_is_left_out_where_it_would_be_wrong() {
+fn plane_is_left_out_where_it_would_be_wrong() {
     let v = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
     let mixed = Mesh {
         positions: v.clone(),
@@ -1068,30 +1071,38 @@ fn emitting_side_is_left_out_where_it_would_be_wrong() {
         indices: vec![0, 1, 2],
         ..Default::default()
     };
-    assert_eq!(EmittingSide::of_triangle(&mixed, 0), None);
+    assert_eq!(LightPlane::of_triangle(&mixed, 0), None);
     // A vertex normal almost in the plane: rounding could flip an interpolation's side.
     let grazing = Mesh {
         normals: vec![Vec3::Z, Vec3::Z, Vec3::new(1.0, 0.0, 1e-4)],
         ..mixed.clone()
     };
-    assert_eq!(EmittingSide::of_triangle(&grazing, 0), None);
+    assert_eq!(LightPlane::of_triangle(&grazing, 0), None);
     let plain = Mesh {
         positions: v,
         indices: vec![0, 1, 2],
         ..Default::default()
     };
-    let side = EmittingSide::of_triangle(&plain, 0);
-    assert!(side.unwrap().is_behind(Vec3::new(0.2, 0.2, -0.5)));
+    let side = LightPlane::of_triangle(&plain, 0);
+    let behind = Vec3::new(0.2, 0.2, -0.5);
+    assert!(side.unwrap().is_behind(behind));
     assert!(!side.unwrap().is_behind(Vec3::new(0.2, 0.2, 0.5)));
-    let two_sided = DiffuseAreaLight::new(
-        AreaShape::Triangle { mesh: 0, tri: 0 },
-        Rgb::splat(1.0),
-        1.0,
-        true,
-        None,
-        1.0,
-        None,
-    )
-    .with_emitting_side(side);
-    assert_eq!(two_sided.emitting_side, None);
+    let mut shapes = Shapes::default();
+    shapes.meshes.push(plain);
+    let light = |two_sided| {
+        DiffuseAreaLight::new(
+            AreaShape::Triangle { mesh: 0, tri: 0 },
+            Rgb::splat(1.0),
+            1.0,
+            two_sided,
+            None,
+            1.0,
+            None,
+        )
+        .with_plane(side)
+    };
+    let ctx = ctx_at(behind, Vec3::Z);
+    let u = Vec2::new(0.3, 0.6);
+    assert!(light(true).sample_li(&ctx, u, &shapes).is_some());
+    assert!(light(false).sample_li(&ctx, u, &shapes).is_none());
 }
