@@ -292,6 +292,19 @@ impl Ctx<'_> {
 /// MIS weight.
 type Scratch = (Vec<(f32, f32, bool)>, Vec<(f32, f32, bool)>);
 
+/// A thread's subpaths and MIS scratch, kept between pixel samples: allocating them for
+/// each sample was about 1 % of a BDPT render (four allocations per sample, callgrind).
+#[derive(Default)]
+struct Buffers {
+    cam: Vec<Vertex>,
+    light: Vec<Vertex>,
+    scratch: Scratch,
+}
+
+thread_local! {
+    static BUFFERS: std::cell::RefCell<Buffers> = std::cell::RefCell::new(Buffers::default());
+}
+
 /// Interface crossings one walk may make without scattering before it is dropped.
 const MAX_SKIPS: u32 = 256;
 
@@ -329,24 +342,41 @@ impl BdptIntegrator {
             raster_max: Vec2::new(b.x1 as f32 - 0.5 + r.x, b.y1 as f32 - 0.5 + r.y),
         };
         let max_depth = self.max_depth as usize;
-        let mut cam = Vec::with_capacity(max_depth + 2);
-        self.camera_subpath(t, &ctx, camera_ray, sampler, max_depth + 2, &mut cam);
-        let mut light = Vec::with_capacity(max_depth + 1);
-        self.light_subpath(t, &ctx, sampler, max_depth + 1, &mut light);
+        BUFFERS.with_borrow_mut(|b| {
+            let Buffers {
+                cam,
+                light,
+                scratch,
+            } = b;
+            cam.clear();
+            light.clear();
+            self.camera_subpath(t, &ctx, camera_ray, sampler, max_depth + 2, cam);
+            self.light_subpath(t, &ctx, sampler, max_depth + 1, light);
+            self.connect_all(t, &ctx, light, cam, sampler, scratch)
+        })
+    }
 
+    /// Every connection strategy (s, t) of the two subpaths: the radiance along the camera
+    /// ray, the t = 1 strategies splatted.
+    fn connect_all(
+        &self,
+        t: &mut Tracer,
+        ctx: &Ctx,
+        light: &[Vertex],
+        cam: &[Vertex],
+        sampler: &mut Sampler,
+        scratch: &mut Scratch,
+    ) -> Rgb {
+        let scene = t.scene;
+        let max_depth = self.max_depth as usize;
         let mut l = Rgb::BLACK;
-        let mut scratch = (
-            Vec::with_capacity(cam.len()),
-            Vec::with_capacity(light.len()),
-        );
         for tt in 1..=cam.len() {
             for s in 0..=light.len() {
                 let depth = s as i64 + tt as i64 - 2;
                 if (s == 1 && tt == 1) || depth < 0 || depth > max_depth as i64 {
                     continue;
                 }
-                let (lp, raster) =
-                    self.connect(t, &ctx, &light, &cam, s, tt, sampler, &mut scratch);
+                let (lp, raster) = self.connect(t, ctx, light, cam, s, tt, sampler, scratch);
                 if tt != 1 {
                     l += lp;
                 } else if !lp.is_black() {
