@@ -236,28 +236,20 @@ fn triangle_light(v: [Vec3; 3], two_sided: bool) -> (Light, Shapes) {
         indices: vec![0, 1, 2],
         ..Default::default()
     });
-    let l = Light::DiffuseArea(DiffuseAreaLight::new(
+    let l = Light::DiffuseArea(unit_area_light(
         AreaShape::Triangle { mesh: 0, tri: 0 },
-        Rgb::splat(1.0),
-        1.0,
         two_sided,
-        None,
-        1.0,
-        None,
     ));
     (l, shapes)
 }
 
+/// A diffuse area light of radiance 1 on `shape`.
+fn unit_area_light(shape: AreaShape, two_sided: bool) -> DiffuseAreaLight {
+    DiffuseAreaLight::new(shape, Rgb::splat(1.0), 1.0, two_sided, None, 1.0, None)
+}
+
 fn area_light(shape: AreaShape, two_sided: bool) -> Light {
-    Light::DiffuseArea(DiffuseAreaLight::new(
-        shape,
-        Rgb::splat(1.0),
-        1.0,
-        two_sided,
-        None,
-        1.0,
-        None,
-    ))
+    Light::DiffuseArea(unit_area_light(shape, two_sided))
 }
 
 fn max_angle(axis: Vec3, p: Vec3, pts: &[Vec3]) -> f32 {
@@ -1013,15 +1005,7 @@ fn plane_changes_no_light_sample() {
         let n = shapes.meshes[0].normal_at(0, [1.0 / 3.0; 3]);
         assert!(side.is_some(), "case {case}: the facing normal is constant");
         let two_sided = case % 5 == 4;
-        let plain = DiffuseAreaLight::new(
-            AreaShape::Triangle { mesh: 0, tri: 0 },
-            Rgb::splat(1.0),
-            1.0,
-            two_sided,
-            None,
-            1.0,
-            None,
-        );
+        let plain = unit_area_light(AreaShape::Triangle { mesh: 0, tri: 0 }, two_sided);
         let early = plain.clone().with_plane(side);
         for k in 0..20 {
             let off = Vec3::new(rng.f(), rng.f(), rng.f()) * 2.0 - 1.0;
@@ -1090,16 +1074,7 @@ fn plane_is_left_out_where_it_would_be_wrong() {
     let mut shapes = Shapes::default();
     shapes.meshes.push(plain);
     let light = |two_sided| {
-        DiffuseAreaLight::new(
-            AreaShape::Triangle { mesh: 0, tri: 0 },
-            Rgb::splat(1.0),
-            1.0,
-            two_sided,
-            None,
-            1.0,
-            None,
-        )
-        .with_plane(side)
+        unit_area_light(AreaShape::Triangle { mesh: 0, tri: 0 }, two_sided).with_plane(side)
     };
     let ctx = ctx_at(behind, Vec3::Z);
     let u = Vec2::new(0.3, 0.6);
