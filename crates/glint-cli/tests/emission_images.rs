@@ -213,7 +213,7 @@ fn l_with_filename_and_unreadable_images_are_located_errors() {
 /// the mesh, one- or two-sided; a sphere does not.
 #[test]
 fn triangle_lights_know_their_plane() {
-    let dir = temp_dir("side");
+    let dir = temp_dir("plane");
     let sphere = "Shape \"sphere\" \"float radius\" 0.1\n";
     for (light, shape, want) in [
         ("\"rgb L\" [1 1 1]", QUAD, true),

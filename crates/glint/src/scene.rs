@@ -977,7 +977,7 @@ fn build_shapes(
             (Some(_), Some((lights, _))) => lights.len() as u32,
             _ => crate::prim_table::NONE,
         };
-        let mut emit = |shape: AreaShape, area_of_shape: f32, side: Option<LightPlane>| {
+        let mut emit = |shape: AreaShape, area_of_shape: f32, plane: Option<LightPlane>| {
             if let (Some(al), Some((lights, light_media))) = (&s.area_light, lights.as_mut()) {
                 light_media.push(MediumInterface {
                     inside: s.media.inside.unwrap_or(VACUUM),
@@ -993,7 +993,7 @@ fn build_shapes(
                         area_of_shape,
                         emission_image.clone(),
                     )
-                    .with_plane(side),
+                    .with_plane(plane),
                 ));
             }
         };

@@ -1001,12 +1001,15 @@ fn plane_changes_no_light_sample() {
             flip_normals: case % 2 == 1,
             ..Default::default()
         });
-        let side = LightPlane::of_triangle(&shapes.meshes[0], 0);
+        let plane = LightPlane::of_triangle(&shapes.meshes[0], 0);
         let n = shapes.meshes[0].normal_at(0, [1.0 / 3.0; 3]);
-        assert!(side.is_some(), "case {case}: the facing normal is constant");
+        assert!(
+            plane.is_some(),
+            "case {case}: the facing normal is constant"
+        );
         let two_sided = case % 5 == 4;
         let plain = unit_area_light(AreaShape::Triangle { mesh: 0, tri: 0 }, two_sided);
-        let early = plain.clone().with_plane(side);
+        let early = plain.clone().with_plane(plane);
         for k in 0..20 {
             let off = Vec3::new(rng.f(), rng.f(), rng.f()) * 2.0 - 1.0;
             let mut p = centre + off * 2.0 * size;
@@ -1067,14 +1070,14 @@ fn plane_is_left_out_where_it_would_be_wrong() {
         indices: vec![0, 1, 2],
         ..Default::default()
     };
-    let side = LightPlane::of_triangle(&plain, 0);
+    let plane = LightPlane::of_triangle(&plain, 0);
     let behind = Vec3::new(0.2, 0.2, -0.5);
-    assert!(side.unwrap().is_behind(behind));
-    assert!(!side.unwrap().is_behind(Vec3::new(0.2, 0.2, 0.5)));
+    assert!(plane.unwrap().is_behind(behind));
+    assert!(!plane.unwrap().is_behind(Vec3::new(0.2, 0.2, 0.5)));
     let mut shapes = Shapes::default();
     shapes.meshes.push(plain);
     let light = |two_sided| {
-        unit_area_light(AreaShape::Triangle { mesh: 0, tri: 0 }, two_sided).with_plane(side)
+        unit_area_light(AreaShape::Triangle { mesh: 0, tri: 0 }, two_sided).with_plane(plane)
     };
     let ctx = ctx_at(behind, Vec3::Z);
     let u = Vec2::new(0.3, 0.6);
