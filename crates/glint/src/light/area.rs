@@ -12,6 +12,7 @@
 //! a light sample finds the (u, v) of its point by tracing the shape from the receiver, so
 //! it sees the same texel a ray hitting that point does.
 
+use super::triangle_x4::{self, SphericalLane, TriangleQuery};
 use super::{LightLeSample, LightLiSample, LightSampleContext};
 use crate::geometry::Ray;
 use crate::math::{gamma, sampling, Rgb, ONE_MINUS_EPSILON, PI};
@@ -262,10 +263,13 @@ impl DiffuseAreaLight {
             AreaShape::Sphere(i) => return shapes.spheres[i as usize].sample_from(ctx.p, u),
             AreaShape::Triangle { mesh, tri } => {
                 let m = &shapes.meshes[mesh as usize];
-                match sample_triangle_spherical(m, tri, ctx, u, self.plane.map(|p| p.n)) {
-                    TriangleSample::Spherical(s) => return s,
-                    TriangleSample::ByArea => m.sample_area(tri, u),
-                }
+                let q = TriangleQuery {
+                    v: m.vertices(tri),
+                    p: ctx.p,
+                    n: ctx.n,
+                    u,
+                };
+                return self.triangle_shape_sample(ctx, &q, triangle_x4::sample1(&q), shapes);
             }
             AreaShape::Disk(i) => shapes.disks[i as usize].sample_area(u),
             AreaShape::Cylinder(i) => shapes.cylinders[i as usize].sample_area(u),
@@ -291,6 +295,17 @@ impl DiffuseAreaLight {
             }
         }
         let ss = self.sample_shape(ctx, u, shapes)?;
+        self.li_from(ctx, ss, shapes)
+    }
+
+    /// The radiance sample for shape sample `ss`, the rest of [`DiffuseAreaLight::sample_li`].
+    #[inline(always)]
+    fn li_from(
+        &self,
+        ctx: &LightSampleContext,
+        ss: ShapeSample,
+        shapes: &Shapes,
+    ) -> Option<LightLiSample> {
         let d = ss.p - ctx.p;
         let dist = d.length();
         if dist == 0.0 {
@@ -313,6 +328,86 @@ impl DiffuseAreaLight {
             p_light_error: ss.p_error,
             n_light: ss.n,
             at_infinity: false,
+        })
+    }
+
+    /// For a batch of light samples ([`super::sample_li_mis_batch`]): `Err(())` when this
+    /// light's sample from `ctx` is not a triangle's spherical-or-area sample (other shapes,
+    /// emission images), else the early result (`Ok(Err(None))` behind a one-sided light)
+    /// or the query for [`triangle_x4`].
+    #[inline]
+    pub(crate) fn triangle_query(
+        &self,
+        ctx: &LightSampleContext,
+        u: Vec2,
+        shapes: &Shapes,
+    ) -> Result<Result<TriangleQuery, Option<LightLiSample>>, ()> {
+        let AreaShape::Triangle { mesh, tri } = self.shape else {
+            return Err(());
+        };
+        if self.image.is_some() {
+            return Err(());
+        }
+        if let (Some(plane), false) = (&self.plane, self.two_sided) {
+            if plane.is_behind(ctx.p) {
+                return Ok(Err(None));
+            }
+        }
+        Ok(Ok(TriangleQuery {
+            v: shapes.meshes[mesh as usize].vertices(tri),
+            p: ctx.p,
+            n: ctx.n,
+            u,
+        }))
+    }
+
+    /// [`DiffuseAreaLight::sample_li`] from the spherical sampler's result `lane` for the
+    /// query `q` that [`DiffuseAreaLight::triangle_query`] made.
+    #[inline]
+    pub(crate) fn finish_triangle_sample(
+        &self,
+        ctx: &LightSampleContext,
+        q: &TriangleQuery,
+        lane: SphericalLane,
+        shapes: &Shapes,
+    ) -> Option<LightLiSample> {
+        let ss = self.triangle_shape_sample(ctx, q, lane, shapes)?;
+        self.li_from(ctx, ss, shapes)
+    }
+
+    /// The shape sample of a triangle light from the spherical sampler's result: its
+    /// point and normal when it sampled by solid angle, an area sample when it declined.
+    #[inline(always)]
+    fn triangle_shape_sample(
+        &self,
+        ctx: &LightSampleContext,
+        q: &TriangleQuery,
+        lane: SphericalLane,
+        shapes: &Shapes,
+    ) -> Option<ShapeSample> {
+        let AreaShape::Triangle { mesh, tri } = self.shape else {
+            unreachable!("triangle_shape_sample on a light that is not a triangle")
+        };
+        let m = &shapes.meshes[mesh as usize];
+        let (b, pdf) = match lane {
+            SphericalLane::Failed => return None,
+            SphericalLane::Sampled { b, pdf } => (b, pdf),
+            SphericalLane::ByArea => {
+                let mut s = m.sample_area(tri, q.u);
+                s.pdf = area_to_solid_angle_pdf(s.pdf, ctx.p, s.p, s.n);
+                return (s.pdf.is_finite() && s.pdf > 0.0).then_some(s);
+            }
+        };
+        let (p, err) = crate::shape::triangle::barycentric_point(b, q.v);
+        let p_error = gamma(6) * err;
+        let ok = pdf.is_finite() && pdf > 0.0;
+        ok.then(|| ShapeSample {
+            p,
+            p_error,
+            n: self
+                .plane
+                .map_or_else(|| m.normal_at_with(tri, b, q.v), |p| p.n),
+            pdf,
         })
     }
 
@@ -407,13 +502,6 @@ impl DiffuseAreaLight {
     }
 }
 
-enum TriangleSample {
-    /// Solid-angle sampling was used (`None`: it failed for this sample).
-    Spherical(Option<ShapeSample>),
-    /// The triangle's solid angle is outside the spherical-sampling range.
-    ByArea,
-}
-
 /// The triangle `v` as seen from `p` when pbrt-v4 samples it by solid angle from there.
 #[inline]
 fn spherical_view(v: [Vec3; 3], p: Vec3) -> Option<sampling::SphericalTriangle> {
@@ -428,43 +516,15 @@ fn spherical_view(v: [Vec3; 3], p: Vec3) -> Option<sampling::SphericalTriangle> 
 #[inline]
 fn cos_warp_weights(st: &sampling::SphericalTriangle, ctx: &LightSampleContext) -> [f32; 4] {
     let n = ctx.n.as_dvec3();
-    let c = |i: usize| (n.dot(st.dirs[i]).abs() as f32).max(0.01);
-    let (c0, c1, c2) = (c(0), c(1), c(2));
-    [c1, c1, c0, c2]
+    cos_warp(st.dirs.map(|d| n.dot(d)))
 }
 
-/// A point on triangle `tri` of `m` by solid angle from `ctx`, or `ByArea` where pbrt-v4
-/// samples by area; `normal` is the triangle's facing normal where it is constant.
-fn sample_triangle_spherical(
-    m: &crate::shape::Mesh,
-    tri: u32,
-    ctx: &LightSampleContext,
-    u: Vec2,
-    normal: Option<Vec3>,
-) -> TriangleSample {
-    let v = m.vertices(tri);
-    let Some(st) = spherical_view(v, ctx.p) else {
-        return TriangleSample::ByArea;
-    };
-    let (mut u, mut pdf) = (u, 1.0);
-    if ctx.n != Vec3::ZERO {
-        let w = cos_warp_weights(&st, ctx);
-        u = sampling::sample_bilinear(u, w);
-        pdf = sampling::bilinear_pdf(u, w);
-    }
-    let Some((b, tri_pdf)) = st.sample(v, ctx.p, u) else {
-        return TriangleSample::Spherical(None);
-    };
-    pdf *= tri_pdf;
-    let (p, err) = crate::shape::triangle::barycentric_point(b, v);
-    let p_error = gamma(6) * err;
-    let ok = pdf.is_finite() && pdf > 0.0;
-    TriangleSample::Spherical(ok.then(|| ShapeSample {
-        p,
-        p_error,
-        n: normal.unwrap_or_else(|| m.normal_at_with(tri, b, v)),
-        pdf,
-    }))
+/// [`cos_warp_weights`] from n·ω towards the three vertices.
+#[inline]
+pub(crate) fn cos_warp(n_dot: [f64; 3]) -> [f32; 4] {
+    let c = |i: usize| (n_dot[i].abs() as f32).max(0.01);
+    let (c0, c1, c2) = (c(0), c(1), c(2));
+    [c1, c1, c0, c2]
 }
 
 /// The solid-angle pdf of spherical sampling for direction `wi`, or `None` when the

@@ -13,6 +13,7 @@ pub mod sampler;
 pub mod spot;
 #[cfg(test)]
 mod tests;
+pub mod triangle_x4;
 
 pub use area::{AreaShape, DiffuseAreaLight, EmissionImage, LightPlane};
 pub use distant::DistantLight;
@@ -171,7 +172,7 @@ impl Light {
             Light::UniformInfinite(l) => l.sample_li(u),
             Light::ImageInfinite(l) => l.sample_li(u, mis),
         }?;
-        (s.pdf > 0.0 && !s.l.is_black() && s.l.is_finite()).then_some(s)
+        usable(s)
     }
 
     /// Solid-angle pdf that `sample_li` from `ctx` produces the point `p_hit` (normal
@@ -305,5 +306,78 @@ impl Light {
             Light::UniformInfinite(l) => l.phi(scene_radius),
             Light::ImageInfinite(l) => l.phi(scene_radius),
         }
+    }
+}
+
+/// A light sample's result as `sample_li` passes it on: `None` when it adds nothing.
+#[inline]
+fn usable(s: LightLiSample) -> Option<LightLiSample> {
+    (s.pdf > 0.0 && !s.l.is_black() && s.l.is_finite()).then_some(s)
+}
+
+/// A light sample that one path of a batch asks for: light `light` seen from `ctx`, with
+/// sample `u`.
+#[derive(Clone, Copy, Debug)]
+pub struct LiRequest {
+    pub light: u32,
+    pub ctx: LightSampleContext,
+    pub u: Vec2,
+}
+
+/// [`Light::sample_li_mis`] for every request, into `out` (the same results, bit for bit):
+/// where the CPU has AVX, the spherical sampling of triangle lights runs for four requests
+/// at a time ([`triangle_x4`]).
+pub fn sample_li_mis_batch(
+    lights: &[Light],
+    shapes: &Shapes,
+    reqs: &[LiRequest],
+    out: &mut Vec<Option<LightLiSample>>,
+) {
+    use triangle_x4::TriangleQuery;
+    out.clear();
+    out.resize(reqs.len(), None);
+    let simd = triangle_x4::available();
+    // Requests waiting for a full group of four: their index and query.
+    let mut group = [(0usize, None::<TriangleQuery>); 4];
+    let mut n = 0;
+    let flush = |group: &[(usize, Option<TriangleQuery>); 4], n: usize, out: &mut [_]| {
+        let q: [TriangleQuery; 4] =
+            std::array::from_fn(|k| group[k.min(n - 1)].1.expect("filled lane"));
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `simd` holds only where AVX is available.
+        let lanes = unsafe { triangle_x4::sample4(&q) };
+        #[cfg(not(target_arch = "x86_64"))]
+        let lanes = triangle_x4::sample4_scalar(&q);
+        for k in 0..n {
+            let r = &reqs[group[k].0];
+            let Light::DiffuseArea(l) = &lights[r.light as usize] else {
+                unreachable!("only triangle lights are grouped")
+            };
+            out[group[k].0] = l
+                .finish_triangle_sample(&r.ctx, &q[k], lanes[k], shapes)
+                .and_then(usable);
+        }
+    };
+    for (i, r) in reqs.iter().enumerate() {
+        let light = &lights[r.light as usize];
+        let query = match light {
+            Light::DiffuseArea(l) if simd => l.triangle_query(&r.ctx, r.u, shapes),
+            _ => Err(()),
+        };
+        match query {
+            Err(()) => out[i] = light.sample_li_mis(&r.ctx, r.u, shapes),
+            Ok(Err(early)) => out[i] = early,
+            Ok(Ok(q)) => {
+                group[n] = (i, Some(q));
+                n += 1;
+                if n == 4 {
+                    flush(&group, n, out);
+                    n = 0;
+                }
+            }
+        }
+    }
+    if n > 0 {
+        flush(&group, n, out);
     }
 }

@@ -1084,3 +1084,172 @@ fn plane_is_left_out_where_it_would_be_wrong() {
     assert!(light(true).sample_li(&ctx, u, &shapes).is_some());
     assert!(light(false).sample_li(&ctx, u, &shapes).is_none());
 }
+
+/// The batched light samples of a wavefront ([`sample_li_mis_batch`], spherical triangles
+/// four at a time in AVX lanes) are the one-at-a-time `sample_li_mis`'s, bit for bit: random
+/// triangle lights (one- and two-sided, with and without a [`LightPlane`], some with vertex
+/// normals) among sphere lights, seen from receivers near and far (so that pbrt-v4 samples
+/// some by area), on and off their planes, some on a vertex, some without a normal, in
+/// batches of every length modulo 4.
+#[test]
+fn batched_light_samples_are_the_single_ones_bit_for_bit() {
+    let mut rng = Rng(29);
+    let mut shapes = Shapes::default();
+    let mut lights = Vec::new();
+    for case in 0..60u32 {
+        let centre = Vec3::new(rng.f(), rng.f(), rng.f()) * 20.0 - 10.0;
+        let size = 0.01 + 3.0 * rng.f();
+        if case % 7 == 6 {
+            shapes.spheres.push(Sphere::new(
+                Transform::translate(centre),
+                size,
+                -size,
+                size,
+                360.0,
+                false,
+            ));
+            let i = shapes.spheres.len() as u32 - 1;
+            lights.push(area_light(AreaShape::Sphere(i), false));
+            continue;
+        }
+        let v: Vec<Vec3> = (0..3)
+            .map(|_| centre + (Vec3::new(rng.f(), rng.f(), rng.f()) - 0.5) * size)
+            .collect();
+        let normals = if case % 3 == 0 {
+            let g = (v[0] - v[2]).cross(v[1] - v[2]).normalize();
+            (0..3)
+                .map(|_| (g + (Vec3::new(rng.f(), rng.f(), rng.f()) - 0.5)).normalize())
+                .collect()
+        } else {
+            Vec::new()
+        };
+        shapes.meshes.push(Mesh {
+            positions: v,
+            normals,
+            indices: vec![0, 1, 2],
+            flip_normals: case % 2 == 1,
+            ..Default::default()
+        });
+        let mesh = shapes.meshes.len() as u32 - 1;
+        let plane = LightPlane::of_triangle(&shapes.meshes[mesh as usize], 0);
+        let l = unit_area_light(AreaShape::Triangle { mesh, tri: 0 }, case % 5 == 4);
+        lights.push(Light::DiffuseArea(if case % 4 == 3 {
+            l
+        } else {
+            l.with_plane(plane)
+        }));
+    }
+    let mut reqs = Vec::new();
+    let (mut batched, mut single) = (Vec::new(), Vec::new());
+    let mut lit = 0;
+    for round in 0..400 {
+        reqs.clear();
+        for k in 0..(round % 9) {
+            let light = (rng.f() * lights.len() as f32) as u32;
+            let centre = match &lights[light as usize] {
+                Light::DiffuseArea(l) => match l.shape {
+                    AreaShape::Triangle { mesh, .. } => {
+                        let m = &shapes.meshes[mesh as usize];
+                        if k == 5 {
+                            m.positions[1]
+                        } else {
+                            m.positions[0]
+                        }
+                    }
+                    _ => Vec3::ZERO,
+                },
+                _ => unreachable!(),
+            };
+            // From on a vertex (k = 5) to 0.1 and to 30 units off, where the solid angle
+            // falls below pbrt-v4's spherical-sampling threshold.
+            let dist = [0.0, 0.1, 1.0, 3.0, 30.0][(k + round) % 5];
+            let p = if k == 5 {
+                centre
+            } else {
+                centre + sampling::sample_uniform_sphere(rng.u2()) * dist
+            };
+            let n = if k % 3 == 2 {
+                Vec3::ZERO
+            } else {
+                sampling::sample_uniform_sphere(rng.u2())
+            };
+            reqs.push(LiRequest {
+                light,
+                ctx: ctx_at(p, n),
+                u: rng.u2(),
+            });
+        }
+        sample_li_mis_batch(&lights, &shapes, &reqs, &mut batched);
+        single.clear();
+        single.extend(
+            reqs.iter()
+                .map(|r| lights[r.light as usize].sample_li_mis(&r.ctx, r.u, &shapes)),
+        );
+        assert_eq!(batched.len(), reqs.len());
+        for (k, (a, b)) in batched.iter().zip(&single).enumerate() {
+            assert!(
+                same_sample(a, b),
+                "round {round} request {k}: {a:?} vs {b:?}"
+            );
+            lit += a.is_some() as u32;
+        }
+    }
+    assert!(lit > 500, "{lit} lit samples");
+}
+
+/// The four-lane spherical sampler gives each lane's scalar result, bit for bit, and all
+/// of its outcomes occur: sampled by solid angle, declined for sampling by area.
+#[test]
+fn four_lane_spherical_sampler_is_the_scalar_one() {
+    use super::triangle_x4::{sample1, sample4_scalar, SphericalLane, TriangleQuery};
+    if !super::triangle_x4::available() {
+        eprintln!("no AVX: only the scalar lanes run");
+    }
+    let mut rng = Rng(31);
+    let (mut sampled, mut by_area) = (0, 0);
+    for case in 0..20_000 {
+        let centre = Vec3::new(rng.f(), rng.f(), rng.f()) * 4.0 - 2.0;
+        let size = [1e-3, 0.1, 1.0, 5.0][case % 4];
+        let q: [TriangleQuery; 4] = std::array::from_fn(|_| {
+            let v = [0, 1, 2].map(|_| centre + (Vec3::new(rng.f(), rng.f(), rng.f()) - 0.5) * size);
+            let p = Vec3::new(rng.f(), rng.f(), rng.f()) * 4.0 - 2.0;
+            TriangleQuery {
+                v,
+                p: if rng.f() < 0.02 { v[2] } else { p },
+                n: if rng.f() < 0.2 {
+                    Vec3::ZERO
+                } else {
+                    sampling::sample_uniform_sphere(rng.u2())
+                },
+                u: rng.u2(),
+            }
+        });
+        #[cfg(target_arch = "x86_64")]
+        let lanes = if super::triangle_x4::available() {
+            // SAFETY: AVX is available.
+            unsafe { super::triangle_x4::sample4(&q) }
+        } else {
+            sample4_scalar(&q)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let lanes = sample4_scalar(&q);
+        for (i, lane) in lanes.iter().enumerate() {
+            let one = sample1(&q[i]);
+            assert_eq!(
+                format!("{lane:?}"),
+                format!("{one:?}"),
+                "case {case} lane {i}: {:?}",
+                q[i]
+            );
+            match one {
+                SphericalLane::Sampled { .. } => sampled += 1,
+                SphericalLane::ByArea => by_area += 1,
+                SphericalLane::Failed => {}
+            }
+        }
+    }
+    assert!(
+        sampled > 20_000 && by_area > 5_000,
+        "{sampled} sampled, {by_area} by area"
+    );
+}
