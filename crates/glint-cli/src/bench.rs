@@ -45,6 +45,10 @@ pub struct BenchRenderArgs {
     /// Integrator (overrides the scene's).
     #[arg(long)]
     pub integrator: Option<String>,
+    /// Run the path integrator one path at a time instead of as a wavefront (the same
+    /// image; for comparing the two loops' speed).
+    #[arg(long)]
+    pub one_path_at_a_time: bool,
 }
 
 /// CPU time (user + system) of this process so far, in seconds.
@@ -103,7 +107,10 @@ fn render_bench(a: BenchRenderArgs) -> Result<ExitCode> {
         build_s
     );
     let cancel = AtomicBool::new(false);
-    let ropts = RenderOptions::default();
+    let ropts = RenderOptions {
+        wavefront: !a.one_path_at_a_time,
+        ..RenderOptions::default()
+    };
     let (mut sps, mut rps, mut spcs) = (vec![], vec![], vec![]);
     for i in 0..a.repeat.max(1) {
         let c0 = cpu_seconds();

@@ -83,3 +83,47 @@ fn linear_scan_and_bvh_render_the_same_image() {
     assert_eq!(differing, 0);
     assert!(b.stats.counters.camera_rays > 0);
 }
+
+/// The path integrator's wavefront loop renders exactly the one-path-at-a-time loop's
+/// image: diffuse (cornell), glass and metal (spheres), and glossy multi-light scenes, and
+/// a scene with pbrt-v4's default `volpath` and no media (killeroo-simple), which the
+/// wavefront renders as `path`.
+#[test]
+fn wavefront_paths_render_the_same_bits_as_one_path_at_a_time() {
+    for (rel, spp) in [
+        ("bench/cornell-256/scene.pbrt", 4),
+        ("refs/spheres/scene.pbrt", 2),
+        ("pbrt-v4/bitterli-veach-mis/scene-v4.pbrt", 1),
+        ("pbrt-v4/pbrt-v4-scenes-killeroos/killeroo-simple.pbrt", 1),
+    ] {
+        let scene = shared_data(rel);
+        let one = Opts {
+            wavefront: false,
+            ..Opts::default()
+        }
+        .spp(spp);
+        let a = render_file(&scene, &one);
+        let b = render_file(
+            &scene,
+            &Opts {
+                wavefront: true,
+                ..one.clone()
+            },
+        );
+        assert!(a.rgb.iter().any(|&x| x > 0.0), "{rel}: black image");
+        assert!(
+            a.rgb
+                .iter()
+                .zip(&b.rgb)
+                .all(|(x, y)| x.to_bits() == y.to_bits()),
+            "{rel}: the wavefront image differs"
+        );
+        assert!(
+            a.variance
+                .iter()
+                .zip(&b.variance)
+                .all(|(x, y)| x.to_bits() == y.to_bits()),
+            "{rel}: the wavefront variance differs"
+        );
+    }
+}

@@ -24,6 +24,9 @@ pub struct RenderOptions {
     pub collect_stats: bool,
     /// Render sample indices [first_sample, first_sample + spp); 0 for a fresh render.
     pub first_sample: u32,
+    /// Run the path integrator as a wavefront ([`crate::integrator::wavefront`]), the
+    /// default; false runs it one path at a time. The images are identical.
+    pub wavefront: bool,
 }
 
 impl Default for RenderOptions {
@@ -32,6 +35,7 @@ impl Default for RenderOptions {
             tile_size: 16,
             collect_stats: false,
             first_sample: 0,
+            wavefront: true,
         }
     }
 }
@@ -122,6 +126,7 @@ pub fn render(
                 tile,
                 opts.first_sample + s0,
                 opts.first_sample + s1,
+                opts,
                 max_cv,
             );
             nonfinite.fetch_add(bad, Ordering::Relaxed);
@@ -286,8 +291,20 @@ fn render_tile(
     tile: &mut Tile,
     s0: u32,
     s1: u32,
+    opts: &RenderOptions,
     max_cv: f32,
 ) -> u64 {
+    if opts.wavefront {
+        // pbrt-v4's default `volpath` in a scene without media is `path` (as its `li` says).
+        let path = match integrator {
+            Integrator::Path(p) => Some(p.clone()),
+            Integrator::VolPath(v) if t.scene.media.is_empty() => Some(v.as_path()),
+            _ => None,
+        };
+        if let Some(p) = path {
+            return crate::integrator::wavefront::render_tile(&p, t, tile, s0, s1, max_cv);
+        }
+    }
     let scene = t.scene;
     let mut sampler = scene.sampler.clone();
     let mut bad = 0;
@@ -295,27 +312,56 @@ fn render_tile(
     for y in b.y0..b.y1 {
         for x in b.x0..b.x1 {
             for s in s0..s1 {
-                sampler.start_pixel_sample(IVec2::new(x, y), s, 0);
-                let fs = scene.filter.sample(sampler.get_pixel_2d());
-                let cs = CameraSample {
-                    p_film: Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + fs.p,
-                    time: sampler.get_1d(),
-                    p_lens: sampler.get_2d(),
-                };
-                let ray = scene.camera.generate_ray(&cs);
+                let pixel = IVec2::new(x, y);
+                let (ray, weight) = start_sample(scene, &mut sampler, pixel, s);
                 let l = integrator.li(t, &ray, &mut sampler);
-                if !l.is_finite() {
+                if !add_sample(scene, tile, pixel, l, weight, max_cv) {
                     bad += 1;
-                    continue;
                 }
-                // pbrt-v4 RGBFilm: sensor RGB (imaging ratio applied) is clamped, then added.
-                let l = sensor_rgb(scene, l);
-                tile.pixel_mut(x, y)
-                    .add(clamp_max_component(l, max_cv), fs.weight);
             }
         }
     }
     bad
+}
+
+/// Starts pixel sample `s` of `pixel`: the sampler set to it, and the camera ray through
+/// the point the filter chose, with that point's filter weight.
+#[inline]
+pub(crate) fn start_sample(
+    scene: &Scene,
+    sampler: &mut crate::sampler::Sampler,
+    pixel: IVec2,
+    s: u32,
+) -> (crate::geometry::Ray, f32) {
+    sampler.start_pixel_sample(pixel, s, 0);
+    let fs = scene.filter.sample(sampler.get_pixel_2d());
+    let cs = CameraSample {
+        p_film: pixel.as_vec2() + Vec2::splat(0.5) + fs.p,
+        time: sampler.get_1d(),
+        p_lens: sampler.get_2d(),
+    };
+    (scene.camera.generate_ray(&cs), fs.weight)
+}
+
+/// Adds a pixel sample's radiance to the tile; false (and nothing added) when it is not
+/// finite.
+#[inline]
+pub(crate) fn add_sample(
+    scene: &Scene,
+    tile: &mut Tile,
+    pixel: IVec2,
+    l: Rgb,
+    weight: f32,
+    max_cv: f32,
+) -> bool {
+    if !l.is_finite() {
+        return false;
+    }
+    // pbrt-v4 RGBFilm: sensor RGB (imaging ratio applied) is clamped, then added.
+    let l = sensor_rgb(scene, l);
+    tile.pixel_mut(pixel.x, pixel.y)
+        .add(clamp_max_component(l, max_cv), weight);
+    true
 }
 
 #[cfg(test)]

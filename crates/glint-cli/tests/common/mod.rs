@@ -53,6 +53,8 @@ pub struct Opts {
     pub tile_size: u32,
     pub aov: Option<RayCastAov>,
     pub stats: bool,
+    /// Path integrator as a wavefront (the default) or one path at a time.
+    pub wavefront: bool,
 }
 
 impl Default for Opts {
@@ -63,6 +65,7 @@ impl Default for Opts {
             tile_size: 16,
             aov: None,
             stats: false,
+            wavefront: true,
         }
     }
 }
@@ -94,6 +97,7 @@ pub fn render_desc(desc: &glint::desc::SceneDesc, o: &Opts) -> Rendered {
         tile_size: o.tile_size,
         collect_stats: o.stats,
         first_sample: 0,
+        wavefront: o.wavefront,
     };
     let (film, stats) = pool.install(|| {
         render(

@@ -7,6 +7,7 @@ pub mod raycast;
 pub mod simplepath;
 pub mod sppm;
 pub mod volpath;
+pub mod wavefront;
 pub mod whitted;
 
 pub use ao::AmbientOcclusionIntegrator;
@@ -101,16 +102,25 @@ impl<'a> Tracer<'a> {
         si: &crate::geometry::SurfaceInteraction,
         ls: &crate::light::LightLiSample,
     ) -> bool {
+        let (r, t_max) = Self::shadow_ray(si, ls);
+        !self.occluded(&r, t_max)
+    }
+
+    /// The shadow ray from a surface point to a light sample, and its extent.
+    #[inline(always)]
+    pub fn shadow_ray(
+        si: &crate::geometry::SurfaceInteraction,
+        ls: &crate::light::LightLiSample,
+    ) -> (Ray, f32) {
         if ls.at_infinity {
-            let r = si.spawn_ray(ls.wi);
-            !self.occluded(&r, f32::INFINITY)
+            (si.spawn_ray(ls.wi), f32::INFINITY)
         } else {
             let r = if ls.n_light == glam::Vec3::ZERO {
                 si.spawn_ray_to(ls.p_light)
             } else {
                 si.spawn_ray_to_surface(ls.p_light, ls.p_light_error, ls.n_light)
             };
-            !self.occluded(&r, 1.0 - crate::geometry::interaction::SHADOW_EPSILON)
+            (r, 1.0 - crate::geometry::interaction::SHADOW_EPSILON)
         }
     }
 }

@@ -1,10 +1,18 @@
 //! Unidirectional path tracing with next-event estimation and multiple importance sampling
 //! (Veach 1997 ch. 9; pbrt-v4 `PathIntegrator`, whose depth counting and Russian roulette it
 //! follows: emission is collected at vertices 1…maxdepth+1, light samples at 1…maxdepth).
+//!
+//! A path is a [`PathState`] advanced one vertex at a time by [`PathIntegrator::step`],
+//! which leaves the light sample's shadow ray to its caller: [`PathIntegrator::li`] traces
+//! it at once. The wavefront loop ([`super::wavefront`]) runs `step`'s three parts itself
+//! ([`PathIntegrator::shade`], the light sample, [`PathIntegrator::next_ray`]) for many
+//! paths, their light samples in one batch ([`crate::light::sample_li_mis_batch`]) and
+//! their shadow rays together. Both add the same numbers in the same order, so their
+//! images are identical.
 
 use super::{EmissionMis, Tracer};
 use crate::geometry::{Ray, SurfaceInteraction};
-use crate::light::LightSampleContext;
+use crate::light::{LiRequest, LightLiSample, LightSampleContext};
 use crate::material::{Bsdf, TransportMode};
 use crate::math::{sampling::power_heuristic, Rgb};
 use crate::sampler::Sampler;
@@ -15,90 +23,237 @@ pub struct PathIntegrator {
     pub regularize: bool,
 }
 
+/// What a path carries from one vertex to the next.
+#[derive(Clone, Copy, Debug)]
+pub struct PathState {
+    /// Radiance gathered so far.
+    pub l: Rgb,
+    /// The ray to trace next.
+    pub ray: Ray,
+    beta: Rgb,
+    depth: u32,
+    specular_bounce: bool,
+    eta_scale: f32,
+    prev_ctx: Option<LightSampleContext>,
+    prev_pdf: f32,
+    any_non_specular: bool,
+}
+
+impl PathState {
+    pub fn new(camera_ray: &Ray) -> PathState {
+        PathState {
+            l: Rgb::BLACK,
+            ray: *camera_ray,
+            beta: Rgb::WHITE,
+            depth: 0,
+            specular_bounce: false,
+            eta_scale: 1.0,
+            prev_ctx: None,
+            prev_pdf: 0.0,
+            any_non_specular: false,
+        }
+    }
+}
+
+/// A light sample's shadow ray, and the radiance it adds to the path's if unblocked.
+#[derive(Clone, Copy, Debug)]
+pub struct ShadowTest {
+    pub ray: Ray,
+    pub t_max: f32,
+    pub l: Rgb,
+}
+
+/// What [`PathIntegrator::step`] leaves to its caller.
+#[derive(Clone, Copy, Debug)]
+pub struct Step {
+    /// The light sample's shadow ray, to be traced before the path's next ray.
+    pub shadow: Option<ShadowTest>,
+    /// The path has ended (after its shadow ray).
+    pub done: bool,
+}
+
 impl PathIntegrator {
     pub fn li(&self, t: &mut Tracer, camera_ray: &Ray, sampler: &mut Sampler) -> Rgb {
-        let scene = t.scene;
-        let mut l = Rgb::BLACK;
-        let mut beta = Rgb::WHITE;
-        let mut ray = *camera_ray;
-        let mut depth = 0u32;
-        let mut specular_bounce = false;
-        let mut eta_scale = 1.0f32;
-        let mut prev_ctx: Option<LightSampleContext> = None;
-        let mut prev_pdf = 0.0f32;
-        let mut any_non_specular = false;
+        let mut path = PathState::new(camera_ray);
         loop {
-            let mis = EmissionMis {
-                unweighted: depth == 0 || specular_bounce,
-                prev: prev_ctx.as_ref(),
-                prev_pdf,
-            };
             // Borrowed in place: moving the interaction out of the Option copies it.
-            let mut hit = t.intersect(&ray, f32::INFINITY);
-            let Some(si) = hit.as_mut() else {
-                l += beta * mis.escaped(scene, &ray);
-                break;
-            };
-            l += beta * mis.area(scene, &ray, si);
-            let m = scene.material_at(si);
-            let Some(mut bsdf) = m.bsdf(si) else {
-                // Interface: continue through without counting a bounce.
-                ray = si.spawn_ray(ray.d);
-                continue;
-            };
-            if depth == self.max_depth {
-                break;
-            }
-            depth += 1;
-            // pbrt-v4 "regularize": widen near-specular lobes after a diffuse or glossy
-            // bounce, trading bias for fewer fireflies from caustic paths.
-            if self.regularize && any_non_specular {
-                bsdf.regularize();
-            }
-
-            if !bsdf.bxdf.is_specular() {
-                l += beta * sample_ld(t, si, &bsdf, sampler);
-            }
-
-            let uc = sampler.get_1d();
-            let u = sampler.get_2d();
-            let Some(bs) = bsdf.sample_f(si.wo, uc, u, TransportMode::Radiance) else {
-                break;
-            };
-            beta *= bs.f * bs.wi.dot(si.ns).abs() / bs.pdf;
-            // Layered BSDFs return a sampling weight whose pdf is only proportional to the
-            // true density; MIS needs the density itself.
-            prev_pdf = if bs.pdf_is_proportional {
-                bsdf.pdf(si.wo, bs.wi)
-            } else {
-                bs.pdf
-            };
-            specular_bounce = bs.kind.is_specular();
-            any_non_specular |= !specular_bounce;
-            if bs.kind.is_transmission() {
-                eta_scale *= bs.eta * bs.eta;
-            }
-            prev_ctx = Some(LightSampleContext::from_interaction(si));
-            t.counters.indirect_rays += 1;
-            ray = si.spawn_ray(bs.wi);
-
-            // Russian roulette on the throughput with the radiance scaling of refraction
-            // removed (pbrt-v4), after the first two vertices.
-            let rr_beta = beta * eta_scale;
-            let max = rr_beta.max_component();
-            if max < 1.0 && depth > 1 {
-                let q = (1.0 - max).max(0.0);
-                if sampler.get_1d() < q {
-                    break;
+            let mut hit = t.intersect(&path.ray, f32::INFINITY);
+            let step = self.step(t, &mut path, hit.as_mut(), sampler);
+            if let Some(s) = step.shadow {
+                if !t.occluded(&s.ray, s.t_max) {
+                    path.l += s.l;
                 }
-                beta /= 1.0 - q;
             }
-            if beta.is_black() {
-                break;
+            if step.done {
+                return path.l;
             }
         }
-        l
     }
+
+    /// Advances `path` past the vertex its ray found (`hit`; `None` when it escaped): the
+    /// emission seen there, the light sample (its shadow ray returned, not traced), and the
+    /// next ray, unless the path ends. The wavefront loop runs the same three parts
+    /// ([`PathIntegrator::shade`], the light sample, [`PathIntegrator::next_ray`]) with many
+    /// paths' light samples batched in between.
+    #[inline(always)]
+    pub fn step(
+        &self,
+        t: &mut Tracer,
+        path: &mut PathState,
+        hit: Option<&mut SurfaceInteraction>,
+        sampler: &mut Sampler,
+    ) -> Step {
+        let (si, bsdf, light) = match self.shade(t, path, hit, sampler) {
+            Shade::Ended => {
+                return Step {
+                    shadow: None,
+                    done: true,
+                }
+            }
+            Shade::PassedThrough => {
+                return Step {
+                    shadow: None,
+                    done: false,
+                }
+            }
+            Shade::Surface { si, bsdf, light } => (si, bsdf, light),
+        };
+        let shadow = light.and_then(|(req, p_choose)| {
+            let scene = t.scene;
+            let ls =
+                scene.lights[req.light as usize].sample_li_mis(&req.ctx, req.u, &scene.shapes)?;
+            shadow_test(scene, path, si, &bsdf, (&req, p_choose), &ls)
+        });
+        let done = self.next_ray(t, path, si, &bsdf, sampler);
+        Step { shadow, done }
+    }
+
+    /// The first part of [`PathIntegrator::step`]: the emission at the vertex, its BSDF, and
+    /// the light sample it asks for (the light chosen, with its probability); the sample
+    /// numbers of the light sample are drawn here, in the order `li` draws them.
+    #[inline(always)]
+    pub fn shade<'a>(
+        &self,
+        t: &mut Tracer,
+        path: &mut PathState,
+        hit: Option<&'a mut SurfaceInteraction>,
+        sampler: &mut Sampler,
+    ) -> Shade<'a> {
+        let scene = t.scene;
+        let p = path;
+        let mis = EmissionMis {
+            unweighted: p.depth == 0 || p.specular_bounce,
+            prev: p.prev_ctx.as_ref(),
+            prev_pdf: p.prev_pdf,
+        };
+        let Some(si) = hit else {
+            p.l += p.beta * mis.escaped(scene, &p.ray);
+            return Shade::Ended;
+        };
+        p.l += p.beta * mis.area(scene, &p.ray, si);
+        let m = scene.material_at(si);
+        let Some(mut bsdf) = m.bsdf(si) else {
+            // Interface: continue through without counting a bounce.
+            p.ray = si.spawn_ray(p.ray.d);
+            return Shade::PassedThrough;
+        };
+        if p.depth == self.max_depth {
+            return Shade::Ended;
+        }
+        p.depth += 1;
+        // pbrt-v4 "regularize": widen near-specular lobes after a diffuse or glossy
+        // bounce, trading bias for fewer fireflies from caustic paths.
+        if self.regularize && p.any_non_specular {
+            bsdf.regularize();
+        }
+        let light = if bsdf.bxdf.is_specular() {
+            None
+        } else {
+            choose_light(t, si, sampler)
+        };
+        Shade::Surface { si, bsdf, light }
+    }
+
+    /// The last part of [`PathIntegrator::step`]: the BSDF sample that makes the path's next
+    /// ray, and Russian roulette; `true` when the path ends.
+    #[inline(always)]
+    pub fn next_ray(
+        &self,
+        t: &mut Tracer,
+        p: &mut PathState,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        sampler: &mut Sampler,
+    ) -> bool {
+        let uc = sampler.get_1d();
+        let u = sampler.get_2d();
+        let Some(bs) = bsdf.sample_f(si.wo, uc, u, TransportMode::Radiance) else {
+            return true;
+        };
+        p.beta *= bs.f * bs.wi.dot(si.ns).abs() / bs.pdf;
+        // Layered BSDFs return a sampling weight whose pdf is only proportional to the
+        // true density; MIS needs the density itself.
+        p.prev_pdf = if bs.pdf_is_proportional {
+            bsdf.pdf(si.wo, bs.wi)
+        } else {
+            bs.pdf
+        };
+        p.specular_bounce = bs.kind.is_specular();
+        p.any_non_specular |= !p.specular_bounce;
+        if bs.kind.is_transmission() {
+            p.eta_scale *= bs.eta * bs.eta;
+        }
+        p.prev_ctx = Some(LightSampleContext::from_interaction(si));
+        t.counters.indirect_rays += 1;
+        p.ray = si.spawn_ray(bs.wi);
+
+        // Russian roulette on the throughput with the radiance scaling of refraction
+        // removed (pbrt-v4), after the first two vertices.
+        let rr_beta = p.beta * p.eta_scale;
+        let max = rr_beta.max_component();
+        if max < 1.0 && p.depth > 1 {
+            let q = (1.0 - max).max(0.0);
+            if sampler.get_1d() < q {
+                return true;
+            }
+            p.beta /= 1.0 - q;
+        }
+        p.beta.is_black()
+    }
+}
+
+/// What [`PathIntegrator::shade`] found at a path's vertex.
+pub enum Shade<'a> {
+    /// The path ends here (escaped, or at its maximum depth).
+    Ended,
+    /// A medium interface: the path's ray continues through it.
+    PassedThrough,
+    /// A surface to scatter from, and the light sample asked for there.
+    Surface {
+        si: &'a mut SurfaceInteraction,
+        bsdf: Bsdf,
+        light: Option<(LiRequest, f32)>,
+    },
+}
+
+/// The light sample's shadow test for the path `p` at `si`, from the chosen light's sample
+/// `ls` (the rest of pbrt-v4 `SampleLd`): `None` when it contributes nothing whatever the
+/// visibility.
+#[inline(always)]
+pub fn shadow_test(
+    scene: &crate::scene::Scene,
+    p: &PathState,
+    si: &SurfaceInteraction,
+    bsdf: &Bsdf,
+    (req, p_choose): (&LiRequest, f32),
+    ls: &LightLiSample,
+) -> Option<ShadowTest> {
+    let light = &scene.lights[req.light as usize];
+    contribution(si, bsdf, light, p_choose, ls).map(|(ray, t_max, ld)| ShadowTest {
+        ray,
+        t_max,
+        l: p.beta * ld,
+    })
 }
 
 /// One light sample with MIS against BSDF sampling (pbrt-v4 `PathIntegrator::SampleLd`).
@@ -108,26 +263,65 @@ pub fn sample_ld(
     bsdf: &Bsdf,
     sampler: &mut Sampler,
 ) -> Rgb {
+    match light_sample(t, si, bsdf, sampler) {
+        Some((ray, t_max, ld)) if !t.occluded(&ray, t_max) => ld,
+        _ => Rgb::BLACK,
+    }
+}
+
+/// [`sample_ld`] up to its shadow ray: that ray, its extent, and the light sample's MIS
+/// weighted contribution if the ray is unblocked; `None` when the sample contributes
+/// nothing whatever the visibility.
+#[inline(always)]
+fn light_sample(
+    t: &mut Tracer,
+    si: &SurfaceInteraction,
+    bsdf: &Bsdf,
+    sampler: &mut Sampler,
+) -> Option<(Ray, f32, Rgb)> {
+    let (req, p_choose) = choose_light(t, si, sampler)?;
     let scene = t.scene;
+    let light = &scene.lights[req.light as usize];
+    let ls = light.sample_li_mis(&req.ctx, req.u, &scene.shapes)?;
+    contribution(si, bsdf, light, p_choose, &ls)
+}
+
+/// The first half of pbrt-v4 `SampleLd`: the light chosen for `si`, with its probability,
+/// and the numbers its sample will use.
+#[inline(always)]
+fn choose_light(
+    t: &Tracer,
+    si: &SurfaceInteraction,
+    sampler: &mut Sampler,
+) -> Option<(LiRequest, f32)> {
     let ctx = LightSampleContext::from_interaction(si);
     let ul = sampler.get_1d();
     let u = sampler.get_2d();
-    let Some((li, p_choose)) = scene.light_sampler.sample(&ctx, ul) else {
-        return Rgb::BLACK;
-    };
-    let light = &scene.lights[li as usize];
-    let Some(ls) = light.sample_li_mis(&ctx, u, &scene.shapes) else {
-        return Rgb::BLACK;
-    };
+    let (light, p_choose) = t.scene.light_sampler.sample(&ctx, ul)?;
+    Some((LiRequest { light, ctx, u }, p_choose))
+}
+
+/// The second half of pbrt-v4 `SampleLd`, from `light`'s sample `ls`: the shadow ray, its
+/// extent, and the MIS-weighted contribution if the ray is unblocked.
+#[inline(always)]
+fn contribution(
+    si: &SurfaceInteraction,
+    bsdf: &Bsdf,
+    light: &crate::light::Light,
+    p_choose: f32,
+    ls: &LightLiSample,
+) -> Option<(Ray, f32, Rgb)> {
     let f = bsdf.f(si.wo, ls.wi, TransportMode::Radiance) * ls.wi.dot(si.ns).abs();
-    if f.is_black() || !t.unoccluded(si, &ls) {
-        return Rgb::BLACK;
+    if f.is_black() {
+        return None;
     }
+    let (ray, t_max) = Tracer::shadow_ray(si, ls);
     let p_l = p_choose * ls.pdf;
-    if light.is_delta() {
+    let ld = if light.is_delta() {
         f * ls.l / p_l
     } else {
         let p_b = bsdf.pdf(si.wo, ls.wi);
         f * ls.l * (power_heuristic(1.0, p_l, 1.0, p_b) / p_l)
-    }
+    };
+    Some((ray, t_max, ld))
 }

@@ -39,14 +39,18 @@ enum Vertex<'a> {
 const MAX_SKIPS: u32 = 256;
 
 impl VolPathIntegrator {
+    /// The path integrator this one is in a scene without media.
+    pub fn as_path(&self) -> PathIntegrator {
+        PathIntegrator {
+            max_depth: self.max_depth,
+            regularize: self.regularize,
+        }
+    }
+
     pub fn li(&self, t: &mut Tracer, camera_ray: &Ray, sampler: &mut Sampler) -> Rgb {
         let scene = t.scene;
         if scene.media.is_empty() {
-            return PathIntegrator {
-                max_depth: self.max_depth,
-                regularize: self.regularize,
-            }
-            .li(t, camera_ray, sampler);
+            return self.as_path().li(t, camera_ray, sampler);
         }
         let mut l = Rgb::BLACK;
         let mut beta = Rgb::WHITE;

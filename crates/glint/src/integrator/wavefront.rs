@@ -1,0 +1,170 @@
+//! The path integrator run as a wavefront: many paths in flight per thread, advanced
+//! together one stage at a time (find every path's next vertex, shade them all, take all
+//! their light samples, make their next rays, trace their shadow rays), instead of one
+//! path from camera to end before the next (Laine, Karras and Aila 2013, "Megakernels
+//! considered harmful"; pbrt-v4's GPU integrator and Mitsuba 3's vectorised variants are
+//! built this way). Each stage then sees a batch of like work, which is what SIMD kernels
+//! need: the light samples run four at a time in AVX lanes
+//! ([`crate::light::sample_li_mis_batch`]), which is where this loop gains over the
+//! one-path-at-a-time one (benches/README.md has the figures).
+//!
+//! Every path is exactly [`PathIntegrator::li`]'s: the parts of the same
+//! [`PathIntegrator::step`], each path with its own sampler state drawing the same numbers,
+//! its shadow ray traced before its next ray. Results are added to the film in pixel and
+//! sample order once a chunk of pixel samples is done, as the one-path-at-a-time loop adds
+//! them, so the image is bit-identical to that loop's (tested).
+
+use super::path::{shadow_test, PathIntegrator, PathState, Shade, ShadowTest};
+use super::Tracer;
+use crate::film::Tile;
+use crate::geometry::SurfaceInteraction;
+use crate::light::sample_li_mis_batch;
+use crate::material::Bsdf;
+use crate::math::Rgb;
+use crate::render::{add_sample, start_sample};
+use glam::IVec2;
+
+/// Paths in flight per thread: enough for batched stages to fill their SIMD lanes many
+/// times over, few enough that the paths' state, hit records and BSDFs stay in the
+/// core's L2 cache.
+pub const PATHS_IN_FLIGHT: usize = 64;
+
+/// Pixel samples whose results are kept until the film takes them in order.
+const CHUNK: usize = 16 * PATHS_IN_FLIGHT;
+
+struct Lane {
+    path: PathState,
+    sampler: crate::sampler::Sampler,
+    /// Index of the pixel sample in the chunk.
+    job: usize,
+    weight: f32,
+    shadow: Option<ShadowTest>,
+}
+
+/// Renders sample indices [s0, s1) of every pixel in `tile` with `p`, as `render`'s
+/// one-path-at-a-time loop does; returns the number of non-finite samples discarded.
+pub(crate) fn render_tile(
+    p: &PathIntegrator,
+    t: &mut Tracer,
+    tile: &mut Tile,
+    s0: u32,
+    s1: u32,
+    max_cv: f32,
+) -> u64 {
+    let scene = t.scene;
+    let b = tile.bounds;
+    let per_pixel = (s1 - s0) as usize;
+    let total = b.area() * per_pixel;
+    // Pixel sample `j` of the tile: pixels in row order, each pixel's samples in order.
+    let job_at = |j: usize| {
+        let (pixel, s) = (j / per_pixel, (j % per_pixel) as u32);
+        let w = b.width() as usize;
+        (
+            IVec2::new(b.x0 + (pixel % w) as i32, b.y0 + (pixel / w) as i32),
+            s0 + s,
+        )
+    };
+    // Fixed slots, each with its own sampler, refilled in place as their paths end: moving
+    // paths in and out of a list copies them each time, skipping idle slots costs less.
+    let mut lanes: Vec<Lane> = (0..PATHS_IN_FLIGHT)
+        .map(|_| Lane {
+            path: PathState::new(&crate::geometry::Ray::new(glam::Vec3::ZERO, glam::Vec3::Z)),
+            sampler: scene.sampler.clone(),
+            job: 0,
+            weight: 0.0,
+            shadow: None,
+        })
+        .collect();
+    let mut active = [false; PATHS_IN_FLIGHT];
+    let mut hits: Vec<Option<SurfaceInteraction>> = vec![None; PATHS_IN_FLIGHT];
+    let mut results = vec![(Rgb::BLACK, 0.0f32); CHUNK.min(total)];
+    let mut bsdfs: Vec<Option<Bsdf>> = vec![None; PATHS_IN_FLIGHT];
+    let (mut reqs, mut asked, mut samples) = (Vec::new(), Vec::new(), Vec::new());
+    let mut bad = 0;
+    let mut chunk_start = 0;
+    while chunk_start < total {
+        let chunk_end = (chunk_start + CHUNK).min(total);
+        let mut next = chunk_start;
+        loop {
+            // Start the chunk's next pixel samples in the idle slots.
+            for (lane, on) in lanes.iter_mut().zip(active.iter_mut()) {
+                if *on || next == chunk_end {
+                    continue;
+                }
+                let (pixel, s) = job_at(next);
+                let (ray, weight) = start_sample(scene, &mut lane.sampler, pixel, s);
+                t.counters.camera_rays += 1;
+                lane.path = PathState::new(&ray);
+                lane.job = next - chunk_start;
+                lane.weight = weight;
+                *on = true;
+                next += 1;
+            }
+            if !active.contains(&true) {
+                break;
+            }
+            // Stage 1: every path's next vertex.
+            for i in 0..PATHS_IN_FLIGHT {
+                if active[i] {
+                    hits[i] = t.intersect(&lanes[i].path.ray, f32::INFINITY);
+                }
+            }
+            // Stage 2: shade it, asking for a light sample.
+            let mut done = [false; PATHS_IN_FLIGHT];
+            reqs.clear();
+            asked.clear();
+            for (i, lane) in lanes.iter_mut().enumerate() {
+                bsdfs[i] = None;
+                if !active[i] {
+                    continue;
+                }
+                lane.shadow = None;
+                match p.shade(t, &mut lane.path, hits[i].as_mut(), &mut lane.sampler) {
+                    Shade::Ended => done[i] = true,
+                    Shade::PassedThrough => {}
+                    Shade::Surface { bsdf, light, .. } => {
+                        if let Some((req, p_choose)) = light {
+                            reqs.push(req);
+                            asked.push((i, p_choose));
+                        }
+                        bsdfs[i] = Some(bsdf);
+                    }
+                }
+            }
+            // Stage 3: all the light samples at once, and their shadow rays.
+            sample_li_mis_batch(&scene.lights, &scene.shapes, &reqs, &mut samples);
+            for ((req, &(i, p_choose)), ls) in reqs.iter().zip(&asked).zip(&samples) {
+                if let (Some(ls), Some(si), Some(bsdf)) = (ls, &hits[i], &bsdfs[i]) {
+                    lanes[i].shadow =
+                        shadow_test(scene, &lanes[i].path, si, bsdf, (req, p_choose), ls);
+                }
+            }
+            // Stage 4: the next rays.
+            for (i, lane) in lanes.iter_mut().enumerate() {
+                if let (Some(si), Some(bsdf)) = (&hits[i], &bsdfs[i]) {
+                    done[i] = p.next_ray(t, &mut lane.path, si, bsdf, &mut lane.sampler);
+                }
+            }
+            // Stage 5: the shadow rays; the ended paths' results are kept.
+            for (i, lane) in lanes.iter_mut().enumerate() {
+                if let Some(s) = lane.shadow.take() {
+                    if !t.occluded(&s.ray, s.t_max) {
+                        lane.path.l += s.l;
+                    }
+                }
+                if done[i] {
+                    results[lane.job] = (lane.path.l, lane.weight);
+                    active[i] = false;
+                }
+            }
+        }
+        for (k, &(l, weight)) in results[..chunk_end - chunk_start].iter().enumerate() {
+            let (pixel, _) = job_at(chunk_start + k);
+            if !add_sample(scene, tile, pixel, l, weight, max_cv) {
+                bad += 1;
+            }
+        }
+        chunk_start = chunk_end;
+    }
+    bad
+}
