@@ -108,7 +108,11 @@ fn render_bench(a: BenchRenderArgs) -> Result<ExitCode> {
     );
     let cancel = AtomicBool::new(false);
     let ropts = RenderOptions {
-        wavefront: !a.one_path_at_a_time,
+        path_loop: if a.one_path_at_a_time {
+            glint::render::PathLoop::OnePath
+        } else {
+            glint::render::PathLoop::Auto
+        },
         ..RenderOptions::default()
     };
     let (mut sps, mut rps, mut spcs) = (vec![], vec![], vec![]);

@@ -216,7 +216,7 @@ fn run_in_pool(
         tile_size: a.tile_size.max(1),
         collect_stats: a.stats,
         first_sample: 0,
-        wavefront: true,
+        path_loop: Default::default(),
     };
     let (film, stats) = render(
         &scene,

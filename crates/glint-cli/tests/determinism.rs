@@ -4,6 +4,7 @@
 
 mod common;
 use common::*;
+use glint::render::PathLoop;
 
 #[test]
 fn same_bits_for_one_and_two_threads_and_any_tile_size() {
@@ -98,7 +99,7 @@ fn wavefront_paths_render_the_same_bits_as_one_path_at_a_time() {
     ] {
         let scene = shared_data(rel);
         let one = Opts {
-            wavefront: false,
+            path_loop: PathLoop::OnePath,
             ..Opts::default()
         }
         .spp(spp);
@@ -106,7 +107,7 @@ fn wavefront_paths_render_the_same_bits_as_one_path_at_a_time() {
         let b = render_file(
             &scene,
             &Opts {
-                wavefront: true,
+                path_loop: PathLoop::Wavefront,
                 ..one.clone()
             },
         );

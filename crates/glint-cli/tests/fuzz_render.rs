@@ -188,7 +188,7 @@ fn run_with(text: &str, integrator: Option<&str>) -> Result<(), String> {
         tile_size: 8,
         collect_stats: false,
         first_sample: 0,
-        wavefront: true,
+        path_loop: Default::default(),
     };
     let _ = render(
         &scene,

@@ -24,9 +24,21 @@ pub struct RenderOptions {
     pub collect_stats: bool,
     /// Render sample indices [first_sample, first_sample + spp); 0 for a fresh render.
     pub first_sample: u32,
-    /// Run the path integrator as a wavefront ([`crate::integrator::wavefront`]), the
-    /// default; false runs it one path at a time. The images are identical.
-    pub wavefront: bool,
+    /// How the path integrator's samples are run; the images are the same either way.
+    pub path_loop: PathLoop,
+}
+
+/// How [`render`] runs the path integrator (and `volpath` in a scene without media).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PathLoop {
+    /// As a wavefront ([`crate::integrator::wavefront`]) where that is faster
+    /// ([`crate::integrator::wavefront::gains_on`]), else one path at a time.
+    #[default]
+    Auto,
+    /// Always as a wavefront.
+    Wavefront,
+    /// One path at a time, from camera to end.
+    OnePath,
 }
 
 impl Default for RenderOptions {
@@ -35,7 +47,7 @@ impl Default for RenderOptions {
             tile_size: 16,
             collect_stats: false,
             first_sample: 0,
-            wavefront: true,
+            path_loop: PathLoop::Auto,
         }
     }
 }
@@ -108,6 +120,19 @@ pub fn render(
     // window gets the ratio back.
     let crop_ratio = (full.0 as f64 * full.1 as f64 / bounds.area().max(1) as f64) as f32;
 
+    // The path integrator as a wavefront where it gains: the scene has lights whose samples
+    // it batches.
+    let wavefront = match integrator {
+        Integrator::Path(p) => Some(p.clone()),
+        // pbrt-v4's default `volpath` in a scene without media is `path` (as its `li` says).
+        Integrator::VolPath(v) if scene.media.is_empty() => Some(v.as_path()),
+        _ => None,
+    }
+    .filter(|_| match opts.path_loop {
+        PathLoop::Auto => crate::integrator::wavefront::gains_on(scene),
+        PathLoop::Wavefront => true,
+        PathLoop::OnePath => false,
+    });
     for (s0, s1) in pass_schedule(spp) {
         if cancel.load(Ordering::Relaxed) {
             stats.cancelled = true;
@@ -126,7 +151,7 @@ pub fn render(
                 tile,
                 opts.first_sample + s0,
                 opts.first_sample + s1,
-                opts,
+                wavefront.as_ref(),
                 max_cv,
             );
             nonfinite.fetch_add(bad, Ordering::Relaxed);
@@ -291,19 +316,11 @@ fn render_tile(
     tile: &mut Tile,
     s0: u32,
     s1: u32,
-    opts: &RenderOptions,
+    wavefront: Option<&crate::integrator::PathIntegrator>,
     max_cv: f32,
 ) -> u64 {
-    if opts.wavefront {
-        // pbrt-v4's default `volpath` in a scene without media is `path` (as its `li` says).
-        let path = match integrator {
-            Integrator::Path(p) => Some(p.clone()),
-            Integrator::VolPath(v) if t.scene.media.is_empty() => Some(v.as_path()),
-            _ => None,
-        };
-        if let Some(p) = path {
-            return crate::integrator::wavefront::render_tile(&p, t, tile, s0, s1, max_cv);
-        }
+    if let Some(p) = wavefront {
+        return crate::integrator::wavefront::render_tile(p, t, tile, s0, s1, max_cv);
     }
     let scene = t.scene;
     let mut sampler = scene.sampler.clone();

@@ -53,8 +53,8 @@ pub struct Opts {
     pub tile_size: u32,
     pub aov: Option<RayCastAov>,
     pub stats: bool,
-    /// Path integrator as a wavefront (the default) or one path at a time.
-    pub wavefront: bool,
+    /// How the path integrator runs (wavefront where it gains, by default).
+    pub path_loop: glint::render::PathLoop,
 }
 
 impl Default for Opts {
@@ -65,7 +65,7 @@ impl Default for Opts {
             tile_size: 16,
             aov: None,
             stats: false,
-            wavefront: true,
+            path_loop: Default::default(),
         }
     }
 }
@@ -97,7 +97,7 @@ pub fn render_desc(desc: &glint::desc::SceneDesc, o: &Opts) -> Rendered {
         tile_size: o.tile_size,
         collect_stats: o.stats,
         first_sample: 0,
-        wavefront: o.wavefront,
+        path_loop: o.path_loop,
     };
     let (film, stats) = pool.install(|| {
         render(

@@ -41,6 +41,19 @@ struct Lane {
     shadow: Option<ShadowTest>,
 }
 
+/// Whether the wavefront loop is faster than one path at a time on `scene`: where some of
+/// its light samples run in SIMD lanes (triangle lights without an emission image, on a
+/// CPU with AVX). Elsewhere its stages only add overhead: 6 % on `refs/spheres` (a
+/// sphere light and an infinite light).
+pub fn gains_on(scene: &crate::scene::Scene) -> bool {
+    use crate::light::{area::AreaShape, Light};
+    crate::light::triangle_x4::available()
+        && scene.lights.iter().any(|l| {
+            matches!(l, Light::DiffuseArea(a)
+                if matches!(a.shape, AreaShape::Triangle { .. }) && a.image.is_none())
+        })
+}
+
 /// Renders sample indices [s0, s1) of every pixel in `tile` with `p`, as `render`'s
 /// one-path-at-a-time loop does; returns the number of non-finite samples discarded.
 pub(crate) fn render_tile(
