@@ -1,6 +1,6 @@
 //! Four triangle-light samples at once: pbrt-v4's spherical-triangle sampling (Arvo 1995,
 //! `SampleSphericalTriangle`, with its bilinear cos θ warp) for four receivers, the f64
-//! arithmetic in the four lanes of AVX registers.
+//! arithmetic in the four lanes of AVX registers, the warp's f32 arithmetic in SSE ones.
 //!
 //! Each lane performs exactly the IEEE operations of the scalar code
 //! ([`crate::math::sampling::SphericalTriangle::new`] and `::sample`) in the same order,
