@@ -331,38 +331,31 @@ impl DiffuseAreaLight {
         })
     }
 
-    /// For a batch of light samples ([`super::sample_li_mis_batch`]): `Err(())` when this
-    /// light's sample from `ctx` is not a triangle's spherical-or-area sample (other shapes,
-    /// emission images), else the early result (`Ok(Err(None))` behind a one-sided light)
-    /// or the query for [`triangle_x4`].
+    /// How a batch of light samples ([`super::sample_li_mis_batch`]) takes this light's
+    /// sample from `ctx` with `u`.
     #[inline]
-    pub(crate) fn triangle_query(
-        &self,
-        ctx: &LightSampleContext,
-        u: Vec2,
-        shapes: &Shapes,
-    ) -> Result<Result<TriangleQuery, Option<LightLiSample>>, ()> {
+    pub(crate) fn batched(&self, ctx: &LightSampleContext, u: Vec2, shapes: &Shapes) -> Batched {
         let AreaShape::Triangle { mesh, tri } = self.shape else {
-            return Err(());
+            return Batched::Alone;
         };
         if self.image.is_some() {
-            return Err(());
+            return Batched::Alone;
         }
         if let (Some(plane), false) = (&self.plane, self.two_sided) {
             if plane.is_behind(ctx.p) {
-                return Ok(Err(None));
+                return Batched::Behind;
             }
         }
-        Ok(Ok(TriangleQuery {
+        Batched::Lane(TriangleQuery {
             v: shapes.meshes[mesh as usize].vertices(tri),
             p: ctx.p,
             n: ctx.n,
             u,
-        }))
+        })
     }
 
     /// [`DiffuseAreaLight::sample_li`] from the spherical sampler's result `lane` for the
-    /// query `q` that [`DiffuseAreaLight::triangle_query`] made.
+    /// query `q` that [`DiffuseAreaLight::batched`] made.
     #[inline]
     pub(crate) fn finish_triangle_sample(
         &self,
@@ -500,6 +493,17 @@ impl DiffuseAreaLight {
     pub fn phi(&self, shapes: &Shapes) -> Rgb {
         self.average_l() * (PI * (if self.two_sided { 2.0 } else { 1.0 }) * self.area(shapes))
     }
+}
+
+/// How [`super::sample_li_mis_batch`] takes one light sample.
+pub(crate) enum Batched {
+    /// Not a triangle light's spherical-or-area sample (other shapes, emission images): by
+    /// itself, through [`super::Light::sample_li_mis`].
+    Alone,
+    /// The receiver is behind a one-sided light: no sample.
+    Behind,
+    /// In a lane of [`triangle_x4`], with this query.
+    Lane(TriangleQuery),
 }
 
 /// The triangle `v` as seen from `p` when pbrt-v4 samples it by solid angle from there.

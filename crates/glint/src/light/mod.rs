@@ -360,14 +360,14 @@ pub fn sample_li_mis_batch(
     };
     for (i, r) in reqs.iter().enumerate() {
         let light = &lights[r.light as usize];
-        let query = match light {
-            Light::DiffuseArea(l) if simd => l.triangle_query(&r.ctx, r.u, shapes),
-            _ => Err(()),
+        let how = match light {
+            Light::DiffuseArea(l) if simd => l.batched(&r.ctx, r.u, shapes),
+            _ => area::Batched::Alone,
         };
-        match query {
-            Err(()) => out[i] = light.sample_li_mis(&r.ctx, r.u, shapes),
-            Ok(Err(early)) => out[i] = early,
-            Ok(Ok(q)) => {
+        match how {
+            area::Batched::Alone => out[i] = light.sample_li_mis(&r.ctx, r.u, shapes),
+            area::Batched::Behind => out[i] = None,
+            area::Batched::Lane(q) => {
                 group[n] = (i, Some(q));
                 n += 1;
                 if n == 4 {
