@@ -118,11 +118,13 @@ impl PathIntegrator {
             }
             Shade::Surface { si, bsdf, light } => (si, bsdf, light),
         };
-        let shadow = light.and_then(|(req, p_choose)| {
-            let scene = t.scene;
-            let ls =
-                scene.lights[req.light as usize].sample_li_mis(&req.ctx, req.u, &scene.shapes)?;
-            shadow_test(scene, path, si, &bsdf, (&req, p_choose), &ls)
+        let shadow = light.and_then(|chosen| {
+            let (ray, t_max, ld) = light_contribution(t.scene, si, &bsdf, chosen)?;
+            Some(ShadowTest {
+                ray,
+                t_max,
+                l: path.beta * ld,
+            })
         });
         let done = self.next_ray(t, path, si, &bsdf, sampler);
         Step { shadow, done }
@@ -279,8 +281,17 @@ fn light_sample(
     bsdf: &Bsdf,
     sampler: &mut Sampler,
 ) -> Option<(Ray, f32, Rgb)> {
-    let (req, p_choose) = choose_light(t, si, sampler)?;
-    let scene = t.scene;
+    light_contribution(t.scene, si, bsdf, choose_light(t, si, sampler)?)
+}
+
+/// The chosen light's sample and [`contribution`].
+#[inline(always)]
+fn light_contribution(
+    scene: &crate::scene::Scene,
+    si: &SurfaceInteraction,
+    bsdf: &Bsdf,
+    (req, p_choose): (LiRequest, f32),
+) -> Option<(Ray, f32, Rgb)> {
     let light = &scene.lights[req.light as usize];
     let ls = light.sample_li_mis(&req.ctx, req.u, &scene.shapes)?;
     contribution(si, bsdf, light, p_choose, &ls)

@@ -40,9 +40,8 @@ pub enum SphericalLane {
 pub fn available() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        use std::sync::OnceLock;
-        static AVX: OnceLock<bool> = OnceLock::new();
-        *AVX.get_or_init(|| std::arch::is_x86_feature_detected!("avx"))
+        // The macro caches the CPU's answer itself.
+        std::arch::is_x86_feature_detected!("avx")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
