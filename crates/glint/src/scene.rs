@@ -485,6 +485,122 @@ impl Scene {
         Some(si)
     }
 
+    /// [`Scene::intersect`] for each `(slot, ray)` of `rays`, the result in `out[slot]`:
+    /// the same records, bit for bit, with the triangle hits' records built eight at a
+    /// time in SIMD lanes where the CPU has AVX ([`crate::shape::mesh_x8`]).
+    pub fn intersect_many<'r>(
+        &self,
+        rays: impl IntoIterator<Item = (usize, &'r Ray)>,
+        t_max: f32,
+        out: &mut [Option<SurfaceInteraction>],
+        mut stats: Option<&mut TraversalStats>,
+    ) {
+        use crate::shape::mesh_x8::{self, MeshHit, LANES};
+        if !self.instances.is_empty() || !mesh_x8::available() {
+            for (slot, ray) in rays {
+                out[slot] = self.intersect(ray, t_max, stats.as_deref_mut());
+            }
+            return;
+        }
+        // Triangle hits waiting for their records, with their slots and primitives. The
+        // first fills every lane, so that a partial batch's idle lanes hold a valid hit.
+        type Batch<'a> = ([MeshHit<'a>; LANES], [(usize, Prim); LANES]);
+        let mut batch: Option<Batch> = None;
+        let mut n = 0;
+        for (slot, ray) in rays {
+            let best = closest_in(
+                &self.shapes,
+                &self.prims,
+                &self.alphas,
+                &self.accel,
+                ray,
+                t_max,
+                stats.as_deref_mut(),
+            );
+            let Some((prim, hit)) = best else {
+                out[slot] = None;
+                continue;
+            };
+            let p = self.prims.get(prim);
+            let (AreaShape::Triangle { mesh, tri }, Hit::Triangle(h)) = (p.shape, hit) else {
+                out[slot] = prim_interaction(&self.shapes, p, hit, ray).map(|mut si| {
+                    self.finish_interaction(&mut si);
+                    si
+                });
+                continue;
+            };
+            let q = MeshHit {
+                mesh: &self.shapes.meshes[mesh as usize],
+                tri,
+                ray: *ray,
+                hit: h,
+            };
+            // Lazily: the arrays are 512 bytes, built once per call, not once per hit.
+            #[allow(clippy::unnecessary_lazy_evaluations)]
+            let (qs, meta) = batch.get_or_insert_with(|| ([q; LANES], [(slot, p); LANES]));
+            (qs[n], meta[n]) = (q, (slot, p));
+            n += 1;
+            if n == LANES {
+                self.finish_triangle_hits(qs, meta, n, out);
+                n = 0;
+            }
+        }
+        if let (Some((qs, meta)), true) = (&batch, n > 0) {
+            self.finish_triangle_hits(qs, meta, n, out);
+        }
+    }
+
+    /// The records of the first `n` triangle hits `q` (primitives `meta`) into `out`, as
+    /// [`Scene::intersect`] makes them: eight lanes at once, lanes the kernel declines
+    /// through the scalar code.
+    fn finish_triangle_hits(
+        &self,
+        q: &[crate::shape::mesh_x8::MeshHit; crate::shape::mesh_x8::LANES],
+        meta: &[(usize, Prim); crate::shape::mesh_x8::LANES],
+        n: usize,
+        out: &mut [Option<SurfaceInteraction>],
+    ) {
+        // SAFETY: `intersect_many` calls this only where `mesh_x8::available()`.
+        #[cfg(target_arch = "x86_64")]
+        let records = unsafe { crate::shape::mesh_x8::interactions8(q) };
+        for k in 0..n {
+            let (slot, prim) = meta[k];
+            let si = out[slot].get_or_insert_with(|| {
+                SurfaceInteraction::new(
+                    &q[k].ray,
+                    0.0,
+                    (Vec3::ZERO, Vec3::ZERO),
+                    (Vec3::Z, Vec3::Z),
+                    glam::Vec2::ZERO,
+                    Vec3::X,
+                )
+            });
+            #[cfg(target_arch = "x86_64")]
+            let bend = records.fill(k, &q[k], si);
+            #[cfg(not(target_arch = "x86_64"))]
+            let bend: Option<bool> = None;
+            let Some(bend) = bend else {
+                out[slot] =
+                    prim_interaction(&self.shapes, prim, Hit::Triangle(q[k].hit), &q[k].ray).map(
+                        |mut si| {
+                            self.finish_interaction(&mut si);
+                            si
+                        },
+                    );
+                continue;
+            };
+            si.material = prim.material;
+            si.area_light = prim.light;
+            si.medium_interface = prim.medium;
+            if bend {
+                si.adapt_shading_normal();
+            }
+            if let Some(d) = &self.differentials {
+                d.compute(si);
+            }
+        }
+    }
+
     /// Closest instanced hit with t < `t_max` (two-level traversal: the top-level BVH over
     /// instances, then each candidate object's own BVH on the ray in object space).
     fn intersect_instances(

@@ -84,6 +84,23 @@ impl<'a> Tracer<'a> {
         self.scene.intersect(ray, t_max, stats)
     }
 
+    /// [`Tracer::intersect`] for each `(slot, ray)`, the result in `out[slot]`
+    /// ([`crate::scene::Scene::intersect_many`]).
+    #[inline]
+    pub fn intersect_many<'r>(
+        &mut self,
+        rays: impl IntoIterator<Item = (usize, &'r Ray)>,
+        t_max: f32,
+        out: &mut [Option<crate::geometry::SurfaceInteraction>],
+    ) {
+        let stats = if self.collect_stats {
+            Some(&mut self.counters.traversal)
+        } else {
+            None
+        };
+        self.scene.intersect_many(rays, t_max, out, stats)
+    }
+
     #[inline]
     pub fn occluded(&mut self, ray: &Ray, t_max: f32) -> bool {
         self.counters.shadow_rays += 1;

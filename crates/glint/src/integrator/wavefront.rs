@@ -117,11 +117,9 @@ pub(crate) fn render_tile(
                 break;
             }
             // Stage 1: every path's next vertex.
-            for i in 0..PATHS_IN_FLIGHT {
-                if active[i] {
-                    hits[i] = t.intersect(&lanes[i].path.ray, f32::INFINITY);
-                }
-            }
+            let rays = lanes.iter().zip(&active).enumerate();
+            let rays = rays.filter_map(|(i, (lane, &on))| on.then_some((i, &lane.path.ray)));
+            t.intersect_many(rays, f32::INFINITY, &mut hits);
             // Stage 2: shade it, asking for a light sample.
             let mut done = [false; PATHS_IN_FLIGHT];
             reqs.clear();

@@ -22,7 +22,7 @@ pub struct Mesh {
 }
 
 /// pbrt-v4's (u, v) at the vertices of a triangle without uvs.
-const DEFAULT_UVS: [Vec2; 3] = [
+pub(crate) const DEFAULT_UVS: [Vec2; 3] = [
     Vec2::new(0.0, 0.0),
     Vec2::new(1.0, 0.0),
     Vec2::new(1.0, 1.0),
@@ -283,6 +283,14 @@ impl Mesh {
             si.tangent = Self::tangent_at(idx.map(|k| self.tangents[k]), b);
         }
         si
+    }
+
+    /// The interpolated vertex tangent of triangle `tri` at the hit `hit` (the mesh must
+    /// have tangents): what [`Mesh::interaction`] stores in `tangent`.
+    #[inline]
+    pub(crate) fn tangent_of(&self, tri: u32, hit: &TriangleHit) -> Vec4 {
+        let idx = self.triangle_indices(tri).map(|k| k as usize);
+        Self::tangent_at(idx.map(|k| self.tangents[k]), [hit.b0, hit.b1, hit.b2])
     }
 
     /// The vertex tangents `t` interpolated at barycentrics `b`: the tangent direction and,

@@ -6,6 +6,7 @@ pub mod cylinder;
 pub mod disk;
 pub mod loopsubdiv;
 pub mod mesh;
+pub mod mesh_x8;
 pub mod sphere;
 pub mod triangle;
 
