@@ -13,7 +13,7 @@
 use super::{EmissionMis, Tracer};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::light::{LiRequest, LightLiSample, LightSampleContext};
-use crate::material::{Bsdf, TransportMode};
+use crate::material::{Bsdf, BsdfSample, TransportMode};
 use crate::math::{sampling::power_heuristic, Rgb};
 use crate::sampler::Sampler;
 
@@ -189,7 +189,24 @@ impl PathIntegrator {
     ) -> bool {
         let uc = sampler.get_1d();
         let u = sampler.get_2d();
-        let Some(bs) = bsdf.sample_f(si.wo, uc, u, TransportMode::Radiance) else {
+        let bs = bsdf.sample_f(si.wo, uc, u, TransportMode::Radiance);
+        self.follow_sample(t, p, si, bsdf, bs, sampler)
+    }
+
+    /// The rest of [`PathIntegrator::next_ray`] once the BSDF sample `bs` is taken (from
+    /// `next_ray`'s two sample numbers): the path's next ray and Russian roulette; `true`
+    /// when the path ends.
+    #[inline(always)]
+    pub fn follow_sample(
+        &self,
+        t: &mut Tracer,
+        p: &mut PathState,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        bs: Option<BsdfSample>,
+        sampler: &mut Sampler,
+    ) -> bool {
+        let Some(bs) = bs else {
             return true;
         };
         p.beta *= bs.f * bs.wi.dot(si.ns).abs() / bs.pdf;

@@ -19,6 +19,8 @@ use super::Tracer;
 use crate::film::Tile;
 use crate::geometry::SurfaceInteraction;
 use crate::light::sample_li_mis_batch;
+use crate::material::bsdf::diffuse_x8::{self, DiffuseQuery};
+use crate::material::bsdf::{Bxdf, TransportMode};
 use crate::material::Bsdf;
 use crate::math::Rgb;
 use crate::render::{add_sample, start_sample};
@@ -93,6 +95,7 @@ pub(crate) fn render_tile(
     let mut results = vec![(Rgb::BLACK, 0.0f32); CHUNK.min(total)];
     let mut bsdfs: Vec<Option<Bsdf>> = vec![None; PATHS_IN_FLIGHT];
     let (mut reqs, mut asked, mut samples) = (Vec::new(), Vec::new(), Vec::new());
+    let mut bsdf_samples = [None; PATHS_IN_FLIGHT];
     let mut bad = 0;
     let mut chunk_start = 0;
     while chunk_start < total {
@@ -150,10 +153,31 @@ pub(crate) fn render_tile(
                         shadow_test(scene, &lanes[i].path, si, bsdf, (req, p_choose), ls);
                 }
             }
-            // Stage 4: the next rays.
+            // Stage 4: the next rays, from BSDF samples taken with `next_ray`'s numbers;
+            // the diffuse surfaces' eight at a time in SIMD lanes.
+            let batch = diffuse_x8::available();
+            let mut diffuse = Vec::with_capacity(PATHS_IN_FLIGHT);
             for (i, lane) in lanes.iter_mut().enumerate() {
                 if let (Some(si), Some(bsdf)) = (&hits[i], &bsdfs[i]) {
-                    done[i] = p.next_ray(t, &mut lane.path, si, bsdf, &mut lane.sampler);
+                    let uc = lane.sampler.get_1d();
+                    let u = lane.sampler.get_2d();
+                    if batch && matches!(bsdf.bxdf, Bxdf::Diffuse(_)) {
+                        let wo = si.wo;
+                        diffuse.push((i, DiffuseQuery { bsdf, wo, u }));
+                    } else {
+                        bsdf_samples[i] = bsdf.sample_f(si.wo, uc, u, TransportMode::Radiance);
+                    }
+                }
+            }
+            #[cfg(target_arch = "x86_64")]
+            if !diffuse.is_empty() {
+                // SAFETY: `batch` is only true where AVX is available.
+                unsafe { diffuse_x8::sample_batch(&diffuse, &mut bsdf_samples) };
+            }
+            for (i, lane) in lanes.iter_mut().enumerate() {
+                if let (Some(si), Some(bsdf)) = (&hits[i], &bsdfs[i]) {
+                    let bs = bsdf_samples[i].take();
+                    done[i] = p.follow_sample(t, &mut lane.path, si, bsdf, bs, &mut lane.sampler);
                 }
             }
             // Stage 5: the shadow rays; the ended paths' results are kept.

@@ -147,10 +147,15 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
     use std::arch::x86_64::*;
     type V = [__m256; 3];
     let src = Sources::of(q);
-    // Lane k of the result is f(k). Built in registers: eight scalar stores read back as one
-    // vector would wait for the stores to retire.
-    let gather =
-        |f: &dyn Fn(usize) -> f32| _mm256_set_ps(f(7), f(6), f(5), f(4), f(3), f(2), f(1), f(0));
+    // Lane k of the vector is the expression with `k` bound to k. Built in registers: eight
+    // scalar stores read back as one vector would wait for the stores to retire. (A macro,
+    // so that no closure call is left behind.)
+    macro_rules! gather {
+        (|$k:ident| $e:expr) => {{
+            let f = |$k: usize| $e;
+            _mm256_set_ps(f(7), f(6), f(5), f(4), f(3), f(2), f(1), f(0))
+        }};
+    }
     let store = |a: __m256| {
         let mut out = [0.0f32; LANES];
         // SAFETY: `out` holds eight f32.
@@ -174,8 +179,8 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
     // !(a >= b), true for NaN as the scalar `if a >= b { return }` falls through.
     let not_ge = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_NGE_UQ>(a, b);
     let bits = |m: __m256| _mm256_movemask_ps(m) as u32;
-    let point = |j: usize| [0, 1, 2].map(|c| gather(&|k| src.p[k][j][c]));
-    let normal = |j: usize| [0, 1, 2].map(|c| gather(&|k| src.vn[k][j][c]));
+    let point = |j: usize| [0, 1, 2].map(|c| gather!(|k| src.p[k][j][c]));
+    let normal = |j: usize| [0, 1, 2].map(|c| gather!(|k| src.vn[k][j][c]));
     let dot = |a: V, b: V| add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]));
     let cross = |a: V, b: V| {
         [
@@ -217,9 +222,9 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
 
     let p = [point(0), point(1), point(2)];
     let b = [
-        gather(&|k| q[k].hit.b0),
-        gather(&|k| q[k].hit.b1),
-        gather(&|k| q[k].hit.b2),
+        gather!(|k| q[k].hit.b0),
+        gather!(|k| q[k].hit.b1),
+        gather!(|k| q[k].hit.b2),
     ];
     // barycentric_point: Σ bᵢ·vᵢ and Σ |bᵢ·vᵢ|, left to right.
     let bp = [scale(b[0], p[0]), scale(b[1], p[1]), scale(b[2], p[2])];
@@ -230,7 +235,7 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
         err[c] = add(add(abs(bp[0][c]), abs(bp[1][c])), abs(bp[2][c]));
     }
     let p_error = scale(splat(crate::math::gamma(7)), err);
-    let uv = [0, 1, 2].map(|j| [0, 1].map(|c| gather(&|k| src.uv[k][j][c])));
+    let uv = [0, 1, 2].map(|j| [0, 1].map(|c| gather!(|k| src.uv[k][j][c])));
     let uv_hit = [0, 1].map(|c| {
         add(
             add(mul(b[0], uv[0][c]), mul(b[1], uv[1][c])),
@@ -240,9 +245,9 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
     let dp02 = vsub(p[0], p[2]);
     let dp12 = vsub(p[1], p[2]);
     // Mesh::geometric_normal, then the interpolated vertex normal where there is one.
-    let flip = gather(&|k| if q[k].mesh.flip_normals { -0.0 } else { 0.0 });
+    let flip = gather!(|k| if q[k].mesh.flip_normals { -0.0 } else { 0.0 });
     let mut n = vxor(normalize_or_zero(cross(dp02, dp12)), flip);
-    let has_vn = gather(&|k| {
+    let has_vn = gather!(|k| {
         f32::from_bits(if q[k].mesh.normals.is_empty() {
             0
         } else {
@@ -285,7 +290,7 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
         has_vn,
     );
     // SurfaceInteraction::new: wo = −normalize(d).
-    let d = [0, 1, 2].map(|c| gather(&|k| q[k].ray.d[c]));
+    let d = [0, 1, 2].map(|c| gather!(|k| q[k].ray.d[c]));
     let wo = vxor(scale(length_recip(d), d), splat(-0.0));
     // SurfaceInteraction::adapt_shading_normal's test, on the side of the surface wo is on.
     let s = select(lt(dot(wo, n), zero), splat(-1.0), splat(1.0));

@@ -6,6 +6,7 @@ pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
 pub mod diffuse_transmission;
+pub mod diffuse_x8;
 pub mod fresnel;
 pub mod layered;
 pub mod microfacet;

@@ -1,0 +1,242 @@
+//! Eight diffuse BSDF samples at once: [`Bsdf::sample_f`] of a [`DiffuseBxdf`] (Malley's
+//! cosine-weighted hemisphere through the concentric disk, then the shading frame and the
+//! geometric-normal check) for eight surfaces in the f32 lanes of AVX registers.
+//!
+//! Each lane performs exactly the IEEE operations of the scalar code in the same order,
+//! and the disk's `cos` and `sin` are the scalar ones called lane by lane, so every sample
+//! is bit-identical to the scalar one (tested). The wavefront path loop samples its diffuse
+//! surfaces this way: the frame products, the disk's divisions and the square root are a
+//! dependent chain per sample, which eight lanes share.
+
+use super::{Bsdf, BsdfSample, Bxdf, BxdfFlags};
+use crate::math::INV_PI;
+use glam::{Vec2, Vec3};
+
+/// Lanes per call.
+pub const LANES: usize = 8;
+
+/// One sample to take: a diffuse BSDF, the outgoing direction (world space) and the 2-D
+/// sample number.
+#[derive(Clone, Copy)]
+pub struct DiffuseQuery<'a> {
+    pub bsdf: &'a Bsdf,
+    pub wo: Vec3,
+    pub u: Vec2,
+}
+
+/// Whether [`sample8`] may be called on this CPU.
+pub fn available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // The macro caches the CPU's answer itself.
+        std::arch::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// [`Bsdf::sample_f`] for eight queries whose BSDFs are all [`Bxdf::Diffuse`] (panics
+/// otherwise).
+///
+/// # Safety
+/// The CPU must support AVX ([`available`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+pub unsafe fn sample8(q: &[DiffuseQuery; LANES]) -> [Option<BsdfSample>; LANES] {
+    use std::arch::x86_64::*;
+    use std::f32::consts::PI;
+    type V = [__m256; 3];
+    // Lane k of the vector is the expression with `k` bound to k (a macro, so that no
+    // closure call is left behind).
+    macro_rules! gather {
+        (|$k:ident| $e:expr) => {{
+            let f = |$k: usize| $e;
+            _mm256_set_ps(f(7), f(6), f(5), f(4), f(3), f(2), f(1), f(0))
+        }};
+    }
+    let store = |a: __m256| {
+        let mut out = [0.0f32; LANES];
+        // SAFETY: `out` holds eight f32.
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), a) };
+        out
+    };
+    let splat = |x: f32| _mm256_set1_ps(x);
+    let add = |a: __m256, b: __m256| _mm256_add_ps(a, b);
+    let sub = |a: __m256, b: __m256| _mm256_sub_ps(a, b);
+    let mul = |a: __m256, b: __m256| _mm256_mul_ps(a, b);
+    let div = |a: __m256, b: __m256| _mm256_div_ps(a, b);
+    let and = |a: __m256, b: __m256| _mm256_and_ps(a, b);
+    let abs = |a: __m256| _mm256_andnot_ps(splat(-0.0), a);
+    // `mask ? a : b`
+    let select = |mask: __m256, a: __m256, b: __m256| _mm256_blendv_ps(b, a, mask);
+    let lt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_LT_OQ>(a, b);
+    let gt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_GT_OQ>(a, b);
+    let eq = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_EQ_OQ>(a, b);
+    let xor = |a: __m256, b: __m256| _mm256_xor_ps(a, b);
+    let bits = |m: __m256| _mm256_movemask_ps(m) as u32;
+    let dot = |a: V, b: V| add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]));
+    let wo: V = [0, 1, 2].map(|c| gather!(|k| q[k].wo[c]));
+    let fx: V = [0, 1, 2].map(|c| gather!(|k| q[k].bsdf.frame.x[c]));
+    let fy: V = [0, 1, 2].map(|c| gather!(|k| q[k].bsdf.frame.y[c]));
+    let fz: V = [0, 1, 2].map(|c| gather!(|k| q[k].bsdf.frame.z[c]));
+    let ng: V = [0, 1, 2].map(|c| gather!(|k| q[k].bsdf.ng[c]));
+    // Frame::to_local.
+    let lo = [dot(wo, fx), dot(wo, fy), dot(wo, fz)];
+    let zero = splat(0.0);
+    // sampling::sample_uniform_disk_concentric: o = 2u − 1, both wedges' angles, a select.
+    let o = [
+        sub(mul(splat(2.0), gather!(|k| q[k].u.x)), splat(1.0)),
+        sub(mul(splat(2.0), gather!(|k| q[k].u.y)), splat(1.0)),
+    ];
+    let centre = and(eq(o[0], zero), eq(o[1], zero));
+    let x_major = gt(abs(o[0]), abs(o[1]));
+    let theta_x = mul(splat(PI / 4.0), div(o[1], o[0]));
+    let theta_y = sub(splat(PI / 2.0), mul(splat(PI / 4.0), div(o[0], o[1])));
+    let r = select(x_major, o[0], o[1]);
+    let theta = store(select(x_major, theta_x, theta_y));
+    let cos = gather!(|k| theta[k].cos());
+    let sin = gather!(|k| theta[k].sin());
+    let d = [
+        _mm256_andnot_ps(centre, mul(r, cos)),
+        _mm256_andnot_ps(centre, mul(r, sin)),
+    ];
+    // sampling::sample_cosine_hemisphere, on the side of wo (DiffuseBxdf::sample_f).
+    let z = _mm256_sqrt_ps(_mm256_max_ps(
+        sub(sub(splat(1.0), mul(d[0], d[0])), mul(d[1], d[1])),
+        zero,
+    ));
+    let z = xor(z, and(lt(lo[2], zero), splat(-0.0)));
+    let pdf = mul(_mm256_max_ps(abs(z), zero), splat(INV_PI));
+    // Frame::from_local: x·wi.x + y·wi.y + z·wi.z.
+    let wi: V = [0, 1, 2].map(|c| add(add(mul(fx[c], d[0]), mul(fy[c], d[1])), mul(fz[c], z)));
+    // Bsdf::sample_f's checks that do not depend on f: lo.z ≠ 0, pdf ≠ 0, the local
+    // wi.z ≠ 0, and both frames agreeing on reflection.
+    let same_side_geometric = gt(mul(dot(wo, ng), dot(wi, ng)), zero);
+    let same_side_shading = gt(mul(lo[2], z), zero);
+    let fail = [
+        eq(lo[2], zero),
+        eq(pdf, zero),
+        eq(z, zero),
+        xor(same_side_geometric, same_side_shading),
+    ];
+    let fail = bits(fail.into_iter().fold(zero, |a, b| _mm256_or_ps(a, b)));
+    let (wi, pdf) = ([0, 1, 2].map(|c| store(wi[c])), store(pdf));
+    std::array::from_fn(|k| {
+        let Bxdf::Diffuse(b) = &q[k].bsdf.bxdf else {
+            panic!("sample8 takes diffuse BSDFs only");
+        };
+        let f = b.r * INV_PI;
+        if fail & (1 << k) != 0 || f.is_black() || !f.is_finite() {
+            return None;
+        }
+        Some(BsdfSample::new(
+            f,
+            Vec3::new(wi[0][k], wi[1][k], wi[2][k]),
+            pdf[k],
+            BxdfFlags::DIFFUSE_REFLECTION,
+            1.0,
+        ))
+    })
+}
+
+/// [`sample8`] for any number of queries, eight at a time: the sample of `q[j].1` goes to
+/// `out[q[j].0]`. A last partial batch is padded with its first query.
+///
+/// # Safety
+/// The CPU must support AVX ([`available`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+pub unsafe fn sample_batch(q: &[(usize, DiffuseQuery)], out: &mut [Option<BsdfSample>]) {
+    for chunk in q.chunks(LANES) {
+        let lanes: [DiffuseQuery; LANES] =
+            std::array::from_fn(|k| chunk.get(k).unwrap_or(&chunk[0]).1);
+        // SAFETY: AVX is available (this function's contract).
+        let samples = unsafe { sample8(&lanes) };
+        for (&(slot, _), s) in chunk.iter().zip(samples) {
+            out[slot] = s;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::bsdf::{DiffuseBxdf, TransportMode};
+    use crate::math::{Rgb, XorShift64Star};
+
+    fn unit(rng: &mut XorShift64Star) -> Vec3 {
+        crate::math::sampling::sample_uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32()))
+    }
+
+    #[test]
+    fn eight_lane_diffuse_samples_are_the_scalar_ones_bit_for_bit() {
+        if !available() {
+            eprintln!("no AVX: the lanes are not used on this CPU");
+            return;
+        }
+        let mut rng = XorShift64Star(5);
+        let (mut sampled, mut rejected) = (0, 0);
+        for case in 0..20_000 {
+            let bsdfs: Vec<Bsdf> = (0..LANES)
+                .map(|_| {
+                    let ns = unit(&mut rng);
+                    // The geometric normal near the shading one, sometimes across it, so
+                    // that the frames disagree for some directions.
+                    let ng = (ns + 0.7 * unit(&mut rng)).normalize_or_zero();
+                    let r = match (rng.next_f32() * 8.0) as u32 {
+                        0 => Rgb::BLACK,
+                        1 => Rgb::new(f32::INFINITY, 0.5, 0.5),
+                        _ => Rgb::new(rng.next_f32(), rng.next_f32(), rng.next_f32()),
+                    };
+                    Bsdf::new(ns, unit(&mut rng), ng, Bxdf::Diffuse(DiffuseBxdf { r }))
+                })
+                .collect();
+            let q: [DiffuseQuery; LANES] = std::array::from_fn(|k| {
+                let u = match (rng.next_f32() * 16.0) as u32 {
+                    0 => Vec2::splat(0.5), // the disk's centre
+                    1 => Vec2::new(0.5, rng.next_f32()),
+                    2 => Vec2::new(rng.next_f32(), 0.5),
+                    3 => Vec2::new(0.0, rng.next_f32()),
+                    _ => Vec2::new(rng.next_f32(), rng.next_f32()),
+                };
+                // Now and then wo in the shading plane (its local z is zero).
+                let wo = if rng.next_f32() < 0.02 {
+                    bsdfs[k].frame.x
+                } else {
+                    unit(&mut rng)
+                };
+                DiffuseQuery {
+                    bsdf: &bsdfs[k],
+                    wo,
+                    u,
+                }
+            });
+            // SAFETY: AVX is available.
+            let lanes = unsafe { sample8(&q) };
+            for (k, (lane, q)) in lanes.iter().zip(&q).enumerate() {
+                let one = q.bsdf.sample_f(q.wo, 0.5, q.u, TransportMode::Radiance);
+                assert_eq!(
+                    format!("{lane:?}"),
+                    format!("{one:?}"),
+                    "case {case} lane {k}: wo {:?} u {:?} {:?}",
+                    q.wo,
+                    q.u,
+                    q.bsdf
+                );
+                if one.is_some() {
+                    sampled += 1;
+                } else {
+                    rejected += 1;
+                }
+            }
+        }
+        // Both outcomes, in proportions the inputs make: a quarter of the BSDFs are black
+        // or infinite, and about a third of the rest see the frames disagree.
+        assert!(
+            sampled > 60_000 && rejected > 30_000,
+            "{sampled} sampled, {rejected} rejected"
+        );
+    }
+}
