@@ -103,7 +103,7 @@ impl PathIntegrator {
         hit: Option<&mut SurfaceInteraction>,
         sampler: &mut Sampler,
     ) -> Step {
-        let (si, bsdf, light) = match self.shade(t, path, hit, sampler) {
+        let (si, bsdf, wants_light) = match self.shade(t, path, hit) {
             Shade::Ended => {
                 return Step {
                     shadow: None,
@@ -116,7 +116,16 @@ impl PathIntegrator {
                     done: false,
                 }
             }
-            Shade::Surface { si, bsdf, light } => (si, bsdf, light),
+            Shade::Surface {
+                si,
+                bsdf,
+                wants_light,
+            } => (si, bsdf, wants_light),
+        };
+        let light = if wants_light {
+            choose_light(t, si, sampler)
+        } else {
+            None
         };
         let shadow = light.and_then(|chosen| {
             let (ray, t_max, ld) = light_contribution(t.scene, si, &bsdf, chosen)?;
@@ -131,15 +140,14 @@ impl PathIntegrator {
     }
 
     /// The first part of [`PathIntegrator::step`]: the emission at the vertex, its BSDF, and
-    /// the light sample it asks for (the light chosen, with its probability); the sample
-    /// numbers of the light sample are drawn here, in the order `li` draws them.
+    /// whether it takes a light sample. It draws no sample number: the light sample's are
+    /// the next the path draws ([`choose_light`]).
     #[inline(always)]
     pub fn shade<'a>(
         &self,
         t: &mut Tracer,
         path: &mut PathState,
         hit: Option<&'a mut SurfaceInteraction>,
-        sampler: &mut Sampler,
     ) -> Shade<'a> {
         let scene = t.scene;
         let p = path;
@@ -168,12 +176,12 @@ impl PathIntegrator {
         if self.regularize && p.any_non_specular {
             bsdf.regularize();
         }
-        let light = if bsdf.bxdf.is_specular() {
-            None
-        } else {
-            choose_light(t, si, sampler)
-        };
-        Shade::Surface { si, bsdf, light }
+        let wants_light = !bsdf.bxdf.is_specular();
+        Shade::Surface {
+            si,
+            bsdf,
+            wants_light,
+        }
     }
 
     /// The last part of [`PathIntegrator::step`]: the BSDF sample that makes the path's next
@@ -247,11 +255,12 @@ pub enum Shade<'a> {
     Ended,
     /// A medium interface: the path's ray continues through it.
     PassedThrough,
-    /// A surface to scatter from, and the light sample asked for there.
+    /// A surface to scatter from, and whether it takes a light sample ([`choose_light`],
+    /// whose numbers are the next the path draws).
     Surface {
         si: &'a mut SurfaceInteraction,
         bsdf: Bsdf,
-        light: Option<(LiRequest, f32)>,
+        wants_light: bool,
     },
 }
 
@@ -317,16 +326,27 @@ fn light_contribution(
 /// The first half of pbrt-v4 `SampleLd`: the light chosen for `si`, with its probability,
 /// and the numbers its sample will use.
 #[inline(always)]
-fn choose_light(
+pub fn choose_light(
     t: &Tracer,
     si: &SurfaceInteraction,
     sampler: &mut Sampler,
 ) -> Option<(LiRequest, f32)> {
+    let (ctx, ul, u) = light_numbers(si, sampler);
+    let (light, p_choose) = t.scene.light_sampler.sample(&ctx, ul)?;
+    Some((LiRequest { light, ctx, u }, p_choose))
+}
+
+/// What [`choose_light`] draws before it chooses: the receiver, the number that chooses
+/// the light and the 2-D number of its sample.
+#[inline(always)]
+pub fn light_numbers(
+    si: &SurfaceInteraction,
+    sampler: &mut Sampler,
+) -> (LightSampleContext, f32, glam::Vec2) {
     let ctx = LightSampleContext::from_interaction(si);
     let ul = sampler.get_1d();
     let u = sampler.get_2d();
-    let (light, p_choose) = t.scene.light_sampler.sample(&ctx, ul)?;
-    Some((LiRequest { light, ctx, u }, p_choose))
+    (ctx, ul, u)
 }
 
 /// The second half of pbrt-v4 `SampleLd`, from `light`'s sample `ls`: the shadow ray, its

@@ -14,11 +14,11 @@
 //! sample order once a chunk of pixel samples is done, as the one-path-at-a-time loop adds
 //! them, so the image is bit-identical to that loop's (tested).
 
-use super::path::{shadow_test, PathIntegrator, PathState, Shade, ShadowTest};
+use super::path::{light_numbers, shadow_test, PathIntegrator, PathState, Shade, ShadowTest};
 use super::Tracer;
 use crate::film::Tile;
 use crate::geometry::SurfaceInteraction;
-use crate::light::sample_li_mis_batch;
+use crate::light::{sample_li_mis_batch, LiRequest};
 use crate::material::bsdf::diffuse_x8::{self, DiffuseQuery};
 use crate::material::bsdf::{Bxdf, TransportMode};
 use crate::material::Bsdf;
@@ -95,6 +95,9 @@ pub(crate) fn render_tile(
     let mut results = vec![(Rgb::BLACK, 0.0f32); CHUNK.min(total)];
     let mut bsdfs: Vec<Option<Bsdf>> = vec![None; PATHS_IN_FLIGHT];
     let (mut reqs, mut asked, mut samples) = (Vec::new(), Vec::new(), Vec::new());
+    let mut choices = Vec::with_capacity(PATHS_IN_FLIGHT);
+    let mut chosen = [None; PATHS_IN_FLIGHT];
+    let mut light_u = [glam::Vec2::ZERO; PATHS_IN_FLIGHT];
     let mut bsdf_samples = [None; PATHS_IN_FLIGHT];
     let mut bad = 0;
     let mut chunk_start = 0;
@@ -123,29 +126,48 @@ pub(crate) fn render_tile(
             let rays = lanes.iter().zip(&active).enumerate();
             let rays = rays.filter_map(|(i, (lane, &on))| on.then_some((i, &lane.path.ray)));
             t.intersect_many(rays, f32::INFINITY, &mut hits);
-            // Stage 2: shade it, asking for a light sample.
+            // Stage 2: shade it, drawing the numbers of its light sample.
             let mut done = [false; PATHS_IN_FLIGHT];
-            reqs.clear();
-            asked.clear();
+            choices.clear();
             for (i, lane) in lanes.iter_mut().enumerate() {
                 bsdfs[i] = None;
                 if !active[i] {
                     continue;
                 }
                 lane.shadow = None;
-                match p.shade(t, &mut lane.path, hits[i].as_mut(), &mut lane.sampler) {
+                match p.shade(t, &mut lane.path, hits[i].as_mut()) {
                     Shade::Ended => done[i] = true,
                     Shade::PassedThrough => {}
-                    Shade::Surface { bsdf, light, .. } => {
-                        if let Some((req, p_choose)) = light {
-                            reqs.push(req);
-                            asked.push((i, p_choose));
+                    Shade::Surface {
+                        si,
+                        bsdf,
+                        wants_light,
+                    } => {
+                        if wants_light {
+                            let (ctx, ul, u) = light_numbers(si, &mut lane.sampler);
+                            choices.push((i, ctx, ul));
+                            light_u[i] = u;
                         }
                         bsdfs[i] = Some(bsdf);
                     }
                 }
             }
-            // Stage 3: all the light samples at once, and their shadow rays.
+            // Stage 3: the lights chosen, eight receivers at a time in the light BVH.
+            scene.light_sampler.sample_many(&choices, &mut chosen);
+            reqs.clear();
+            asked.clear();
+            for (i, ctx, _) in &choices {
+                if let Some((light, p_choose)) = chosen[*i] {
+                    let u = light_u[*i];
+                    reqs.push(LiRequest {
+                        light,
+                        ctx: *ctx,
+                        u,
+                    });
+                    asked.push((*i, p_choose));
+                }
+            }
+            // Stage 4: all the light samples at once, and their shadow rays.
             sample_li_mis_batch(&scene.lights, &scene.shapes, &reqs, &mut samples);
             for ((req, &(i, p_choose)), ls) in reqs.iter().zip(&asked).zip(&samples) {
                 if let (Some(ls), Some(si), Some(bsdf)) = (ls, &hits[i], &bsdfs[i]) {
@@ -153,7 +175,7 @@ pub(crate) fn render_tile(
                         shadow_test(scene, &lanes[i].path, si, bsdf, (req, p_choose), ls);
                 }
             }
-            // Stage 4: the next rays, from BSDF samples taken with `next_ray`'s numbers;
+            // Stage 5: the next rays, from BSDF samples taken with `next_ray`'s numbers;
             // the diffuse surfaces' eight at a time in SIMD lanes.
             let batch = diffuse_x8::available();
             let mut diffuse = Vec::with_capacity(PATHS_IN_FLIGHT);
@@ -180,7 +202,7 @@ pub(crate) fn render_tile(
                     done[i] = p.follow_sample(t, &mut lane.path, si, bsdf, bs, &mut lane.sampler);
                 }
             }
-            // Stage 5: the shadow rays; the ended paths' results are kept.
+            // Stage 6: the shadow rays; the ended paths' results are kept.
             for (i, lane) in lanes.iter_mut().enumerate() {
                 if let Some(s) = lane.shadow.take() {
                     if !t.occluded(&s.ray, s.t_max) {

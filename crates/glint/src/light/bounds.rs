@@ -455,6 +455,107 @@ impl ImportancePair {
     }
 }
 
+impl ImportancePair {
+    /// [`ImportancePair::importance`] for eight receivers (`p[k]`, `n[k]`) at once, in the
+    /// f32 lanes of AVX registers: the lanes are the receivers, each child's bounds are
+    /// broadcast, and every lane performs the operations of `importance` in the same order,
+    /// so each result is bit-identical to it (tested). Every light sample evaluates the
+    /// root's pair; the eight chains of square roots and divisions share their latency.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    pub unsafe fn importance8(&self, p: &[Vec3; 8], n: &[Vec3; 8]) -> [[f32; 2]; 8] {
+        use crate::math::lanes::gather8_vec3;
+        use std::arch::x86_64::*;
+        type V = [__m256; 3];
+        let splat = |x: f32| _mm256_set1_ps(x);
+        let add = |a: __m256, b: __m256| _mm256_add_ps(a, b);
+        let sub = |a: __m256, b: __m256| _mm256_sub_ps(a, b);
+        let mul = |a: __m256, b: __m256| _mm256_mul_ps(a, b);
+        let div = |a: __m256, b: __m256| _mm256_div_ps(a, b);
+        let and = |a: __m256, b: __m256| _mm256_and_ps(a, b);
+        let abs = |a: __m256| _mm256_andnot_ps(splat(-0.0), a);
+        // `mask ? a : b`
+        let select = |mask: __m256, a: __m256, b: __m256| _mm256_blendv_ps(b, a, mask);
+        let lt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_LT_OQ>(a, b);
+        let gt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_GT_OQ>(a, b);
+        let le = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_LE_OQ>(a, b);
+        let eq = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_EQ_OQ>(a, b);
+        let dot = |a: V, b: V| add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]));
+        let (zero, one) = (splat(0.0), splat(1.0));
+        // safe_sqrt: x.max(0.0).sqrt(); `maxps` returns its second operand (0) for NaN.
+        let safe_sqrt = |x: __m256| _mm256_sqrt_ps(_mm256_max_ps(x, zero));
+        let cos_sub_clamped = |sin_a: __m256, cos_a: __m256, sin_b: __m256, cos_b: __m256| {
+            select(
+                gt(cos_a, cos_b),
+                one,
+                add(mul(cos_a, cos_b), mul(sin_a, sin_b)),
+            )
+        };
+        let sin_sub_clamped = |sin_a: __m256, cos_a: __m256, sin_b: __m256, cos_b: __m256| {
+            select(
+                gt(cos_a, cos_b),
+                zero,
+                sub(mul(sin_a, cos_b), mul(cos_a, sin_b)),
+            )
+        };
+        let pl: V = gather8_vec3!(|k| p[k]);
+        let nl: V = gather8_vec3!(|k| n[k]);
+        let has_n = _mm256_xor_ps(
+            and(and(eq(nl[0], zero), eq(nl[1], zero)), eq(nl[2], zero)),
+            _mm256_castsi256_ps(_mm256_set1_epi32(-1)),
+        );
+        let mut out = [[0.0f32; 2]; 8];
+        for child in 0..2 {
+            let b = |l: Lanes| splat(l.0[child]);
+            let d: V = [0, 1, 2].map(|c| sub(pl[c], b(self.centre[c])));
+            let d2_centre = dot(d, d);
+            // f32::max(d2_centre, min_d2): `maxps` returns min_d2 for a NaN distance.
+            let d2 = _mm256_max_ps(d2_centre, b(self.min_d2));
+            let rcp = div(one, _mm256_sqrt_ps(d2_centre));
+            let valid = and(lt(abs(rcp), splat(f32::INFINITY)), gt(rcp, zero));
+            let wi: V = d.map(|dk| and(mul(dk, rcp), valid));
+            let w: V = [0, 1, 2].map(|c| b(self.w[c]));
+            let cos_w = dot(w, wi);
+            let cos_theta_w = if self.two_sided.0[child] > 0.0 {
+                abs(cos_w)
+            } else {
+                cos_w
+            };
+            let sin_theta_w = safe_sqrt(sub(one, mul(cos_theta_w, cos_theta_w)));
+            let radius2 = b(self.radius2);
+            let cos_theta_b = select(
+                lt(d2_centre, radius2),
+                splat(-1.0),
+                safe_sqrt(sub(one, div(radius2, d2_centre))),
+            );
+            let sin_theta_b = safe_sqrt(sub(one, mul(cos_theta_b, cos_theta_b)));
+            let (sin_o, cos_o) = (b(self.sin_theta_o), b(self.cos_theta_o));
+            let cos_theta_x = cos_sub_clamped(sin_theta_w, cos_theta_w, sin_o, cos_o);
+            let sin_theta_x = sin_sub_clamped(sin_theta_w, cos_theta_w, sin_o, cos_o);
+            let cos_theta_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
+            let mut importance = div(mul(b(self.phi), cos_theta_p), d2);
+            let cos_theta_i = abs(dot(wi, nl));
+            let sin_theta_i = safe_sqrt(sub(one, mul(cos_theta_i, cos_theta_i)));
+            let at_receiver = cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
+            importance = select(has_n, mul(importance, at_receiver), importance);
+            importance = select(le(cos_theta_p, b(self.cos_theta_e)), zero, importance);
+            importance = select(le(d2, zero), zero, importance);
+            // NaN → 0, then max(x, 0).
+            let importance = _mm256_max_ps(importance, zero);
+            let mut lanes = [0.0f32; 8];
+            // SAFETY: `lanes` holds eight f32.
+            unsafe { _mm256_storeu_ps(lanes.as_mut_ptr(), importance) };
+            for (o, x) in out.iter_mut().zip(lanes) {
+                o[child] = x;
+            }
+        }
+        out
+    }
+}
+
 /// The emission bounds of `light` (pbrt-v4 `Light::Bounds()`), or `None` for lights at
 /// infinity (distant, infinite), which the BVH light sampler handles separately.
 pub fn light_bounds(light: &Light, shapes: &Shapes) -> Option<LightBounds> {
@@ -651,6 +752,28 @@ mod tests {
         assert_eq!(LightBounds::default().union(&a), a);
     }
 
+    /// Random bounds for the importance tests, from uniform numbers `f(lo, hi)`: boxes
+    /// around points in [-2, 2]³, every eighth a point light (a degenerate box), random
+    /// axes, cones and sidedness.
+    fn random_bounds(f: &mut dyn FnMut(f32, f32) -> f32, i: usize) -> ImportanceBounds {
+        let c = Vec3::new(f(-2.0, 2.0), f(-2.0, 2.0), f(-2.0, 2.0));
+        let e = if i.is_multiple_of(8) {
+            Vec3::ZERO
+        } else {
+            Vec3::new(f(0.0, 1.0), f(0.0, 1.0), f(0.0, 1.0))
+        };
+        let w = Vec3::new(f(-1.0, 1.0), f(-1.0, 1.0), f(-1.0, 1.0));
+        LightBounds::new(
+            Aabb::new(c - e, c + e),
+            w,
+            f(0.0, 10.0),
+            f(-1.0, 1.0),
+            f(-1.0, 1.0),
+            f(0.0, 1.0) < 0.5,
+        )
+        .importance_bounds()
+    }
+
     /// The paired evaluation must pick exactly what the scalar one would, or light
     /// sampling's pmf would no longer match its choices: compare bits over random bounds,
     /// points inside and outside them, point lights, both sidednesses, and receivers with
@@ -662,26 +785,7 @@ mod tests {
         let mut cases = 0;
         let mut nonzero = 0;
         for i in 0..4000 {
-            let bounds = |f: &mut dyn FnMut(f32, f32) -> f32| {
-                let c = Vec3::new(f(-2.0, 2.0), f(-2.0, 2.0), f(-2.0, 2.0));
-                // Every eighth light is a point (a degenerate box).
-                let e = if i % 8 == 0 {
-                    Vec3::ZERO
-                } else {
-                    Vec3::new(f(0.0, 1.0), f(0.0, 1.0), f(0.0, 1.0))
-                };
-                let w = Vec3::new(f(-1.0, 1.0), f(-1.0, 1.0), f(-1.0, 1.0));
-                LightBounds::new(
-                    Aabb::new(c - e, c + e),
-                    w,
-                    f(0.0, 10.0),
-                    f(-1.0, 1.0),
-                    f(-1.0, 1.0),
-                    f(0.0, 1.0) < 0.5,
-                )
-                .importance_bounds()
-            };
-            let (a, b) = (bounds(&mut f), bounds(&mut f));
+            let (a, b) = (random_bounds(&mut f, i), random_bounds(&mut f, i));
             let p = Vec3::new(f(-3.0, 3.0), f(-3.0, 3.0), f(-3.0, 3.0));
             let n = match i % 3 {
                 0 => Vec3::ZERO,
@@ -700,6 +804,49 @@ mod tests {
         assert!(
             nonzero > cases / 2 && nonzero < 2 * cases,
             "{nonzero} of {cases}"
+        );
+    }
+
+    /// Eight receivers in AVX lanes must weigh both children exactly as the pair does one
+    /// receiver at a time: the same random bounds as above, receivers inside and outside
+    /// them, at a point light, with and without normals.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn eight_receiver_importance_is_the_pairs_bit_for_bit() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            eprintln!("no AVX: the lanes are not used on this CPU");
+            return;
+        }
+        let mut rng = crate::math::XorShift64Star(0x5eed_1234_abcd_0002);
+        let mut f = |lo: f32, hi: f32| lo + (hi - lo) * rng.next_f32();
+        let (mut lanes, mut nonzero) = (0, 0);
+        for i in 0..4000 {
+            let (a, b) = (random_bounds(&mut f, i), random_bounds(&mut f, i));
+            let pair = ImportancePair::new(&a, &b);
+            let p: [Vec3; 8] = std::array::from_fn(|k| match k {
+                0 => a.centre,
+                _ => Vec3::new(f(-3.0, 3.0), f(-3.0, 3.0), f(-3.0, 3.0)),
+            });
+            let n: [Vec3; 8] = std::array::from_fn(|k| match (i + k) % 3 {
+                0 => Vec3::ZERO,
+                _ => Vec3::new(f(-1.0, 1.0), f(-1.0, 1.0), f(-1.0, 1.0)).normalize_or(Vec3::Z),
+            });
+            // SAFETY: AVX is available.
+            let eight = unsafe { pair.importance8(&p, &n) };
+            for k in 0..8 {
+                let one = pair.importance(p[k], n[k]);
+                assert_eq!(
+                    eight[k].map(f32::to_bits),
+                    one.map(f32::to_bits),
+                    "case {i} lane {k}"
+                );
+                lanes += 1;
+                nonzero += one.iter().filter(|&&x| x > 0.0).count();
+            }
+        }
+        assert!(
+            nonzero > lanes / 2 && nonzero < 2 * lanes,
+            "{nonzero} of {lanes}"
         );
     }
 }

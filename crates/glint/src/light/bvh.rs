@@ -217,6 +217,47 @@ impl LightBvh {
 
     /// Chooses a light for the receiver `ctx`: (light index, probability).
     pub fn sample(&self, ctx: &LightSampleContext, u: f32) -> Option<(u32, f32)> {
+        self.sample_with_root(ctx, u, None)
+    }
+
+    /// [`LightBvh::sample`] for each `(slot, ctx, u)` of `q`, the result in `out[slot]`:
+    /// the same choices, bit for bit, with the root's two importances (which every sample
+    /// evaluates) computed for eight receivers at a time in AVX lanes.
+    pub fn sample_many(
+        &self,
+        q: &[(usize, LightSampleContext, f32)],
+        out: &mut [Option<(u32, f32)>],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(root) = self.nodes.first().filter(|r| !r.is_leaf) {
+            if std::arch::is_x86_feature_detected!("avx") {
+                for chunk in q.chunks(8) {
+                    let lane = |k: usize| &chunk.get(k).unwrap_or(&chunk[0]).1;
+                    let p = std::array::from_fn(|k| lane(k).p);
+                    let n = std::array::from_fn(|k| lane(k).n);
+                    // SAFETY: AVX is available.
+                    let ci = unsafe { root.children.importance8(&p, &n) };
+                    for (&(slot, ref ctx, u), ci) in chunk.iter().zip(ci) {
+                        out[slot] = self.sample_with_root(ctx, u, Some(ci));
+                    }
+                }
+                return;
+            }
+        }
+        for &(slot, ref ctx, u) in q {
+            out[slot] = self.sample(ctx, u);
+        }
+    }
+
+    /// [`LightBvh::sample`], given the root's two importances for `ctx` where they are
+    /// computed already (the root must then be an interior node).
+    #[inline]
+    fn sample_with_root(
+        &self,
+        ctx: &LightSampleContext,
+        u: f32,
+        root: Option<[f32; 2]>,
+    ) -> Option<(u32, f32)> {
         let p_inf = self.p_infinite();
         if u < p_inf {
             let u = (u / p_inf).min(ONE_MINUS_EPSILON);
@@ -240,7 +281,10 @@ impl LightBvh {
                 return None;
             }
             let c1 = node.child_or_light as usize;
-            let ci = node.children.importance(p, n);
+            let ci = match (index, root) {
+                (0, Some(ci)) => ci,
+                _ => node.children.importance(p, n),
+            };
             if ci[0] == 0.0 && ci[1] == 0.0 {
                 return None;
             }
@@ -472,6 +516,33 @@ mod tests {
                     assert_eq!(n.lb.bounds.union(&cb.bounds), n.lb.bounds);
                     assert!(n.lb.phi >= cb.phi * (1.0 - 1e-5));
                     assert!(n.lb.cos_theta_o <= cb.cos_theta_o + 1e-5);
+                }
+            }
+        }
+    }
+
+    /// The batched choice (the root weighed for eight receivers in lanes, then the
+    /// descent one receiver at a time) must be the single one, bit for bit: receivers in
+    /// batches of every length, on a tree with many levels, with and without lights at
+    /// infinity.
+    #[test]
+    fn batched_choices_are_the_single_ones() {
+        let mut rng = Rng(9);
+        for with_infinite in [false, true] {
+            let (shapes, lights) = mixed_scene(&mut rng, with_infinite);
+            let bvh = LightBvh::build(&lights, &shapes);
+            assert!(bvh.node_count() > 7, "a tree of several levels");
+            for len in 1..=20 {
+                let q: Vec<(usize, LightSampleContext, f32)> = (0..len)
+                    .map(|slot| (2 * slot, random_ctx(&mut rng), rng.f()))
+                    .collect();
+                let mut out = vec![Some((u32::MAX, -1.0)); 2 * len];
+                bvh.sample_many(&q, &mut out);
+                for (slot, ctx, u) in &q {
+                    let one = bvh.sample(ctx, *u);
+                    let bits = |c: Option<(u32, f32)>| c.map(|(l, p)| (l, p.to_bits()));
+                    assert_eq!(bits(out[*slot]), bits(one), "slot {slot} of {len}");
+                    assert_eq!(out[slot + 1], Some((u32::MAX, -1.0)), "untouched");
                 }
             }
         }

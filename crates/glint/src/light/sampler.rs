@@ -77,6 +77,24 @@ impl LightSampler {
         }
     }
 
+    /// [`LightSampler::sample`] for each `(slot, ctx, u)` of `q`, the result in
+    /// `out[slot]` (the BVH sampler weighs eight receivers at a time:
+    /// [`LightBvh::sample_many`]).
+    pub fn sample_many(
+        &self,
+        q: &[(usize, LightSampleContext, f32)],
+        out: &mut [Option<(u32, f32)>],
+    ) {
+        match self {
+            LightSampler::Bvh(b) => b.sample_many(q, out),
+            _ => {
+                for &(slot, ref ctx, u) in q {
+                    out[slot] = self.sample(ctx, u);
+                }
+            }
+        }
+    }
+
     /// Probability that `sample(ctx, ·)` returns `light`.
     #[inline]
     pub fn pmf(&self, ctx: &LightSampleContext, light: u32) -> f32 {

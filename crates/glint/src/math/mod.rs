@@ -4,6 +4,7 @@ pub mod chi2;
 pub mod distrib;
 pub mod erf;
 pub mod frame;
+pub mod lanes;
 pub mod rgb;
 pub mod rng;
 pub mod sampling;

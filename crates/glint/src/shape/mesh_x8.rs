@@ -146,16 +146,10 @@ impl<'a> Sources<'a> {
 pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
     use std::arch::x86_64::*;
     type V = [__m256; 3];
+    use crate::math::lanes::{gather8, gather8_vec3};
+    // The inputs are gathered into registers lane by lane (`gather8!`): eight scalar
+    // stores read back as one vector would wait for the stores to retire.
     let src = Sources::of(q);
-    // Lane k of the vector is the expression with `k` bound to k. Built in registers: eight
-    // scalar stores read back as one vector would wait for the stores to retire. (A macro,
-    // so that no closure call is left behind.)
-    macro_rules! gather {
-        (|$k:ident| $e:expr) => {{
-            let f = |$k: usize| $e;
-            _mm256_set_ps(f(7), f(6), f(5), f(4), f(3), f(2), f(1), f(0))
-        }};
-    }
     let store = |a: __m256| {
         let mut out = [0.0f32; LANES];
         // SAFETY: `out` holds eight f32.
@@ -179,8 +173,6 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
     // !(a >= b), true for NaN as the scalar `if a >= b { return }` falls through.
     let not_ge = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_NGE_UQ>(a, b);
     let bits = |m: __m256| _mm256_movemask_ps(m) as u32;
-    let point = |j: usize| [0, 1, 2].map(|c| gather!(|k| src.p[k][j][c]));
-    let normal = |j: usize| [0, 1, 2].map(|c| gather!(|k| src.vn[k][j][c]));
     let dot = |a: V, b: V| add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]));
     let cross = |a: V, b: V| {
         [
@@ -220,11 +212,15 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
     let is_zero = |a: V| and(and(eq(a[0], zero), eq(a[1], zero)), eq(a[2], zero));
     let out3 = |a: V| [store(a[0]), store(a[1]), store(a[2])];
 
-    let p = [point(0), point(1), point(2)];
+    let p = [
+        gather8_vec3!(|k| src.p[k][0]),
+        gather8_vec3!(|k| src.p[k][1]),
+        gather8_vec3!(|k| src.p[k][2]),
+    ];
     let b = [
-        gather!(|k| q[k].hit.b0),
-        gather!(|k| q[k].hit.b1),
-        gather!(|k| q[k].hit.b2),
+        gather8!(|k| q[k].hit.b0),
+        gather8!(|k| q[k].hit.b1),
+        gather8!(|k| q[k].hit.b2),
     ];
     // barycentric_point: Σ bᵢ·vᵢ and Σ |bᵢ·vᵢ|, left to right.
     let bp = [scale(b[0], p[0]), scale(b[1], p[1]), scale(b[2], p[2])];
@@ -235,7 +231,11 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
         err[c] = add(add(abs(bp[0][c]), abs(bp[1][c])), abs(bp[2][c]));
     }
     let p_error = scale(splat(crate::math::gamma(7)), err);
-    let uv = [0, 1, 2].map(|j| [0, 1].map(|c| gather!(|k| src.uv[k][j][c])));
+    let uv = [
+        [gather8!(|k| src.uv[k][0].x), gather8!(|k| src.uv[k][0].y)],
+        [gather8!(|k| src.uv[k][1].x), gather8!(|k| src.uv[k][1].y)],
+        [gather8!(|k| src.uv[k][2].x), gather8!(|k| src.uv[k][2].y)],
+    ];
     let uv_hit = [0, 1].map(|c| {
         add(
             add(mul(b[0], uv[0][c]), mul(b[1], uv[1][c])),
@@ -245,16 +245,20 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
     let dp02 = vsub(p[0], p[2]);
     let dp12 = vsub(p[1], p[2]);
     // Mesh::geometric_normal, then the interpolated vertex normal where there is one.
-    let flip = gather!(|k| if q[k].mesh.flip_normals { -0.0 } else { 0.0 });
+    let flip = gather8!(|k| if q[k].mesh.flip_normals { -0.0 } else { 0.0 });
     let mut n = vxor(normalize_or_zero(cross(dp02, dp12)), flip);
-    let has_vn = gather!(|k| {
+    let has_vn = gather8!(|k| {
         f32::from_bits(if q[k].mesh.normals.is_empty() {
             0
         } else {
             u32::MAX
         })
     });
-    let vn = [normal(0), normal(1), normal(2)];
+    let vn = [
+        gather8_vec3!(|k| src.vn[k][0]),
+        gather8_vec3!(|k| src.vn[k][1]),
+        gather8_vec3!(|k| src.vn[k][2]),
+    ];
     let bvn = [scale(b[0], vn[0]), scale(b[1], vn[1]), scale(b[2], vn[2])];
     let interpolated =
         normalize_or_zero([0, 1, 2].map(|c| add(add(bvn[0][c], bvn[1][c]), bvn[2][c])));
@@ -290,7 +294,7 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
         has_vn,
     );
     // SurfaceInteraction::new: wo = −normalize(d).
-    let d = [0, 1, 2].map(|c| gather!(|k| q[k].ray.d[c]));
+    let d = gather8_vec3!(|k| q[k].ray.d);
     let wo = vxor(scale(length_recip(d), d), splat(-0.0));
     // SurfaceInteraction::adapt_shading_normal's test, on the side of the surface wo is on.
     let s = select(lt(dot(wo, n), zero), splat(-1.0), splat(1.0));

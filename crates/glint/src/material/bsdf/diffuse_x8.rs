@@ -45,17 +45,10 @@ pub fn available() -> bool {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 pub unsafe fn sample8(q: &[DiffuseQuery; LANES]) -> [Option<BsdfSample>; LANES] {
+    use crate::math::lanes::{gather8, gather8_vec3};
     use std::arch::x86_64::*;
     use std::f32::consts::PI;
     type V = [__m256; 3];
-    // Lane k of the vector is the expression with `k` bound to k (a macro, so that no
-    // closure call is left behind).
-    macro_rules! gather {
-        (|$k:ident| $e:expr) => {{
-            let f = |$k: usize| $e;
-            _mm256_set_ps(f(7), f(6), f(5), f(4), f(3), f(2), f(1), f(0))
-        }};
-    }
     let store = |a: __m256| {
         let mut out = [0.0f32; LANES];
         // SAFETY: `out` holds eight f32.
@@ -77,18 +70,18 @@ pub unsafe fn sample8(q: &[DiffuseQuery; LANES]) -> [Option<BsdfSample>; LANES] 
     let xor = |a: __m256, b: __m256| _mm256_xor_ps(a, b);
     let bits = |m: __m256| _mm256_movemask_ps(m) as u32;
     let dot = |a: V, b: V| add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]));
-    let wo: V = [0, 1, 2].map(|c| gather!(|k| q[k].wo[c]));
-    let fx: V = [0, 1, 2].map(|c| gather!(|k| q[k].bsdf.frame.x[c]));
-    let fy: V = [0, 1, 2].map(|c| gather!(|k| q[k].bsdf.frame.y[c]));
-    let fz: V = [0, 1, 2].map(|c| gather!(|k| q[k].bsdf.frame.z[c]));
-    let ng: V = [0, 1, 2].map(|c| gather!(|k| q[k].bsdf.ng[c]));
+    let wo: V = gather8_vec3!(|k| q[k].wo);
+    let fx: V = gather8_vec3!(|k| q[k].bsdf.frame.x);
+    let fy: V = gather8_vec3!(|k| q[k].bsdf.frame.y);
+    let fz: V = gather8_vec3!(|k| q[k].bsdf.frame.z);
+    let ng: V = gather8_vec3!(|k| q[k].bsdf.ng);
     // Frame::to_local.
     let lo = [dot(wo, fx), dot(wo, fy), dot(wo, fz)];
     let zero = splat(0.0);
     // sampling::sample_uniform_disk_concentric: o = 2u − 1, both wedges' angles, a select.
     let o = [
-        sub(mul(splat(2.0), gather!(|k| q[k].u.x)), splat(1.0)),
-        sub(mul(splat(2.0), gather!(|k| q[k].u.y)), splat(1.0)),
+        sub(mul(splat(2.0), gather8!(|k| q[k].u.x)), splat(1.0)),
+        sub(mul(splat(2.0), gather8!(|k| q[k].u.y)), splat(1.0)),
     ];
     let centre = and(eq(o[0], zero), eq(o[1], zero));
     let x_major = gt(abs(o[0]), abs(o[1]));
@@ -96,8 +89,8 @@ pub unsafe fn sample8(q: &[DiffuseQuery; LANES]) -> [Option<BsdfSample>; LANES] 
     let theta_y = sub(splat(PI / 2.0), mul(splat(PI / 4.0), div(o[0], o[1])));
     let r = select(x_major, o[0], o[1]);
     let theta = store(select(x_major, theta_x, theta_y));
-    let cos = gather!(|k| theta[k].cos());
-    let sin = gather!(|k| theta[k].sin());
+    let cos = gather8!(|k| theta[k].cos());
+    let sin = gather8!(|k| theta[k].sin());
     let d = [
         _mm256_andnot_ps(centre, mul(r, cos)),
         _mm256_andnot_ps(centre, mul(r, sin)),
