@@ -239,8 +239,18 @@ impl Sampler {
         }
     }
 
-    #[inline]
+    /// The next dimension. The independent sampler's is a few integer operations and is
+    /// inlined at every call; the others, larger, are one call away.
+    #[inline(always)]
     pub fn get_1d(&mut self) -> f32 {
+        match self {
+            Sampler::Independent(s) => s.get_1d(),
+            _ => self.get_1d_other(),
+        }
+    }
+
+    #[inline(never)]
+    fn get_1d_other(&mut self) -> f32 {
         match self {
             Sampler::Independent(s) => s.get_1d(),
             Sampler::Stratified(s) => s.get_1d(),
@@ -251,8 +261,17 @@ impl Sampler {
         }
     }
 
-    #[inline]
+    /// The next two dimensions (inlined for the independent sampler, as `get_1d`).
+    #[inline(always)]
     pub fn get_2d(&mut self) -> Vec2 {
+        match self {
+            Sampler::Independent(s) => s.get_2d(),
+            _ => self.get_2d_other(),
+        }
+    }
+
+    #[inline(never)]
+    fn get_2d_other(&mut self) -> Vec2 {
         match self {
             Sampler::Independent(s) => s.get_2d(),
             Sampler::Stratified(s) => s.get_2d(),
