@@ -249,7 +249,7 @@ impl Sampler {
         }
     }
 
-    #[inline(never)]
+    #[inline]
     fn get_1d_other(&mut self) -> f32 {
         match self {
             Sampler::Independent(s) => s.get_1d(),
@@ -270,7 +270,7 @@ impl Sampler {
         }
     }
 
-    #[inline(never)]
+    #[inline]
     fn get_2d_other(&mut self) -> Vec2 {
         match self {
             Sampler::Independent(s) => s.get_2d(),
