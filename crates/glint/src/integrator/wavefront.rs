@@ -4,9 +4,12 @@
 //! path from camera to end before the next (Laine, Karras and Aila 2013, "Megakernels
 //! considered harmful"; pbrt-v4's GPU integrator and Mitsuba 3's vectorised variants are
 //! built this way). Each stage then sees a batch of like work, which is what SIMD kernels
-//! need: the light samples run four at a time in AVX lanes
-//! ([`crate::light::sample_li_mis_batch`]), which is where this loop gains over the
-//! one-path-at-a-time one (benches/README.md has the figures).
+//! need, and that is where this loop gains over the one-path-at-a-time one (benches/README.md
+//! has the figures): the triangle hits' interaction records run eight at a time in AVX lanes
+//! ([`crate::scene::Scene::intersect_many`]), the light BVH weighs eight receivers at once
+//! ([`crate::light::LightSampler::sample_many`]), the spherical-triangle light samples run
+//! four at a time ([`crate::light::sample_li_mis_batch`]) and the diffuse BSDF samples eight
+//! at a time ([`crate::material::bsdf::diffuse_x8`]).
 //!
 //! Every path is exactly [`PathIntegrator::li`]'s: the parts of the same
 //! [`PathIntegrator::step`], each path with its own sampler state drawing the same numbers,
@@ -178,6 +181,7 @@ pub(crate) fn render_tile(
             // Stage 5: the next rays, from BSDF samples taken with `next_ray`'s numbers;
             // the diffuse surfaces' eight at a time in SIMD lanes.
             let batch = diffuse_x8::available();
+            // Built each round: it borrows this round's BSDFs.
             let mut diffuse = Vec::with_capacity(PATHS_IN_FLIGHT);
             for (i, lane) in lanes.iter_mut().enumerate() {
                 if let (Some(si), Some(bsdf)) = (&hits[i], &bsdfs[i]) {

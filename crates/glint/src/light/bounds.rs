@@ -324,24 +324,21 @@ impl Lanes {
 
     #[inline(always)]
     fn map(self, f: impl Fn(f32) -> f32) -> Lanes {
-        Lanes(self.0.map(f))
+        let a = self.0;
+        Lanes([f(a[0]), f(a[1]), f(a[2]), f(a[3])])
     }
 
     #[inline(always)]
     fn zip(self, o: Lanes, f: impl Fn(f32, f32) -> f32) -> Lanes {
-        Lanes(std::array::from_fn(|i| f(self.0[i], o.0[i])))
+        let (a, b) = (self.0, o.0);
+        Lanes([f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3])])
     }
 
     /// Lane-wise `if c { t } else { f }`, with `c` from `cond`.
     #[inline(always)]
     fn select(a: Lanes, b: Lanes, cond: impl Fn(f32, f32) -> bool, t: Lanes, f: Lanes) -> Lanes {
-        Lanes(std::array::from_fn(|i| {
-            if cond(a.0[i], b.0[i]) {
-                t.0[i]
-            } else {
-                f.0[i]
-            }
-        }))
+        let lane = |i: usize| if cond(a.0[i], b.0[i]) { t.0[i] } else { f.0[i] };
+        Lanes([lane(0), lane(1), lane(2), lane(3)])
     }
 }
 
@@ -411,14 +408,19 @@ impl ImportancePair {
             Lanes::select(cos_a, cos_b, gt, zero, sin_a * cos_b - cos_a * sin_b)
         };
 
-        let d = [0, 1, 2].map(|k| Lanes::splat(p[k]) - self.centre[k]);
+        let d = [
+            Lanes::splat(p.x) - self.centre[0],
+            Lanes::splat(p.y) - self.centre[1],
+            Lanes::splat(p.z) - self.centre[2],
+        ];
         let d2_centre = dot(d, d);
         let d2 = d2_centre.zip(self.min_d2, f32::max);
 
         // wi = normalize_or_zero(p − centre), as glam computes it.
         let rcp = one / d2_centre.map(f32::sqrt);
         let valid = |r: f32, _: f32| r.is_finite() && r > 0.0;
-        let wi = d.map(|dk| Lanes::select(rcp, rcp, valid, dk * rcp, zero));
+        let wi_k = |dk: Lanes| Lanes::select(rcp, rcp, valid, dk * rcp, zero);
+        let wi = [wi_k(d[0]), wi_k(d[1]), wi_k(d[2])];
         let cos_w = dot(self.w, wi);
         let cos_theta_w = Lanes::select(self.two_sided, zero, gt, cos_w.map(f32::abs), cos_w);
         let sin_theta_w = safe_sqrt(one - cos_theta_w * cos_theta_w);
@@ -441,7 +443,7 @@ impl ImportancePair {
 
         let mut importance = self.phi * cos_theta_p / d2;
         if n != Vec3::ZERO {
-            let nl = [0, 1, 2].map(|k| Lanes::splat(n[k]));
+            let nl = [Lanes::splat(n.x), Lanes::splat(n.y), Lanes::splat(n.z)];
             let cos_theta_i = dot(wi, nl).map(f32::abs);
             let sin_theta_i = safe_sqrt(one - cos_theta_i * cos_theta_i);
             importance =
@@ -467,26 +469,13 @@ impl ImportancePair {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     pub unsafe fn importance8(&self, p: &[Vec3; 8], n: &[Vec3; 8]) -> [[f32; 2]; 8] {
+        use crate::math::lanes::f32x8::*;
         use crate::math::lanes::gather8_vec3;
-        use std::arch::x86_64::*;
-        type V = [__m256; 3];
-        let splat = |x: f32| _mm256_set1_ps(x);
-        let add = |a: __m256, b: __m256| _mm256_add_ps(a, b);
-        let sub = |a: __m256, b: __m256| _mm256_sub_ps(a, b);
-        let mul = |a: __m256, b: __m256| _mm256_mul_ps(a, b);
-        let div = |a: __m256, b: __m256| _mm256_div_ps(a, b);
-        let and = |a: __m256, b: __m256| _mm256_and_ps(a, b);
-        let abs = |a: __m256| _mm256_andnot_ps(splat(-0.0), a);
-        // `mask ? a : b`
-        let select = |mask: __m256, a: __m256, b: __m256| _mm256_blendv_ps(b, a, mask);
-        let lt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_LT_OQ>(a, b);
-        let gt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_GT_OQ>(a, b);
-        let le = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_LE_OQ>(a, b);
-        let eq = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_EQ_OQ>(a, b);
-        let dot = |a: V, b: V| add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]));
+        use std::arch::x86_64::__m256;
+        type V = V3;
         let (zero, one) = (splat(0.0), splat(1.0));
         // safe_sqrt: x.max(0.0).sqrt(); `maxps` returns its second operand (0) for NaN.
-        let safe_sqrt = |x: __m256| _mm256_sqrt_ps(_mm256_max_ps(x, zero));
+        let safe_sqrt = |x: __m256| sqrt(max(x, zero));
         let cos_sub_clamped = |sin_a: __m256, cos_a: __m256, sin_b: __m256, cos_b: __m256| {
             select(
                 gt(cos_a, cos_b),
@@ -503,21 +492,26 @@ impl ImportancePair {
         };
         let pl: V = gather8_vec3!(|k| p[k]);
         let nl: V = gather8_vec3!(|k| n[k]);
-        let has_n = _mm256_xor_ps(
-            and(and(eq(nl[0], zero), eq(nl[1], zero)), eq(nl[2], zero)),
-            _mm256_castsi256_ps(_mm256_set1_epi32(-1)),
-        );
+        let has_n = not(and(and(eq(nl[0], zero), eq(nl[1], zero)), eq(nl[2], zero)));
         let mut out = [[0.0f32; 2]; 8];
         for child in 0..2 {
             let b = |l: Lanes| splat(l.0[child]);
-            let d: V = [0, 1, 2].map(|c| sub(pl[c], b(self.centre[c])));
+            let d: V = [
+                sub(pl[0], b(self.centre[0])),
+                sub(pl[1], b(self.centre[1])),
+                sub(pl[2], b(self.centre[2])),
+            ];
             let d2_centre = dot(d, d);
             // f32::max(d2_centre, min_d2): `maxps` returns min_d2 for a NaN distance.
-            let d2 = _mm256_max_ps(d2_centre, b(self.min_d2));
-            let rcp = div(one, _mm256_sqrt_ps(d2_centre));
+            let d2 = max(d2_centre, b(self.min_d2));
+            let rcp = div(one, sqrt(d2_centre));
             let valid = and(lt(abs(rcp), splat(f32::INFINITY)), gt(rcp, zero));
-            let wi: V = d.map(|dk| and(mul(dk, rcp), valid));
-            let w: V = [0, 1, 2].map(|c| b(self.w[c]));
+            let wi: V = [
+                and(mul(d[0], rcp), valid),
+                and(mul(d[1], rcp), valid),
+                and(mul(d[2], rcp), valid),
+            ];
+            let w: V = [b(self.w[0]), b(self.w[1]), b(self.w[2])];
             let cos_w = dot(w, wi);
             let cos_theta_w = if self.two_sided.0[child] > 0.0 {
                 abs(cos_w)
@@ -544,10 +538,8 @@ impl ImportancePair {
             importance = select(le(cos_theta_p, b(self.cos_theta_e)), zero, importance);
             importance = select(le(d2, zero), zero, importance);
             // NaN → 0, then max(x, 0).
-            let importance = _mm256_max_ps(importance, zero);
-            let mut lanes = [0.0f32; 8];
-            // SAFETY: `lanes` holds eight f32.
-            unsafe { _mm256_storeu_ps(lanes.as_mut_ptr(), importance) };
+            let importance = max(importance, zero);
+            let lanes = store(importance);
             for (o, x) in out.iter_mut().zip(lanes) {
                 o[child] = x;
             }

@@ -34,3 +34,131 @@ macro_rules! gather8_vec3 {
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) use {gather8, gather8_vec3};
+
+/// Eight f32 lanes of an AVX register: the operations the eight-lane kernels are written in,
+/// each one IEEE operation per lane (no fused multiply–adds), so that a kernel that performs
+/// the scalar code's operations in its order is bit-identical to it. Safe to call from
+/// functions compiled with AVX enabled (`#[target_feature(enable = "avx")]`).
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod f32x8 {
+    use std::arch::x86_64::*;
+
+    /// Three lanes vectors: x, y and z of eight `Vec3`s.
+    pub type V3 = [__m256; 3];
+
+    macro_rules! binary {
+        ($($name:ident = $op:ident;)*) => {$(
+            #[inline]
+            #[target_feature(enable = "avx")]
+            pub fn $name(a: __m256, b: __m256) -> __m256 {
+                $op(a, b)
+            }
+        )*};
+    }
+    binary! {
+        add = _mm256_add_ps;
+        sub = _mm256_sub_ps;
+        mul = _mm256_mul_ps;
+        div = _mm256_div_ps;
+        and = _mm256_and_ps;
+        or = _mm256_or_ps;
+        xor = _mm256_xor_ps;
+        // `maxps`: the second operand where either is NaN (`x.max(0.0)` is `max(x, 0)`).
+        max = _mm256_max_ps;
+    }
+
+    macro_rules! compare {
+        ($($name:ident = $pred:ident;)*) => {$(
+            #[inline]
+            #[target_feature(enable = "avx")]
+            pub fn $name(a: __m256, b: __m256) -> __m256 {
+                _mm256_cmp_ps::<$pred>(a, b)
+            }
+        )*};
+    }
+    // The ordered comparisons are false where either side is NaN, as Rust's `<` is.
+    compare! {
+        lt = _CMP_LT_OQ;
+        gt = _CMP_GT_OQ;
+        le = _CMP_LE_OQ;
+        eq = _CMP_EQ_OQ;
+        // !(a >= b): true for NaN, as a scalar `if a >= b { return }` falls through.
+        not_ge = _CMP_NGE_UQ;
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn splat(x: f32) -> __m256 {
+        _mm256_set1_ps(x)
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn sqrt(a: __m256) -> __m256 {
+        _mm256_sqrt_ps(a)
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn abs(a: __m256) -> __m256 {
+        _mm256_andnot_ps(splat(-0.0), a)
+    }
+    /// `!a & b`, bit by bit.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn andnot(a: __m256, b: __m256) -> __m256 {
+        _mm256_andnot_ps(a, b)
+    }
+    /// Every bit flipped (a mask's complement).
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn not(a: __m256) -> __m256 {
+        _mm256_xor_ps(a, _mm256_castsi256_ps(_mm256_set1_epi32(-1)))
+    }
+    /// `mask ? a : b`, lane by lane.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn select(mask: __m256, a: __m256, b: __m256) -> __m256 {
+        _mm256_blendv_ps(b, a, mask)
+    }
+    /// Bit k set where lane k's mask is.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn bits(m: __m256) -> u32 {
+        _mm256_movemask_ps(m) as u32
+    }
+    /// The lanes as an array.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn store(a: __m256) -> [f32; 8] {
+        let mut out = [0.0f32; 8];
+        // SAFETY: `out` holds eight f32.
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), a) };
+        out
+    }
+    /// glam's `Vec3::dot`: (x·x′ + y·y′) + z·z′.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn dot(a: V3, b: V3) -> __m256 {
+        add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]))
+    }
+    /// glam's `Vec3::cross`, its operands in its order.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn cross(a: V3, b: V3) -> V3 {
+        [
+            sub(mul(a[1], b[2]), mul(b[1], a[2])),
+            sub(mul(a[2], b[0]), mul(b[2], a[0])),
+            sub(mul(a[0], b[1]), mul(b[0], a[1])),
+        ]
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn vsub(a: V3, b: V3) -> V3 {
+        [sub(a[0], b[0]), sub(a[1], b[1]), sub(a[2], b[2])]
+    }
+    /// f32 · Vec3 and Vec3 · f32 (the same products: IEEE multiplication commutes).
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn scale(s: __m256, a: V3) -> V3 {
+        [mul(s, a[0]), mul(s, a[1]), mul(s, a[2])]
+    }
+}

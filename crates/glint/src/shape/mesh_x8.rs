@@ -144,46 +144,13 @@ impl<'a> Sources<'a> {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
-    use std::arch::x86_64::*;
-    type V = [__m256; 3];
+    use crate::math::lanes::f32x8::*;
     use crate::math::lanes::{gather8, gather8_vec3};
+    use std::arch::x86_64::__m256;
+    type V = V3;
     // The inputs are gathered into registers lane by lane (`gather8!`): eight scalar
     // stores read back as one vector would wait for the stores to retire.
     let src = Sources::of(q);
-    let store = |a: __m256| {
-        let mut out = [0.0f32; LANES];
-        // SAFETY: `out` holds eight f32.
-        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), a) };
-        out
-    };
-    let splat = |x: f32| _mm256_set1_ps(x);
-    let add = |a: __m256, b: __m256| _mm256_add_ps(a, b);
-    let sub = |a: __m256, b: __m256| _mm256_sub_ps(a, b);
-    let mul = |a: __m256, b: __m256| _mm256_mul_ps(a, b);
-    let div = |a: __m256, b: __m256| _mm256_div_ps(a, b);
-    let xor = |a: __m256, b: __m256| _mm256_xor_ps(a, b);
-    let and = |a: __m256, b: __m256| _mm256_and_ps(a, b);
-    let or = |a: __m256, b: __m256| _mm256_or_ps(a, b);
-    let abs = |a: __m256| _mm256_andnot_ps(splat(-0.0), a);
-    // `mask ? a : b`
-    let select = |mask: __m256, a: __m256, b: __m256| _mm256_blendv_ps(b, a, mask);
-    let lt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_LT_OQ>(a, b);
-    let gt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_GT_OQ>(a, b);
-    let eq = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_EQ_OQ>(a, b);
-    // !(a >= b), true for NaN as the scalar `if a >= b { return }` falls through.
-    let not_ge = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_NGE_UQ>(a, b);
-    let bits = |m: __m256| _mm256_movemask_ps(m) as u32;
-    let dot = |a: V, b: V| add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]));
-    let cross = |a: V, b: V| {
-        [
-            sub(mul(a[1], b[2]), mul(b[1], a[2])),
-            sub(mul(a[2], b[0]), mul(b[2], a[0])),
-            sub(mul(a[0], b[1]), mul(b[0], a[1])),
-        ]
-    };
-    let vsub = |a: V, b: V| [sub(a[0], b[0]), sub(a[1], b[1]), sub(a[2], b[2])];
-    // f32 · Vec3 and Vec3 · f32 (the same products: IEEE multiplication commutes).
-    let scale = |s: __m256, a: V| [mul(s, a[0]), mul(s, a[1]), mul(s, a[2])];
     let vdiv = |a: V, s: __m256| [div(a[0], s), div(a[1], s), div(a[2], s)];
     let vxor = |a: V, s: __m256| [xor(a[0], s), xor(a[1], s), xor(a[2], s)];
     let vselect = |m: __m256, a: V, b: V| {
@@ -194,7 +161,7 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
         ]
     };
     let vand = |a: V, m: __m256| [and(a[0], m), and(a[1], m), and(a[2], m)];
-    let length_recip = |a: V| div(splat(1.0), _mm256_sqrt_ps(dot(a, a)));
+    let length_recip = |a: V| div(splat(1.0), sqrt(dot(a, a)));
     // Vec3::normalize_or_zero: a·(1/|a|) where 1/|a| is finite and positive, else zero.
     let normalize_or_zero = |a: V| {
         let rcp = length_recip(a);
@@ -262,7 +229,7 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
     let bvn = [scale(b[0], vn[0]), scale(b[1], vn[1]), scale(b[2], vn[2])];
     let interpolated =
         normalize_or_zero([0, 1, 2].map(|c| add(add(bvn[0][c], bvn[1][c]), bvn[2][c])));
-    let take = _mm256_andnot_ps(is_zero(interpolated), has_vn);
+    let take = andnot(is_zero(interpolated), has_vn);
     let ns = vselect(take, interpolated, n);
     let turn = and(take, lt(dot(n, interpolated), zero));
     n = vselect(turn, vxor(n, splat(-0.0)), n);
@@ -277,11 +244,11 @@ pub unsafe fn interactions8(q: &[MeshHit; LANES]) -> Records {
     let degenerate = [
         lt(abs(det), splat(1e-9)),
         eq(dot(cross(dpdu, n), cross(dpdu, n)), zero),
-        _mm256_xor_ps(finite(dpdu), _mm256_castsi256_ps(_mm256_set1_epi32(-1))),
+        not(finite(dpdu)),
         eq(dot(cross(dpdv, n), cross(dpdv, n)), zero),
-        _mm256_xor_ps(finite(dpdv), _mm256_castsi256_ps(_mm256_set1_epi32(-1))),
+        not(finite(dpdv)),
     ];
-    let scalar = degenerate.into_iter().fold(zero, or);
+    let scalar = degenerate.into_iter().fold(zero, |a, b| or(a, b));
     // Mesh::normal_derivatives (its own degenerate case, |det| < 1e-32, is a lane above).
     let dn1 = vsub(vn[0], vn[2]);
     let dn2 = vsub(vn[1], vn[2]);

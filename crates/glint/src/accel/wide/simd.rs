@@ -104,7 +104,8 @@ impl RayBoxes {
         RayBoxes {
             o: ray.o.to_array(),
             inv_d,
-            inv_far: inv_d.map(|i| i * scale()),
+            // Written out: `[f32; 3]::map` is sometimes left uninlined.
+            inv_far: [inv_d[0] * scale(), inv_d[1] * scale(), inv_d[2] * scale()],
             near,
             far,
             neg,

@@ -45,31 +45,10 @@ pub fn available() -> bool {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 pub unsafe fn sample8(q: &[DiffuseQuery; LANES]) -> [Option<BsdfSample>; LANES] {
+    use crate::math::lanes::f32x8::*;
     use crate::math::lanes::{gather8, gather8_vec3};
-    use std::arch::x86_64::*;
     use std::f32::consts::PI;
-    type V = [__m256; 3];
-    let store = |a: __m256| {
-        let mut out = [0.0f32; LANES];
-        // SAFETY: `out` holds eight f32.
-        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), a) };
-        out
-    };
-    let splat = |x: f32| _mm256_set1_ps(x);
-    let add = |a: __m256, b: __m256| _mm256_add_ps(a, b);
-    let sub = |a: __m256, b: __m256| _mm256_sub_ps(a, b);
-    let mul = |a: __m256, b: __m256| _mm256_mul_ps(a, b);
-    let div = |a: __m256, b: __m256| _mm256_div_ps(a, b);
-    let and = |a: __m256, b: __m256| _mm256_and_ps(a, b);
-    let abs = |a: __m256| _mm256_andnot_ps(splat(-0.0), a);
-    // `mask ? a : b`
-    let select = |mask: __m256, a: __m256, b: __m256| _mm256_blendv_ps(b, a, mask);
-    let lt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_LT_OQ>(a, b);
-    let gt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_GT_OQ>(a, b);
-    let eq = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_EQ_OQ>(a, b);
-    let xor = |a: __m256, b: __m256| _mm256_xor_ps(a, b);
-    let bits = |m: __m256| _mm256_movemask_ps(m) as u32;
-    let dot = |a: V, b: V| add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]));
+    type V = V3;
     let wo: V = gather8_vec3!(|k| q[k].wo);
     let fx: V = gather8_vec3!(|k| q[k].bsdf.frame.x);
     let fy: V = gather8_vec3!(|k| q[k].bsdf.frame.y);
@@ -91,17 +70,14 @@ pub unsafe fn sample8(q: &[DiffuseQuery; LANES]) -> [Option<BsdfSample>; LANES] 
     let theta = store(select(x_major, theta_x, theta_y));
     let cos = gather8!(|k| theta[k].cos());
     let sin = gather8!(|k| theta[k].sin());
-    let d = [
-        _mm256_andnot_ps(centre, mul(r, cos)),
-        _mm256_andnot_ps(centre, mul(r, sin)),
-    ];
+    let d = [andnot(centre, mul(r, cos)), andnot(centre, mul(r, sin))];
     // sampling::sample_cosine_hemisphere, on the side of wo (DiffuseBxdf::sample_f).
-    let z = _mm256_sqrt_ps(_mm256_max_ps(
+    let z = sqrt(max(
         sub(sub(splat(1.0), mul(d[0], d[0])), mul(d[1], d[1])),
         zero,
     ));
     let z = xor(z, and(lt(lo[2], zero), splat(-0.0)));
-    let pdf = mul(_mm256_max_ps(abs(z), zero), splat(INV_PI));
+    let pdf = mul(max(abs(z), zero), splat(INV_PI));
     // Frame::from_local: x·wi.x + y·wi.y + z·wi.z.
     let wi: V = [0, 1, 2].map(|c| add(add(mul(fx[c], d[0]), mul(fy[c], d[1])), mul(fz[c], z)));
     // Bsdf::sample_f's checks that do not depend on f: lo.z ≠ 0, pdf ≠ 0, the local
@@ -114,7 +90,7 @@ pub unsafe fn sample8(q: &[DiffuseQuery; LANES]) -> [Option<BsdfSample>; LANES] 
         eq(z, zero),
         xor(same_side_geometric, same_side_shading),
     ];
-    let fail = bits(fail.into_iter().fold(zero, |a, b| _mm256_or_ps(a, b)));
+    let fail = bits(fail.into_iter().fold(zero, |a, b| or(a, b)));
     let (wi, pdf) = ([0, 1, 2].map(|c| store(wi[c])), store(pdf));
     std::array::from_fn(|k| {
         let Bxdf::Diffuse(b) = &q[k].bsdf.bxdf else {
