@@ -464,15 +464,7 @@ impl Scene {
         t_max: f32,
         mut stats: Option<&mut TraversalStats>,
     ) -> Option<SurfaceInteraction> {
-        let best = closest_in(
-            &self.shapes,
-            &self.prims,
-            &self.alphas,
-            &self.accel,
-            ray,
-            t_max,
-            stats.as_deref_mut(),
-        );
+        let best = self.closest_world(ray, t_max, stats.as_deref_mut());
         if !self.instances.is_empty() {
             let t_best = best.map_or(t_max, |(_, h)| h.t());
             if let Some(si) = self.intersect_instances(ray, t_best, stats) {
@@ -483,6 +475,25 @@ impl Scene {
         let mut si = prim_interaction(&self.shapes, self.prims.get(prim), hit, ray)?;
         self.finish_interaction(&mut si);
         Some(si)
+    }
+
+    /// The closest hit among the world's own primitives (not the instances').
+    #[inline(always)]
+    fn closest_world(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        stats: Option<&mut TraversalStats>,
+    ) -> Option<(u32, Hit)> {
+        closest_in(
+            &self.shapes,
+            &self.prims,
+            &self.alphas,
+            &self.accel,
+            ray,
+            t_max,
+            stats,
+        )
     }
 
     /// [`Scene::intersect`] for each `(slot, ray)` of `rays`, the result in `out[slot]`:
@@ -508,16 +519,7 @@ impl Scene {
         let mut batch: Option<Batch> = None;
         let mut n = 0;
         for (slot, ray) in rays {
-            let best = closest_in(
-                &self.shapes,
-                &self.prims,
-                &self.alphas,
-                &self.accel,
-                ray,
-                t_max,
-                stats.as_deref_mut(),
-            );
-            let Some((prim, hit)) = best else {
+            let Some((prim, hit)) = self.closest_world(ray, t_max, stats.as_deref_mut()) else {
                 out[slot] = None;
                 continue;
             };

@@ -38,15 +38,7 @@ pub enum SphericalLane {
 
 /// Whether [`sample4`] may be called on this CPU.
 pub fn available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // The macro caches the CPU's answer itself.
-        std::arch::is_x86_feature_detected!("avx")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    crate::math::lanes::avx_available()
 }
 
 /// The scalar sampler's first part for one lane: what [`sample4`] computes four at a time.

@@ -1,6 +1,19 @@
 //! Helpers shared by the kernels that run eight renderer records in AVX lanes
 //! (`shape::mesh_x8`, `material::bsdf::diffuse_x8`, `light::bounds`).
 
+/// Whether this CPU has AVX, which every kernel in lanes needs.
+pub fn avx_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // The macro caches the CPU's answer itself.
+        std::arch::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// The AVX vector whose lane k is the expression `$e` with `$k` bound to k, for k in 0..8:
 /// `gather8!(|k| q[k].x)`. A macro rather than a function taking a closure, because the
 /// compiler does not always inline closures called from `#[target_feature]` functions,

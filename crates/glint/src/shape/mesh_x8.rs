@@ -90,15 +90,7 @@ impl Records {
 
 /// Whether [`interactions8`] may be called on this CPU.
 pub fn available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // The macro caches the CPU's answer itself.
-        std::arch::is_x86_feature_detected!("avx")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    crate::math::lanes::avx_available()
 }
 
 /// Where each lane's inputs are: its triangle's three vertex positions, uvs and vertex

@@ -26,15 +26,7 @@ pub struct DiffuseQuery<'a> {
 
 /// Whether [`sample8`] may be called on this CPU.
 pub fn available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // The macro caches the CPU's answer itself.
-        std::arch::is_x86_feature_detected!("avx")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    crate::math::lanes::avx_available()
 }
 
 /// [`Bsdf::sample_f`] for eight queries whose BSDFs are all [`Bxdf::Diffuse`] (panics
