@@ -30,7 +30,7 @@ pub struct MeshHit<'a> {
     pub hit: TriangleHit,
 }
 
-/// The records of eight hits, lane by lane: see [`Records::get`].
+/// The records of eight hits, lane by lane: see [`Records::fill`].
 pub struct Records {
     p: [[f32; LANES]; 3],
     p_error: [[f32; LANES]; 3],
@@ -129,7 +129,7 @@ impl<'a> Sources<'a> {
     }
 }
 
-/// The records of the eight hits `q` ([`Records::get`] reads them out).
+/// The records of the eight hits `q` ([`Records::fill`] writes them out).
 ///
 /// # Safety
 /// The CPU must support AVX ([`available`]).

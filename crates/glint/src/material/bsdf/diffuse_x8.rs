@@ -1,6 +1,7 @@
-//! Eight diffuse BSDF samples at once: [`Bsdf::sample_f`] of a [`DiffuseBxdf`] (Malley's
-//! cosine-weighted hemisphere through the concentric disk, then the shading frame and the
-//! geometric-normal check) for eight surfaces in the f32 lanes of AVX registers.
+//! Eight diffuse BSDF samples at once: [`Bsdf::sample_f`] of a
+//! [`DiffuseBxdf`](super::DiffuseBxdf) (Malley's cosine-weighted hemisphere through the
+//! concentric disk, then the shading frame and the geometric-normal check) for eight
+//! surfaces in the f32 lanes of AVX registers.
 //!
 //! Each lane performs exactly the IEEE operations of the scalar code in the same order,
 //! and the disk's `cos` and `sin` are the scalar ones called lane by lane, so every sample
