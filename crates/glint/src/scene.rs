@@ -567,6 +567,8 @@ impl Scene {
         let records = unsafe { crate::shape::mesh_x8::interactions8(q) };
         for k in 0..n {
             let (slot, prim) = meta[k];
+            // A slot without a record (its last ray missed) gets a placeholder, which
+            // `fill` overwrites whole.
             let si = out[slot].get_or_insert_with(|| {
                 SurfaceInteraction::new(
                     &q[k].ray,

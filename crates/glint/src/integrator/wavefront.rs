@@ -102,6 +102,7 @@ pub(crate) fn render_tile(
     let mut chosen = [None; PATHS_IN_FLIGHT];
     let mut light_u = [glam::Vec2::ZERO; PATHS_IN_FLIGHT];
     let mut bsdf_samples = [None; PATHS_IN_FLIGHT];
+    let mut diffuse = Vec::with_capacity(PATHS_IN_FLIGHT);
     let mut bad = 0;
     let mut chunk_start = 0;
     while chunk_start < total {
@@ -181,15 +182,13 @@ pub(crate) fn render_tile(
             // Stage 5: the next rays, from BSDF samples taken with `next_ray`'s numbers;
             // the diffuse surfaces' eight at a time in SIMD lanes.
             let batch = diffuse_x8::available();
-            // Built each round: it borrows this round's BSDFs.
-            let mut diffuse = Vec::with_capacity(PATHS_IN_FLIGHT);
+            diffuse.clear();
             for (i, lane) in lanes.iter_mut().enumerate() {
                 if let (Some(si), Some(bsdf)) = (&hits[i], &bsdfs[i]) {
                     let uc = lane.sampler.get_1d();
                     let u = lane.sampler.get_2d();
                     if batch && matches!(bsdf.bxdf, Bxdf::Diffuse(_)) {
-                        let wo = si.wo;
-                        diffuse.push((i, DiffuseQuery { bsdf, wo, u }));
+                        diffuse.push((i, u));
                     } else {
                         bsdf_samples[i] = bsdf.sample_f(si.wo, uc, u, TransportMode::Radiance);
                     }
@@ -197,8 +196,13 @@ pub(crate) fn render_tile(
             }
             #[cfg(target_arch = "x86_64")]
             if !diffuse.is_empty() {
+                let query = |i: usize, u| DiffuseQuery {
+                    bsdf: bsdfs[i].as_ref().expect("a diffuse slot has its BSDF"),
+                    wo: hits[i].as_ref().expect("a diffuse slot has its hit").wo,
+                    u,
+                };
                 // SAFETY: `batch` is only true where AVX is available.
-                unsafe { diffuse_x8::sample_batch(&diffuse, &mut bsdf_samples) };
+                unsafe { diffuse_x8::sample_batch(&diffuse, query, &mut bsdf_samples) };
             }
             for (i, lane) in lanes.iter_mut().enumerate() {
                 if let (Some(si), Some(bsdf)) = (&hits[i], &bsdfs[i]) {

@@ -103,17 +103,25 @@ pub unsafe fn sample8(q: &[DiffuseQuery; LANES]) -> [Option<BsdfSample>; LANES] 
     })
 }
 
-/// [`sample8`] for any number of queries, eight at a time: the sample of `q[j].1` goes to
-/// `out[q[j].0]`. A last partial batch is padded with its first query.
+/// [`sample8`] for any number of samples, eight at a time: `slots[j]` is (slot, u), whose
+/// query is `query(slot, u)` and whose sample goes to `out[slot]`. A last partial batch is
+/// padded with its first query. The slots, not the queries, are listed so that the caller
+/// can keep the list from round to round while the queries borrow that round's BSDFs.
 ///
 /// # Safety
 /// The CPU must support AVX ([`available`]).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-pub unsafe fn sample_batch(q: &[(usize, DiffuseQuery)], out: &mut [Option<BsdfSample>]) {
-    for chunk in q.chunks(LANES) {
-        let lanes: [DiffuseQuery; LANES] =
-            std::array::from_fn(|k| chunk.get(k).unwrap_or(&chunk[0]).1);
+pub unsafe fn sample_batch<'a>(
+    slots: &[(usize, Vec2)],
+    query: impl Fn(usize, Vec2) -> DiffuseQuery<'a>,
+    out: &mut [Option<BsdfSample>],
+) {
+    for chunk in slots.chunks(LANES) {
+        let lanes: [DiffuseQuery; LANES] = std::array::from_fn(|k| {
+            let &(slot, u) = chunk.get(k).unwrap_or(&chunk[0]);
+            query(slot, u)
+        });
         // SAFETY: AVX is available (this function's contract).
         let samples = unsafe { sample8(&lanes) };
         for (&(slot, _), s) in chunk.iter().zip(samples) {
