@@ -87,7 +87,7 @@ impl Camera {
     }
 
     /// A world-space ray with unit direction for a film sample.
-    #[inline]
+    #[inline(always)]
     pub fn generate_ray(&self, s: &CameraSample) -> Ray {
         match self {
             Camera::Perspective(c) => c.generate_ray(s),

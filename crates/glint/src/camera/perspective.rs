@@ -127,7 +127,7 @@ impl PerspectiveCamera {
         })
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn generate_ray(&self, s: &CameraSample) -> Ray {
         let p_film = Vec3::new(s.p_film.x, s.p_film.y, 0.0);
         let p_camera = self.proj.camera_from_raster.point(p_film);

@@ -40,6 +40,21 @@ pub struct PathState {
 }
 
 impl PathState {
+    /// [`PathState::new`] in place, field by field: built on the stack and copied into a
+    /// wavefront slot, it was reloaded by wider loads than its stores (a stall per path).
+    #[inline(always)]
+    pub fn restart(&mut self, camera_ray: &Ray) {
+        self.l = Rgb::BLACK;
+        self.ray = *camera_ray;
+        self.beta = Rgb::WHITE;
+        self.depth = 0;
+        self.specular_bounce = false;
+        self.eta_scale = 1.0;
+        self.prev_ctx = None;
+        self.prev_pdf = 0.0;
+        self.any_non_specular = false;
+    }
+
     pub fn new(camera_ray: &Ray) -> PathState {
         PathState {
             l: Rgb::BLACK,
@@ -103,7 +118,8 @@ impl PathIntegrator {
         hit: Option<&mut SurfaceInteraction>,
         sampler: &mut Sampler,
     ) -> Step {
-        let (si, bsdf, wants_light) = match self.shade(t, path, hit) {
+        let mut slot = None;
+        let (si, bsdf, wants_light) = match self.shade(t, path, hit, &mut slot) {
             Shade::Ended => {
                 return Step {
                     shadow: None,
@@ -128,26 +144,30 @@ impl PathIntegrator {
             None
         };
         let shadow = light.and_then(|chosen| {
-            let (ray, t_max, ld) = light_contribution(t.scene, si, &bsdf, chosen)?;
+            let (ray, t_max, ld) = light_contribution(t.scene, si, bsdf, chosen)?;
             Some(ShadowTest {
                 ray,
                 t_max,
                 l: path.beta * ld,
             })
         });
-        let done = self.next_ray(t, path, si, &bsdf, sampler);
+        let done = self.next_ray(t, path, si, bsdf, sampler);
         Step { shadow, done }
     }
 
     /// The first part of [`PathIntegrator::step`]: the emission at the vertex, its BSDF, and
     /// whether it takes a light sample. It draws no sample number: the light sample's are
     /// the next the path draws ([`choose_light`]).
+    ///
+    /// The BSDF is built in `slot`, left `None` unless the result is [`Shade::Surface`]
+    /// (see [`crate::material::Material::bsdf_in`] for why it is not returned).
     #[inline(always)]
     pub fn shade<'a>(
         &self,
         t: &mut Tracer,
         path: &mut PathState,
         hit: Option<&'a mut SurfaceInteraction>,
+        slot: &'a mut Option<Bsdf>,
     ) -> Shade<'a> {
         let scene = t.scene;
         let p = path;
@@ -162,14 +182,19 @@ impl PathIntegrator {
         };
         p.l += p.beta * mis.area(scene, &p.ray, si);
         let m = scene.material_at(si);
-        let Some(mut bsdf) = m.bsdf(si) else {
+        m.bsdf_in(si, slot);
+        if slot.is_none() {
             // Interface: continue through without counting a bounce.
             p.ray = si.spawn_ray(p.ray.d);
             return Shade::PassedThrough;
-        };
+        }
         if p.depth == self.max_depth {
+            *slot = None;
             return Shade::Ended;
         }
+        let Some(bsdf) = slot.as_mut() else {
+            unreachable!("the slot was filled above")
+        };
         p.depth += 1;
         // pbrt-v4 "regularize": widen near-specular lobes after a diffuse or glossy
         // bounce, trading bias for fewer fireflies from caustic paths.
@@ -259,7 +284,7 @@ pub enum Shade<'a> {
     /// whose numbers are the next the path draws).
     Surface {
         si: &'a mut SurfaceInteraction,
-        bsdf: Bsdf,
+        bsdf: &'a Bsdf,
         wants_light: bool,
     },
 }

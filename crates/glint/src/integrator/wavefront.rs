@@ -117,7 +117,7 @@ pub(crate) fn render_tile(
                 let (pixel, s) = job_at(next);
                 let (ray, weight) = start_sample(scene, &mut lane.sampler, pixel, s);
                 t.counters.camera_rays += 1;
-                lane.path = PathState::new(&ray);
+                lane.path.restart(&ray);
                 lane.job = next - chunk_start;
                 lane.weight = weight;
                 *on = true;
@@ -139,20 +139,17 @@ pub(crate) fn render_tile(
                     continue;
                 }
                 lane.shadow = None;
-                match p.shade(t, &mut lane.path, hits[i].as_mut()) {
+                match p.shade(t, &mut lane.path, hits[i].as_mut(), &mut bsdfs[i]) {
                     Shade::Ended => done[i] = true,
                     Shade::PassedThrough => {}
                     Shade::Surface {
-                        si,
-                        bsdf,
-                        wants_light,
+                        si, wants_light, ..
                     } => {
                         if wants_light {
                             let (ctx, ul, u) = light_numbers(si, &mut lane.sampler);
                             choices.push((i, ctx, ul));
                             light_u[i] = u;
                         }
-                        bsdfs[i] = Some(bsdf);
                     }
                 }
             }
@@ -212,10 +209,12 @@ pub(crate) fn render_tile(
             }
             // Stage 6: the shadow rays; the ended paths' results are kept.
             for (i, lane) in lanes.iter_mut().enumerate() {
-                if let Some(s) = lane.shadow.take() {
+                // Read in place: a copy out of the slot is reloaded at once by wider loads.
+                if let Some(s) = &lane.shadow {
                     if !t.occluded(&s.ray, s.t_max) {
                         lane.path.l += s.l;
                     }
+                    lane.shadow = None;
                 }
                 if done[i] {
                     results[lane.job] = (lane.path.l, lane.weight);

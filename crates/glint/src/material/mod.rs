@@ -260,21 +260,39 @@ impl Material {
     /// normal and tangent, which integrators then use for cosines.
     #[inline]
     pub fn bsdf(&self, si: &mut SurfaceInteraction) -> Option<Bsdf> {
-        if let Material::Textured(t) = self {
-            t.shade(si);
-            return t.at(si).bsdf(si);
+        let mut slot = None;
+        self.bsdf_in(si, &mut slot);
+        slot
+    }
+
+    /// [`Material::bsdf`] written into `slot`. Each case stores its BSDF there directly:
+    /// where the cases' values met in one returned `Option<Bsdf>`, it was assembled on the
+    /// stack by narrow stores and at once copied out by wider loads, which the CPU cannot
+    /// forward from the stores, so the path tracer stalled on every vertex (about 4 % of
+    /// cornell-256's time in `perf`). Textured materials go out of line, so that the rest
+    /// inlines (a recursive function cannot).
+    #[inline(always)]
+    pub fn bsdf_in(&self, si: &mut SurfaceInteraction, slot: &mut Option<Bsdf>) {
+        let (ns, dpdu, ng) = (si.ns, si.dpdu, si.n);
+        let mut put = |bxdf| *slot = Some(Bsdf::new(ns, dpdu, ng, bxdf));
+        match self {
+            Material::Diffuse(m) => put(m.bxdf()),
+            Material::Conductor(m) => put(m.bxdf()),
+            Material::Dielectric(m) => put(m.bxdf()),
+            Material::ThinDielectric(m) => put(m.bxdf()),
+            Material::DiffuseTransmission(m) => put(m.bxdf()),
+            Material::CoatedDiffuse(m) => put(m.bxdf()),
+            Material::CoatedConductor(m) => put(m.bxdf()),
+            Material::Textured(t) => *slot = Self::textured_bsdf(t, si),
+            Material::Mix(_) | Material::Interface => *slot = None,
         }
-        let bxdf = match self {
-            Material::Diffuse(m) => m.bxdf(),
-            Material::Conductor(m) => m.bxdf(),
-            Material::Dielectric(m) => m.bxdf(),
-            Material::ThinDielectric(m) => m.bxdf(),
-            Material::DiffuseTransmission(m) => m.bxdf(),
-            Material::CoatedDiffuse(m) => m.bxdf(),
-            Material::CoatedConductor(m) => m.bxdf(),
-            Material::Mix(_) | Material::Interface | Material::Textured(_) => return None,
-        };
-        Some(Bsdf::new(si.ns, si.dpdu, si.n, bxdf))
+    }
+
+    /// [`Material::bsdf`] of a textured material, out of line.
+    #[inline(never)]
+    fn textured_bsdf(t: &TexturedMaterial, si: &mut SurfaceInteraction) -> Option<Bsdf> {
+        t.shade(si);
+        t.at(si).bsdf(si)
     }
 
     /// Applies the bump or normal map, if any, to `si`'s shading frame.

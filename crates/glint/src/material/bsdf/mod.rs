@@ -305,6 +305,7 @@ pub struct Bsdf {
 }
 
 impl Bsdf {
+    #[inline(always)]
     pub fn new(ns: Vec3, dpdu: Vec3, ng: Vec3, bxdf: Bxdf) -> Bsdf {
         let t = dpdu - ns * ns.dot(dpdu);
         let frame = if t.length_squared() > 1e-12 {
