@@ -534,7 +534,7 @@ impl Scene {
             let q = MeshHit {
                 mesh: &self.shapes.meshes[mesh as usize],
                 tri,
-                ray: *ray,
+                ray,
                 hit: h,
             };
             // Lazily: the arrays are 512 bytes, built once per call, not once per hit.
@@ -571,7 +571,7 @@ impl Scene {
             // `fill` overwrites whole.
             let si = out[slot].get_or_insert_with(|| {
                 SurfaceInteraction::new(
-                    &q[k].ray,
+                    q[k].ray,
                     0.0,
                     (Vec3::ZERO, Vec3::ZERO),
                     (Vec3::Z, Vec3::Z),
@@ -584,13 +584,11 @@ impl Scene {
             #[cfg(not(target_arch = "x86_64"))]
             let bend: Option<bool> = None;
             let Some(bend) = bend else {
-                out[slot] =
-                    prim_interaction(&self.shapes, prim, Hit::Triangle(q[k].hit), &q[k].ray).map(
-                        |mut si| {
-                            self.finish_interaction(&mut si);
-                            si
-                        },
-                    );
+                out[slot] = prim_interaction(&self.shapes, prim, Hit::Triangle(q[k].hit), q[k].ray)
+                    .map(|mut si| {
+                        self.finish_interaction(&mut si);
+                        si
+                    });
                 continue;
             };
             si.material = prim.material;

@@ -332,9 +332,16 @@ impl DiffuseAreaLight {
     }
 
     /// How a batch of light samples ([`super::sample_li_mis_batch`]) takes this light's
-    /// sample from `ctx` with `u`.
+    /// sample from `ctx` with `u`; for [`Batched::Lane`], the query is written into `q`
+    /// (built elsewhere and copied there, it was reloaded by wider loads than its stores).
     #[inline]
-    pub(crate) fn batched(&self, ctx: &LightSampleContext, u: Vec2, shapes: &Shapes) -> Batched {
+    pub(crate) fn batched(
+        &self,
+        ctx: &LightSampleContext,
+        u: Vec2,
+        shapes: &Shapes,
+        q: &mut TriangleQuery,
+    ) -> Batched {
         let AreaShape::Triangle { mesh, tri } = self.shape else {
             return Batched::Alone;
         };
@@ -346,12 +353,11 @@ impl DiffuseAreaLight {
                 return Batched::Behind;
             }
         }
-        Batched::Lane(TriangleQuery {
-            v: shapes.meshes[mesh as usize].vertices(tri),
-            p: ctx.p,
-            n: ctx.n,
-            u,
-        })
+        shapes.meshes[mesh as usize].vertices_into(tri, &mut q.v);
+        q.p = ctx.p;
+        q.n = ctx.n;
+        q.u = u;
+        Batched::Lane
     }
 
     /// [`DiffuseAreaLight::sample_li`] from the spherical sampler's result `lane` for the
@@ -502,8 +508,8 @@ pub(crate) enum Batched {
     Alone,
     /// The receiver is behind a one-sided light: no sample.
     Behind,
-    /// In a lane of [`triangle_x4`], with this query.
-    Lane(TriangleQuery),
+    /// In a lane of [`triangle_x4`], with the query written out.
+    Lane,
 }
 
 /// The triangle `v` as seen from `p` when pbrt-v4 samples it by solid angle from there.

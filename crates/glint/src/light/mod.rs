@@ -337,47 +337,50 @@ pub fn sample_li_mis_batch(
     out.clear();
     out.resize(reqs.len(), None);
     let simd = triangle_x4::available();
-    // Requests waiting for a full group of four: their index and query.
-    let mut group = [(0usize, None::<TriangleQuery>); 4];
+    // Requests waiting for a full group of four: their indices and queries.
+    let mut slots = [0usize; 4];
+    let mut group = [TriangleQuery::default(); 4];
     let mut n = 0;
-    let flush = |group: &[(usize, Option<TriangleQuery>); 4], n: usize, out: &mut [_]| {
-        let q: [TriangleQuery; 4] =
-            std::array::from_fn(|k| group[k.min(n - 1)].1.expect("filled lane"));
+    let flush = |slots: &[usize; 4], group: &mut [TriangleQuery; 4], n: usize, out: &mut [_]| {
+        // A partial group's idle lanes repeat its last query.
+        for k in n..4 {
+            group[k] = group[n - 1];
+        }
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `simd` holds only where AVX is available.
-        let lanes = unsafe { triangle_x4::sample4(&q) };
+        let lanes = unsafe { triangle_x4::sample4(group) };
         #[cfg(not(target_arch = "x86_64"))]
-        let lanes = triangle_x4::sample4_scalar(&q);
+        let lanes = triangle_x4::sample4_scalar(group);
         for k in 0..n {
-            let r = &reqs[group[k].0];
+            let r = &reqs[slots[k]];
             let Light::DiffuseArea(l) = &lights[r.light as usize] else {
                 unreachable!("only triangle lights are grouped")
             };
-            out[group[k].0] = l
-                .finish_triangle_sample(&r.ctx, &q[k], lanes[k], shapes)
+            out[slots[k]] = l
+                .finish_triangle_sample(&r.ctx, &group[k], lanes[k], shapes)
                 .and_then(usable);
         }
     };
     for (i, r) in reqs.iter().enumerate() {
         let light = &lights[r.light as usize];
         let how = match light {
-            Light::DiffuseArea(l) if simd => l.batched(&r.ctx, r.u, shapes),
+            Light::DiffuseArea(l) if simd => l.batched(&r.ctx, r.u, shapes, &mut group[n]),
             _ => area::Batched::Alone,
         };
         match how {
             area::Batched::Alone => out[i] = light.sample_li_mis(&r.ctx, r.u, shapes),
             area::Batched::Behind => out[i] = None,
-            area::Batched::Lane(q) => {
-                group[n] = (i, Some(q));
+            area::Batched::Lane => {
+                slots[n] = i;
                 n += 1;
                 if n == 4 {
-                    flush(&group, n, out);
+                    flush(&slots, &mut group, n, out);
                     n = 0;
                 }
             }
         }
     }
     if n > 0 {
-        flush(&group, n, out);
+        flush(&slots, &mut group, n, out);
     }
 }

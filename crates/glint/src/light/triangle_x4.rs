@@ -16,7 +16,7 @@ use glam::{Vec2, Vec3};
 
 /// One receiver's request: the light triangle's vertices `v`, the receiver point `p`, its
 /// geometric normal `n` (zero: no cos θ warp) and the sample `u`.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct TriangleQuery {
     pub v: [Vec3; 3],
     pub p: Vec3,

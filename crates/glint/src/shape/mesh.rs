@@ -134,6 +134,16 @@ impl Mesh {
         ]
     }
 
+    /// [`Mesh::vertices`] stored into `out` one by one: built as an array and copied, the
+    /// three were reloaded by wider loads than their stores (a stall per light sample).
+    #[inline(always)]
+    pub fn vertices_into(&self, tri: u32, out: &mut [Vec3; 3]) {
+        let i = 3 * tri as usize;
+        for (k, v) in out.iter_mut().enumerate() {
+            *v = self.positions[self.indices[i + k] as usize];
+        }
+    }
+
     /// The vertex indices of triangle `tri`.
     #[inline]
     pub fn triangle_indices(&self, tri: u32) -> [u32; 3] {

@@ -21,12 +21,13 @@ use glam::{Vec2, Vec3};
 pub const LANES: usize = 8;
 
 /// One hit whose record is wanted: the mesh, its triangle, the ray and the hit the
-/// watertight test found.
+/// watertight test found. The ray is borrowed where it lies: a copy of it, made just after
+/// its fields were written, was reloaded by wider loads than their stores.
 #[derive(Clone, Copy)]
 pub struct MeshHit<'a> {
     pub mesh: &'a Mesh,
     pub tri: u32,
-    pub ray: Ray,
+    pub ray: &'a Ray,
     pub hit: TriangleHit,
 }
 
@@ -365,19 +366,17 @@ mod tests {
         let (mut in_lanes, mut bent, mut declined) = (0, 0, 0);
         for case in 0..20_000 {
             let meshes: Vec<Mesh> = (0..LANES).map(|_| random_mesh(&mut rng)).collect();
-            let q: [MeshHit; LANES] = std::array::from_fn(|k| {
-                let (ray, hit) = random_hit(&mut rng);
-                MeshHit {
-                    mesh: &meshes[k],
-                    tri: 0,
-                    ray,
-                    hit,
-                }
+            let hits: [(Ray, TriangleHit); LANES] = std::array::from_fn(|_| random_hit(&mut rng));
+            let q: [MeshHit; LANES] = std::array::from_fn(|k| MeshHit {
+                mesh: &meshes[k],
+                tri: 0,
+                ray: &hits[k].0,
+                hit: hits[k].1,
             });
             // SAFETY: AVX is available.
             let records = unsafe { interactions8(&q) };
             for (k, q) in q.iter().enumerate() {
-                let scalar = q.mesh.interaction(q.tri, &q.ray, &q.hit);
+                let scalar = q.mesh.interaction(q.tri, q.ray, &q.hit);
                 let mut adapted = scalar;
                 adapted.adapt_shading_normal();
                 // The slot starts with another record, as the wavefront's do.

@@ -38,6 +38,26 @@ pub fn available() -> bool {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 pub unsafe fn sample8(q: &[DiffuseQuery; LANES]) -> [Option<BsdfSample>; LANES] {
+    let mut out = [None; LANES];
+    // SAFETY: AVX is available (this function's contract).
+    unsafe { sample8_into(q, LANES, |k, s| out[k] = s) };
+    out
+}
+
+/// [`sample8`] handing the first `n` lanes' samples to `put(lane, sample)`, which stores
+/// each where it belongs: an array of eight returned samples was built through an
+/// out-of-line closure per lane and copied out by wider loads than its stores.
+///
+/// # Safety
+/// The CPU must support AVX ([`available`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+pub unsafe fn sample8_into(
+    q: &[DiffuseQuery; LANES],
+    n: usize,
+    mut put: impl FnMut(usize, Option<BsdfSample>),
+) {
     use crate::math::lanes::f32x8::*;
     use crate::math::lanes::{gather8, gather8_vec3};
     use std::f32::consts::PI;
@@ -85,22 +105,24 @@ pub unsafe fn sample8(q: &[DiffuseQuery; LANES]) -> [Option<BsdfSample>; LANES] 
     ];
     let fail = bits(fail.into_iter().fold(zero, |a, b| or(a, b)));
     let (wi, pdf) = ([0, 1, 2].map(|c| store(wi[c])), store(pdf));
-    std::array::from_fn(|k| {
-        let Bxdf::Diffuse(b) = &q[k].bsdf.bxdf else {
+    for (k, q) in q.iter().enumerate().take(n) {
+        let Bxdf::Diffuse(b) = &q.bsdf.bxdf else {
             panic!("sample8 takes diffuse BSDFs only");
         };
         let f = b.r * INV_PI;
-        if fail & (1 << k) != 0 || f.is_black() || !f.is_finite() {
-            return None;
-        }
-        Some(BsdfSample::new(
-            f,
-            Vec3::new(wi[0][k], wi[1][k], wi[2][k]),
-            pdf[k],
-            BxdfFlags::DIFFUSE_REFLECTION,
-            1.0,
-        ))
-    })
+        let sample = if fail & (1 << k) != 0 || f.is_black() || !f.is_finite() {
+            None
+        } else {
+            Some(BsdfSample::new(
+                f,
+                Vec3::new(wi[0][k], wi[1][k], wi[2][k]),
+                pdf[k],
+                BxdfFlags::DIFFUSE_REFLECTION,
+                1.0,
+            ))
+        };
+        put(k, sample);
+    }
 }
 
 /// [`sample8`] for any number of samples, eight at a time: `slots[j]` is (slot, u), whose
@@ -118,15 +140,13 @@ pub unsafe fn sample_batch<'a>(
     out: &mut [Option<BsdfSample>],
 ) {
     for chunk in slots.chunks(LANES) {
-        let lanes: [DiffuseQuery; LANES] = std::array::from_fn(|k| {
-            let &(slot, u) = chunk.get(k).unwrap_or(&chunk[0]);
-            query(slot, u)
-        });
-        // SAFETY: AVX is available (this function's contract).
-        let samples = unsafe { sample8(&lanes) };
-        for (&(slot, _), s) in chunk.iter().zip(samples) {
-            out[slot] = s;
+        // Written out rather than `array::from_fn`, whose closure stayed a call per lane.
+        let mut lanes = [query(chunk[0].0, chunk[0].1); LANES];
+        for (lane, &(slot, u)) in lanes.iter_mut().zip(chunk).skip(1) {
+            *lane = query(slot, u);
         }
+        // SAFETY: AVX is available (this function's contract).
+        unsafe { sample8_into(&lanes, chunk.len(), |k, s| out[chunk[k].0] = s) };
     }
 }
 
