@@ -4,9 +4,9 @@
 //!
 //! Each lane performs exactly the IEEE operations of the scalar code
 //! ([`crate::math::sampling::SphericalTriangle::new`] and `::sample`) in the same order,
-//! without fused multiply–adds, and the two transcendental functions (`atan2`, `sin_cos`)
-//! are the scalar ones called lane by lane, so every lane's result is bit-identical to the
-//! scalar sampler's (tested). The comparisons, `clamp`s and the fallbacks of
+//! without fused multiply–adds, `atan2` is libm's called lane by lane and the sine and
+//! cosine are [`crate::math::trig`]'s in lanes, so every lane's result is bit-identical to
+//! the scalar sampler's (tested). The comparisons, `clamp`s and the fallbacks of
 //! `normalize_or_zero` are written as lane masks and blends that reproduce the scalar
 //! branches, signed zeros included. What this buys is throughput: the sampler's chain of
 //! f64 divisions and square roots runs for four receivers in the time of about one.
@@ -221,10 +221,9 @@ pub unsafe fn sample4(q: &[TriangleQuery; 4]) -> [SphericalLane; 4] {
     let sin_alpha = div(abs(triple), len);
     let cos_alpha = div(dot(n_ab, n_ac), len);
     let pdf = div(splat(1.0), area);
-    let ua = unpack(mul(_mm256_cvtps_pd(ux), area));
-    let sc = ua.map(f64::sin_cos);
-    let sin_ap = neg(load(sc.map(|sc| sc.0)));
-    let cos_ap = neg(load(sc.map(|sc| sc.1)));
+    // SAFETY: AVX is available (this function's contract).
+    let (s, co) = unsafe { crate::math::trig::sin_cos4(mul(_mm256_cvtps_pd(ux), area)) };
+    let (sin_ap, cos_ap) = (neg(s), neg(co));
     let sin_phi = add(mul(neg(sin_ap), cos_alpha), mul(cos_ap, sin_alpha));
     let cos_phi = sub(mul(neg(cos_ap), cos_alpha), mul(sin_ap, sin_alpha));
     let k1 = sub(cos_phi, cos_alpha);

@@ -9,6 +9,7 @@ pub mod rgb;
 pub mod rng;
 pub mod sampling;
 pub mod transform;
+pub mod trig;
 
 pub use frame::Frame;
 pub use glam::{Mat4, Vec2, Vec3, Vec3A, Vec4};

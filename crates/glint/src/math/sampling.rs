@@ -18,7 +18,8 @@ pub fn sample_uniform_disk_concentric(u: Vec2) -> Vec2 {
     let theta_y = PI / 2.0 - (PI / 4.0) * (o.x / o.y);
     let r = if x_major { o.x } else { o.y };
     let theta = if x_major { theta_x } else { theta_y };
-    r * Vec2::new(theta.cos(), theta.sin())
+    let (sin, cos) = crate::math::trig::sin_cos_f32(theta);
+    r * Vec2::new(cos, sin)
 }
 
 /// Cosine-weighted hemisphere around +z (Malley's method); pdf cos θ / π.
@@ -207,7 +208,7 @@ impl SphericalTriangle {
         let pdf = 1.0 / self.area;
         // The sub-triangle (a, b, c') of area A' = u·Ω; Arvo writes its angle sum
         // A' + π, whose sine and cosine are those of A' negated.
-        let (s, co) = ((u.x as f64) * self.area).sin_cos();
+        let (s, co) = crate::math::trig::sin_cos((u.x as f64) * self.area);
         let (sin_ap, cos_ap) = (-s, -co);
         // cos β' of the point c' along the arc a–c for the sampled area.
         let sin_phi = -sin_ap * cos_alpha + cos_ap * sin_alpha;

@@ -4,8 +4,8 @@
 //! surfaces in the f32 lanes of AVX registers.
 //!
 //! Each lane performs exactly the IEEE operations of the scalar code in the same order,
-//! and the disk's `cos` and `sin` are the scalar ones called lane by lane, so every sample
-//! is bit-identical to the scalar one (tested). The wavefront path loop samples its diffuse
+//! the disk's sine and cosine included ([`crate::math::trig::sin_cos8_f32`]), so every
+//! sample is bit-identical to the scalar one (tested). The wavefront path loop samples its diffuse
 //! surfaces this way: the frame products, the disk's divisions and the square root are a
 //! dependent chain per sample, which eight lanes share.
 
@@ -80,9 +80,8 @@ pub unsafe fn sample8_into(
     let theta_x = mul(splat(PI / 4.0), div(o[1], o[0]));
     let theta_y = sub(splat(PI / 2.0), mul(splat(PI / 4.0), div(o[0], o[1])));
     let r = select(x_major, o[0], o[1]);
-    let theta = store(select(x_major, theta_x, theta_y));
-    let cos = gather8!(|k| theta[k].cos());
-    let sin = gather8!(|k| theta[k].sin());
+    // SAFETY: AVX is available (this function's contract).
+    let (sin, cos) = unsafe { crate::math::trig::sin_cos8_f32(select(x_major, theta_x, theta_y)) };
     let d = [andnot(centre, mul(r, cos)), andnot(centre, mul(r, sin))];
     // sampling::sample_cosine_hemisphere, on the side of wo (DiffuseBxdf::sample_f).
     let z = sqrt(max(

@@ -1,0 +1,348 @@
+//! The sine and cosine of an f64 together, written out so that four of them run in the
+//! lanes of AVX registers ([`sin_cos4`]) with exactly the scalar function's operations.
+//!
+//! The spherical-triangle light sampler takes the sine and cosine of an angle in [0, 2π]
+//! for every light sample. glibc's `sincos` spends about a third of its time saving and
+//! restoring the rounding mode, and it can only be called lane by lane; this is the
+//! classic construction instead: a Cody–Waite reduction by the nearest multiple of π/2
+//! (π/2 split in two parts, so the reduced argument is exact to about 2⁻⁸⁰ here), then the
+//! minimax polynomials of fdlibm's `__kernel_sin` and `__kernel_cos` on [−π/4, π/4] (Sun
+//! Microsystems, 1993; the coefficients below are theirs), whose error is below one ulp.
+//! Arguments beyond [`REDUCTION_LIMIT`] in magnitude, and non-finite ones, go to libm.
+
+// The constants are written with fdlibm's published digits, more than an f64 holds, so
+// that they can be checked against the source.
+#![allow(clippy::excessive_precision)]
+
+/// |x| up to which the two-part reduction is accurate: with k < 2²⁰, k·π/2's first part is
+/// exact and the second's rounding stays far below an ulp of the result.
+pub const REDUCTION_LIMIT: f64 = 1.0e5;
+
+/// |x| below which sin x rounds to x and cos x to 1 (2⁻²⁷, as fdlibm); it also keeps the
+/// sign of −0, which the reduction would lose.
+const TINY: f64 = 7.450_580_596_923_828e-9;
+
+const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
+/// π/2's first 33 bits (fdlibm `pio2_1`), so that k·`PIO2_HI` is exact for k < 2²⁰.
+const PIO2_HI: f64 = 1.570_796_326_734_125_614_17e+00;
+/// π/2 − `PIO2_HI` (fdlibm `pio2_1t`).
+const PIO2_LO: f64 = 6.077_100_506_506_192_249_32e-11;
+
+// fdlibm k_sin.c.
+const S1: f64 = -1.666_666_666_666_663_243_48e-01;
+const S2: f64 = 8.333_333_333_322_489_461_24e-03;
+const S3: f64 = -1.984_126_982_985_794_931_34e-04;
+const S4: f64 = 2.755_731_370_707_006_767_89e-06;
+const S5: f64 = -2.505_076_025_340_686_341_95e-08;
+const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+// fdlibm k_cos.c.
+const C1: f64 = 4.166_666_666_666_660_190_37e-02;
+const C2: f64 = -1.388_888_888_887_410_957_49e-03;
+const C3: f64 = 2.480_158_728_947_672_941_78e-05;
+const C4: f64 = -2.755_731_435_139_066_330_35e-07;
+const C5: f64 = 2.087_572_321_298_174_827_90e-09;
+const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+
+/// `(sin x, cos x)`, within an ulp of the exact values.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x.is_nan() || x.abs() > REDUCTION_LIMIT {
+        return x.sin_cos();
+    }
+    if x.abs() < TINY {
+        return (x, 1.0);
+    }
+    let k = (x * FRAC_2_PI).round_ties_even();
+    let r = (x - k * PIO2_HI) - k * PIO2_LO;
+    let z = r * r;
+    let s = r + (z * r) * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+    let w = z * z;
+    let cr = z * (C1 + z * (C2 + z * C3)) + (w * w) * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let one_minus_hz = 1.0 - hz;
+    let c = one_minus_hz + (((1.0 - one_minus_hz) - hz) + z * cr);
+    // The quadrant k mod 4, exactly, in f64 (as the lanes compute it).
+    let q = k - 4.0 * (k * 0.25).floor();
+    let (s, c) = if q == 1.0 || q == 3.0 { (c, s) } else { (s, c) };
+    let s = if q >= 2.0 { -s } else { s };
+    let c = if q == 1.0 || q == 2.0 { -c } else { c };
+    (s, c)
+}
+
+/// [`sin_cos`] of four values: the same IEEE operations lane by lane, so each result is
+/// bit-identical to the scalar one (tested).
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+pub unsafe fn sin_cos4(
+    x: std::arch::x86_64::__m256d,
+) -> (std::arch::x86_64::__m256d, std::arch::x86_64::__m256d) {
+    use std::arch::x86_64::*;
+    let splat = |v: f64| _mm256_set1_pd(v);
+    let (add, sub, mul) = (
+        |a, b| _mm256_add_pd(a, b),
+        |a, b| _mm256_sub_pd(a, b),
+        |a, b| _mm256_mul_pd(a, b),
+    );
+    let abs = _mm256_andnot_pd(splat(-0.0), x);
+    // `!(|x| <= limit)`, NaN included: such lanes take libm's values.
+    let out_of_range =
+        _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLE_UQ>(abs, splat(REDUCTION_LIMIT)));
+    let k = _mm256_round_pd::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(mul(
+        x,
+        splat(FRAC_2_PI),
+    ));
+    let r = sub(sub(x, mul(k, splat(PIO2_HI))), mul(k, splat(PIO2_LO)));
+    let z = mul(r, r);
+    let poly_s = add(
+        splat(S1),
+        mul(
+            z,
+            add(
+                splat(S2),
+                mul(
+                    z,
+                    add(
+                        splat(S3),
+                        mul(z, add(splat(S4), mul(z, add(splat(S5), mul(z, splat(S6)))))),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let s = add(r, mul(mul(z, r), poly_s));
+    let w = mul(z, z);
+    let cr = add(
+        mul(z, add(splat(C1), mul(z, add(splat(C2), mul(z, splat(C3)))))),
+        mul(
+            mul(w, w),
+            add(splat(C4), mul(z, add(splat(C5), mul(z, splat(C6))))),
+        ),
+    );
+    let hz = mul(splat(0.5), z);
+    let one_minus_hz = sub(splat(1.0), hz);
+    let c = add(
+        one_minus_hz,
+        add(sub(sub(splat(1.0), one_minus_hz), hz), mul(z, cr)),
+    );
+    let q = sub(k, mul(splat(4.0), _mm256_floor_pd(mul(k, splat(0.25)))));
+    let eq = |a, b: f64| _mm256_cmp_pd::<_CMP_EQ_OQ>(a, splat(b));
+    let swap = _mm256_or_pd(eq(q, 1.0), eq(q, 3.0));
+    let (s, c) = (_mm256_blendv_pd(s, c, swap), _mm256_blendv_pd(c, s, swap));
+    let neg_s = _mm256_cmp_pd::<_CMP_GE_OQ>(q, splat(2.0));
+    let neg_c = _mm256_or_pd(eq(q, 1.0), eq(q, 2.0));
+    let s = _mm256_xor_pd(s, _mm256_and_pd(neg_s, splat(-0.0)));
+    let c = _mm256_xor_pd(c, _mm256_and_pd(neg_c, splat(-0.0)));
+    let tiny = _mm256_cmp_pd::<_CMP_LT_OQ>(abs, splat(TINY));
+    let (s, c) = (
+        _mm256_blendv_pd(s, x, tiny),
+        _mm256_blendv_pd(c, splat(1.0), tiny),
+    );
+    if out_of_range == 0 {
+        return (s, c);
+    }
+    let (mut sa, mut ca, mut xa) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+    // SAFETY: four f64 each.
+    unsafe {
+        _mm256_storeu_pd(sa.as_mut_ptr(), s);
+        _mm256_storeu_pd(ca.as_mut_ptr(), c);
+        _mm256_storeu_pd(xa.as_mut_ptr(), x);
+    }
+    for i in 0..4 {
+        if out_of_range & (1 << i) != 0 {
+            (sa[i], ca[i]) = xa[i].sin_cos();
+        }
+    }
+    // SAFETY: four f64 each.
+    unsafe { (_mm256_loadu_pd(sa.as_ptr()), _mm256_loadu_pd(ca.as_ptr())) }
+}
+
+/// `(sin x, cos x)` of an f32: [`sin_cos`] in f64, rounded to f32 (so nearly always the
+/// correctly rounded values), and eight at a time in [`sin_cos8_f32`]. The concentric disk
+/// mapping, under every cosine-weighted hemisphere sample, takes these.
+#[inline]
+pub fn sin_cos_f32(x: f32) -> (f32, f32) {
+    let (s, c) = sin_cos(x as f64);
+    (s as f32, c as f32)
+}
+
+/// [`sin_cos_f32`] of eight values, bit-identical lane by lane (tested).
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+pub unsafe fn sin_cos8_f32(
+    x: std::arch::x86_64::__m256,
+) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
+    use std::arch::x86_64::*;
+    let lo = _mm256_cvtps_pd(_mm256_castps256_ps128(x));
+    let hi = _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(x));
+    // SAFETY: AVX is available (this function's contract).
+    let ((s_lo, c_lo), (s_hi, c_hi)) = unsafe { (sin_cos4(lo), sin_cos4(hi)) };
+    let join = |a: __m256d, b: __m256d| {
+        _mm256_insertf128_ps::<1>(
+            _mm256_castps128_ps256(_mm256_cvtpd_ps(a)),
+            _mm256_cvtpd_ps(b),
+        )
+    };
+    (join(s_lo, s_hi), join(c_lo, c_hi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::XorShift64Star;
+
+    /// |a − b| in units of b's ulp (b the reference).
+    fn ulps(a: f64, b: f64) -> f64 {
+        let ulp = if b == 0.0 {
+            f64::MIN_POSITIVE
+        } else {
+            (f64::from_bits(b.abs().to_bits() + 1) - b.abs()).abs()
+        };
+        (a - b).abs() / ulp
+    }
+
+    fn arguments() -> Vec<f64> {
+        let mut rng = XorShift64Star(29);
+        let mut xs: Vec<f64> = (0..200_000)
+            .map(|i| -20.0 + 40.0 * i as f64 / 200_000.0)
+            .collect();
+        // The sampler's range, densely, and the quadrant boundaries, exactly and nearby.
+        xs.extend((0..200_000).map(|_| rng.next_f32() as f64 * std::f64::consts::TAU));
+        for k in -8..=8 {
+            let b = k as f64 * std::f64::consts::FRAC_PI_4;
+            for d in [-1e-9, -1e-15, 0.0, 1e-15, 1e-9] {
+                xs.push(b + d);
+            }
+        }
+        xs.extend([0.0, -0.0, 1e-300, -1e-300, 1e-8, 9.9e4, -9.9e4, 1e5, -1e5]);
+        xs.extend([2e5, 1e300, f64::INFINITY, f64::NEG_INFINITY, f64::NAN]);
+        xs
+    }
+
+    #[test]
+    fn within_an_ulp_of_libm() {
+        // Relative error where the value is not near a zero of the function; absolute error
+        // everywhere (near sin's and cos's zeros the reduced argument's last bits, not the
+        // polynomials, set the error, and it is absolute).
+        let (mut worst_rel, mut worst_abs) = (0.0f64, 0.0f64);
+        for x in arguments() {
+            let (s, c) = sin_cos(x);
+            let (ls, lc) = x.sin_cos();
+            if !x.is_finite() {
+                assert!(s.is_nan() && c.is_nan(), "{x}");
+                continue;
+            }
+            for (v, l) in [(s, ls), (c, lc)] {
+                if l.abs() >= 1.0 / 1024.0 {
+                    worst_rel = worst_rel.max(ulps(v, l));
+                }
+                worst_abs = worst_abs.max((v - l).abs());
+            }
+        }
+        // fdlibm's kernels are within an ulp of the exact value and glibc's results are
+        // correctly rounded, so the two differ by at most one ulp; in absolute terms by at
+        // most an ulp of 1/2, the largest ulp below 1 (which no result exceeds).
+        assert!(worst_rel <= 1.0, "off by {worst_rel} ulp");
+        assert!(worst_abs <= f64::EPSILON / 2.0, "off by {worst_abs}");
+    }
+
+    #[test]
+    fn signs_and_exact_values() {
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        assert!(sin_cos(-0.0).0.is_sign_negative());
+        let (s, c) = sin_cos(std::f64::consts::FRAC_PI_2);
+        assert_eq!(s, 1.0);
+        assert!(c.abs() < 1e-16);
+        let (s, c) = sin_cos(std::f64::consts::PI);
+        assert!(s.abs() < 1e-15 && c == -1.0);
+        let (s, c) = sin_cos(-std::f64::consts::FRAC_PI_2);
+        assert_eq!(s, -1.0);
+        assert!(c.abs() < 1e-16);
+    }
+
+    #[test]
+    fn f32_values_within_an_ulp_of_libm() {
+        let mut rng = XorShift64Star(31);
+        let mut worst = 0.0f64;
+        for i in 0..400_000 {
+            let x = if i % 2 == 0 {
+                -4.0 + 8.0 * rng.next_f32()
+            } else {
+                f32::from_bits(rng.next_u64() as u32 & 0x7fff_ffff)
+            };
+            if !x.is_finite() {
+                continue;
+            }
+            let (s, c) = sin_cos_f32(x);
+            for (v, l) in [(s, x.sin()), (c, x.cos())] {
+                if l.abs() >= 1.0 / 1024.0 {
+                    let ulp = (f32::from_bits(l.abs().to_bits() + 1) - l.abs()) as f64;
+                    worst = worst.max((v as f64 - l as f64).abs() / ulp);
+                }
+            }
+        }
+        // Both are within about half an ulp of the exact value.
+        assert!(worst <= 1.0, "off by {worst} ulp");
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn eight_f32_lanes_are_the_scalar_ones_bit_for_bit() {
+        use std::arch::x86_64::*;
+        if !crate::math::lanes::avx_available() {
+            eprintln!("no AVX: the lanes are not used on this CPU");
+            return;
+        }
+        let xs: Vec<f32> = arguments().into_iter().map(|x| x as f32).collect();
+        for chunk in xs.chunks(8) {
+            let mut x = [chunk[0]; 8];
+            x[..chunk.len()].copy_from_slice(chunk);
+            let (mut s, mut c) = ([0.0f32; 8], [0.0f32; 8]);
+            // SAFETY: AVX is available; eight f32 each.
+            unsafe {
+                let (vs, vc) = sin_cos8_f32(_mm256_loadu_ps(x.as_ptr()));
+                _mm256_storeu_ps(s.as_mut_ptr(), vs);
+                _mm256_storeu_ps(c.as_mut_ptr(), vc);
+            }
+            for i in 0..8 {
+                let (es, ec) = sin_cos_f32(x[i]);
+                assert_eq!(s[i].to_bits(), es.to_bits(), "sin {}", x[i]);
+                assert_eq!(c[i].to_bits(), ec.to_bits(), "cos {}", x[i]);
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn four_lanes_are_the_scalar_ones_bit_for_bit() {
+        use std::arch::x86_64::*;
+        if !crate::math::lanes::avx_available() {
+            eprintln!("no AVX: the lanes are not used on this CPU");
+            return;
+        }
+        let xs = arguments();
+        for chunk in xs.chunks(4) {
+            let mut x = [chunk[0]; 4];
+            x[..chunk.len()].copy_from_slice(chunk);
+            let (mut s, mut c) = ([0.0f64; 4], [0.0f64; 4]);
+            // SAFETY: AVX is available; four f64 each.
+            unsafe {
+                let (vs, vc) = sin_cos4(_mm256_loadu_pd(x.as_ptr()));
+                _mm256_storeu_pd(s.as_mut_ptr(), vs);
+                _mm256_storeu_pd(c.as_mut_ptr(), vc);
+            }
+            for i in 0..4 {
+                let (es, ec) = sin_cos(x[i]);
+                assert_eq!(s[i].to_bits(), es.to_bits(), "sin {}", x[i]);
+                assert_eq!(c[i].to_bits(), ec.to_bits(), "cos {}", x[i]);
+            }
+        }
+    }
+}
