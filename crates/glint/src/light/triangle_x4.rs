@@ -4,8 +4,8 @@
 //!
 //! Each lane performs exactly the IEEE operations of the scalar code
 //! ([`crate::math::sampling::SphericalTriangle::new`] and `::sample`) in the same order,
-//! without fused multiply–adds, `atan2` is libm's called lane by lane and the sine and
-//! cosine are [`crate::math::trig`]'s in lanes, so every lane's result is bit-identical to
+//! without fused multiply–adds, and the transcendental functions (`atan2`, the sine and
+//! cosine) are [`crate::math::trig`]'s in lanes, so every lane's result is bit-identical to
 //! the scalar sampler's (tested). The comparisons, `clamp`s and the fallbacks of
 //! `normalize_or_zero` are written as lane masks and blends that reproduce the scalar
 //! branches, signed zeros included. What this buys is throughput: the sampler's chain of
@@ -147,11 +147,10 @@ pub unsafe fn sample4(q: &[TriangleQuery; 4]) -> [SphericalLane; 4] {
     let triple = dot(a, cross(b, c));
     let ab = dot(a, b);
     let denom = add(add(add(splat(1.0), ab), dot(a, c)), dot(b, c));
-    let (ty, tx) = (unpack(triple), unpack(denom));
-    let area = abs(mul(
-        splat(2.0),
-        load(std::array::from_fn(|i| ty[i].atan2(tx[i]))),
-    ));
+    // SAFETY: AVX is available (this function's contract).
+    let area = abs(mul(splat(2.0), unsafe {
+        crate::math::trig::atan2_4(triple, denom)
+    }));
 
     // The solid-angle range, lane by lane.
     let area_l = unpack(area);

@@ -128,10 +128,7 @@ fn gram_schmidt_d(v: DVec3, w: DVec3) -> DVec3 {
 /// triangles, where the angle-sum formula α + β + γ − π cancels.
 #[inline]
 fn spherical_triangle_area_d(a: DVec3, b: DVec3, c: DVec3) -> f64 {
-    (2.0 * a
-        .dot(b.cross(c))
-        .atan2(1.0 + a.dot(b) + a.dot(c) + b.dot(c)))
-    .abs()
+    (2.0 * crate::math::trig::atan2(a.dot(b.cross(c)), 1.0 + a.dot(b) + a.dot(c) + b.dot(c))).abs()
 }
 
 /// Solid angle of the spherical triangle with unit vertex directions a, b, c

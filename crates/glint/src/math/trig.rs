@@ -193,6 +193,185 @@ pub unsafe fn sin_cos8_f32(
     (join(s_lo, s_hi), join(c_lo, c_hi))
 }
 
+// fdlibm s_atan.c: atan at 0.5, 1, 1.5 and ∞ in two parts (those at 1 and ∞ are π/4 and
+// π/2 rounded), and the polynomial.
+const ATAN_HI: [f64; 4] = [
+    4.636_476_090_008_060_935_15e-01,
+    std::f64::consts::FRAC_PI_4,
+    9.827_937_232_473_290_540_82e-01,
+    std::f64::consts::FRAC_PI_2,
+];
+const ATAN_LO: [f64; 4] = [
+    2.269_877_745_296_168_709_24e-17,
+    3.061_616_997_868_383_017_93e-17,
+    1.390_331_103_123_099_845_16e-17,
+    6.123_233_995_736_766_035_87e-17,
+];
+const AT: [f64; 11] = [
+    3.333_333_333_333_293_180_27e-01,
+    -1.999_999_999_987_648_324_76e-01,
+    1.428_571_427_250_346_637_11e-01,
+    -1.111_111_040_546_235_578_80e-01,
+    9.090_887_133_436_506_561_96e-02,
+    -7.691_876_205_044_829_994_95e-02,
+    6.661_073_137_387_531_206_69e-02,
+    -5.833_570_133_790_573_486_45e-02,
+    4.976_877_994_615_932_360_17e-02,
+    -3.653_157_274_421_691_552_70e-02,
+    1.628_582_011_536_578_236_23e-02,
+];
+/// π in two parts (fdlibm e_atan2.c).
+const PI_HI: f64 = std::f64::consts::PI;
+const PI_LO: f64 = 1.224_646_799_147_353_177_2e-16;
+/// |y/x| outside [2⁻⁶⁰, 2⁶⁰] (zeros, infinities and NaN among it) goes to libm, which
+/// treats those ends apart; inside, fdlibm's atan2 is atan(|y/x|) and a quadrant.
+const RATIO_MIN: f64 = 8.673_617_379_884_035e-19;
+const RATIO_MAX: f64 = 1.152_921_504_606_847e18;
+
+/// atan2(y, x), within an ulp of the exact value: fdlibm's `__ieee754_atan2` for the ratios
+/// it sends to its atan kernel, libm's elsewhere. The spherical triangle's solid angle
+/// takes it for every light sample; [`atan2_4`] takes four in AVX lanes.
+#[inline]
+pub fn atan2(y: f64, x: f64) -> f64 {
+    let r = (y / x).abs();
+    if !(RATIO_MIN..=RATIO_MAX).contains(&r) {
+        return y.atan2(x);
+    }
+    // atan(r) for r > 0: the argument reduced around 0, 0.5, 1, 1.5 or ∞ (s_atan.c).
+    let (id, t) = if r < 0.4375 {
+        (None, r)
+    } else if r < 0.6875 {
+        (Some(0), (2.0 * r - 1.0) / (2.0 + r))
+    } else if r < 1.1875 {
+        (Some(1), (r - 1.0) / (r + 1.0))
+    } else if r < 2.4375 {
+        (Some(2), (r - 1.5) / (1.0 + 1.5 * r))
+    } else {
+        (Some(3), -1.0 / r)
+    };
+    let z = t * t;
+    let w = z * z;
+    let s1 = z * (AT[0] + w * (AT[2] + w * (AT[4] + w * (AT[6] + w * (AT[8] + w * AT[10])))));
+    let s2 = w * (AT[1] + w * (AT[3] + w * (AT[5] + w * (AT[7] + w * AT[9]))));
+    let a = match id {
+        None => t - t * (s1 + s2),
+        Some(i) => ATAN_HI[i] - ((t * (s1 + s2) - ATAN_LO[i]) - t),
+    };
+    match (x < 0.0, y < 0.0) {
+        (false, false) => a,
+        (false, true) => -a,
+        (true, false) => PI_HI - (a - PI_LO),
+        (true, true) => (a - PI_LO) - PI_HI,
+    }
+}
+
+/// [`atan2`] of four pairs: the same IEEE operations lane by lane (every reduction is
+/// computed and the lane's chosen), so each result is bit-identical to the scalar one
+/// (tested).
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+pub unsafe fn atan2_4(
+    y: std::arch::x86_64::__m256d,
+    x: std::arch::x86_64::__m256d,
+) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::*;
+    let splat = |v: f64| _mm256_set1_pd(v);
+    let (add, sub, mul, div) = (
+        |a, b| _mm256_add_pd(a, b),
+        |a, b| _mm256_sub_pd(a, b),
+        |a, b| _mm256_mul_pd(a, b),
+        |a, b| _mm256_div_pd(a, b),
+    );
+    let lt = |a, b: f64| _mm256_cmp_pd::<_CMP_LT_OQ>(a, splat(b));
+    // `m ? a : b`
+    let select = |m, a, b| _mm256_blendv_pd(b, a, m);
+    let r = _mm256_andnot_pd(splat(-0.0), div(y, x));
+    let in_range = _mm256_and_pd(
+        _mm256_cmp_pd::<_CMP_GE_OQ>(r, splat(RATIO_MIN)),
+        _mm256_cmp_pd::<_CMP_LE_OQ>(r, splat(RATIO_MAX)),
+    );
+    let (below_0, below_1, below_2, below_3) =
+        (lt(r, 0.4375), lt(r, 0.6875), lt(r, 1.1875), lt(r, 2.4375));
+    // Numerator and denominator of each reduction, the lane's picked from the top down.
+    let num = select(below_3, sub(r, splat(1.5)), splat(-1.0));
+    let den = select(below_3, add(splat(1.0), mul(splat(1.5), r)), r);
+    let num = select(below_2, sub(r, splat(1.0)), num);
+    let den = select(below_2, add(r, splat(1.0)), den);
+    let num = select(below_1, sub(mul(splat(2.0), r), splat(1.0)), num);
+    let den = select(below_1, add(splat(2.0), r), den);
+    let t = select(below_0, r, div(num, den));
+    let pick = |v: [f64; 4]| {
+        let a = select(
+            below_2,
+            splat(v[1]),
+            select(below_3, splat(v[2]), splat(v[3])),
+        );
+        select(below_1, splat(v[0]), a)
+    };
+    let (hi, lo) = (pick(ATAN_HI), pick(ATAN_LO));
+    let z = mul(t, t);
+    let w = mul(z, z);
+    let c = |i: usize| splat(AT[i]);
+    let s1 = mul(
+        z,
+        add(
+            c(0),
+            mul(
+                w,
+                add(
+                    c(2),
+                    mul(
+                        w,
+                        add(c(4), mul(w, add(c(6), mul(w, add(c(8), mul(w, c(10))))))),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let s2 = mul(
+        w,
+        add(
+            c(1),
+            mul(
+                w,
+                add(c(3), mul(w, add(c(5), mul(w, add(c(7), mul(w, c(9))))))),
+            ),
+        ),
+    );
+    let s = add(s1, s2);
+    let near_zero = sub(t, mul(t, s));
+    let reduced = sub(hi, sub(sub(mul(t, s), lo), t));
+    let a = select(below_0, near_zero, reduced);
+    let x_neg = _mm256_cmp_pd::<_CMP_LT_OQ>(x, splat(0.0));
+    let y_neg = _mm256_cmp_pd::<_CMP_LT_OQ>(y, splat(0.0));
+    let left_up = sub(splat(PI_HI), sub(a, splat(PI_LO)));
+    let left_down = sub(sub(a, splat(PI_LO)), splat(PI_HI));
+    let right = _mm256_xor_pd(a, _mm256_and_pd(y_neg, splat(-0.0)));
+    let out = select(x_neg, select(y_neg, left_down, left_up), right);
+    let unusual = !_mm256_movemask_pd(in_range) & 0xf;
+    if unusual == 0 {
+        return out;
+    }
+    let (mut o, mut ya, mut xa) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+    // SAFETY: four f64 each.
+    unsafe {
+        _mm256_storeu_pd(o.as_mut_ptr(), out);
+        _mm256_storeu_pd(ya.as_mut_ptr(), y);
+        _mm256_storeu_pd(xa.as_mut_ptr(), x);
+    }
+    for i in 0..4 {
+        if unusual & (1 << i) != 0 {
+            o[i] = ya[i].atan2(xa[i]);
+        }
+    }
+    // SAFETY: four f64.
+    unsafe { _mm256_loadu_pd(o.as_ptr()) }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -315,6 +494,100 @@ mod tests {
                 let (es, ec) = sin_cos_f32(x[i]);
                 assert_eq!(s[i].to_bits(), es.to_bits(), "sin {}", x[i]);
                 assert_eq!(c[i].to_bits(), ec.to_bits(), "cos {}", x[i]);
+            }
+        }
+    }
+
+    fn atan2_arguments() -> Vec<(f64, f64)> {
+        let mut rng = XorShift64Star(37);
+        let mut f = || rng.next_f32() as f64;
+        let mut v = Vec::new();
+        for _ in 0..200_000 {
+            // Every quadrant, ratios over many decades, and the reductions' boundaries.
+            let (sy, sx) = (
+                if f() < 0.5 { -1.0 } else { 1.0 },
+                if f() < 0.5 { -1.0 } else { 1.0 },
+            );
+            let x = sx * (0.1 + 4.0 * f());
+            let r = match (f() * 4.0) as u32 {
+                0 => 10f64.powf(-22.0 + 44.0 * f()),
+                1 => {
+                    [0.4375, 0.6875, 1.1875, 2.4375][(f() * 4.0) as usize]
+                        * (1.0 + (f() - 0.5) * 1e-12)
+                }
+                _ => 3.0 * f(),
+            };
+            v.push((sy * r * x.abs(), x));
+        }
+        for y in [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            1e-300,
+        ] {
+            for x in [
+                0.0,
+                -0.0,
+                1.0,
+                -1.0,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NAN,
+                1e300,
+            ] {
+                v.push((y, x));
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn atan2_within_an_ulp_of_libm() {
+        let mut worst = 0.0f64;
+        for (y, x) in atan2_arguments() {
+            let (a, l) = (atan2(y, x), y.atan2(x));
+            if l.is_nan() {
+                assert!(a.is_nan(), "atan2({y}, {x})");
+                continue;
+            }
+            worst = worst.max(ulps(a, l));
+        }
+        // fdlibm's atan2 is within an ulp of the exact value, glibc's correctly rounded.
+        assert!(worst <= 1.0, "off by {worst} ulp");
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn four_atan2_lanes_are_the_scalar_ones_bit_for_bit() {
+        use std::arch::x86_64::*;
+        if !crate::math::lanes::avx_available() {
+            eprintln!("no AVX: the lanes are not used on this CPU");
+            return;
+        }
+        let args = atan2_arguments();
+        for chunk in args.chunks(4) {
+            let mut p = [chunk[0]; 4];
+            p[..chunk.len()].copy_from_slice(chunk);
+            let mut out = [0.0f64; 4];
+            // SAFETY: AVX is available; four f64 each.
+            unsafe {
+                let y = _mm256_loadu_pd(p.map(|p| p.0).as_ptr());
+                let x = _mm256_loadu_pd(p.map(|p| p.1).as_ptr());
+                _mm256_storeu_pd(out.as_mut_ptr(), atan2_4(y, x));
+            }
+            for i in 0..4 {
+                let e = atan2(p[i].0, p[i].1);
+                assert_eq!(
+                    out[i].to_bits(),
+                    e.to_bits(),
+                    "atan2({}, {})",
+                    p[i].0,
+                    p[i].1
+                );
             }
         }
     }
