@@ -384,7 +384,8 @@ fn contribution(
     p_choose: f32,
     ls: &LightLiSample,
 ) -> Option<(Ray, f32, Rgb)> {
-    let f = bsdf.f(si.wo, ls.wi, TransportMode::Radiance) * ls.wi.dot(si.ns).abs();
+    let (f, p_b) = bsdf.f_pdf(si.wo, ls.wi, TransportMode::Radiance);
+    let f = f * ls.wi.dot(si.ns).abs();
     if f.is_black() {
         return None;
     }
@@ -393,7 +394,6 @@ fn contribution(
     let ld = if light.is_delta() {
         f * ls.l / p_l
     } else {
-        let p_b = bsdf.pdf(si.wo, ls.wi);
         f * ls.l * (power_heuristic(1.0, p_l, 1.0, p_b) / p_l)
     };
     Some((ray, t_max, ld))

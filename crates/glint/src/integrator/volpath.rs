@@ -205,10 +205,10 @@ impl VolPathIntegrator {
             return Rgb::BLACK;
         };
         let (f, scatter_pdf) = match v {
-            Vertex::Surface(si, bsdf) => (
-                bsdf.f(si.wo, ls.wi, TransportMode::Radiance) * ls.wi.dot(si.ns).abs(),
-                bsdf.pdf(si.wo, ls.wi),
-            ),
+            Vertex::Surface(si, bsdf) => {
+                let (f, pdf) = bsdf.f_pdf(si.wo, ls.wi, TransportMode::Radiance);
+                (f * ls.wi.dot(si.ns).abs(), pdf)
+            }
             Vertex::Medium { wo, phase, .. } => {
                 let p = phase.p(*wo, ls.wi);
                 (Rgb::splat(p), p)

@@ -339,6 +339,17 @@ impl Bsdf {
         self.bxdf.f(lo, li, mode)
     }
 
+    /// [`Bsdf::f`] and [`Bsdf::pdf_mode`] of one direction pair, which a light sample with
+    /// MIS needs both of: the pair taken into the shading frame and checked once, not twice.
+    #[inline]
+    pub fn f_pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> (Rgb, f32) {
+        let (lo, li) = (self.frame.to_local(wo), self.frame.to_local(wi));
+        if lo.z == 0.0 || !self.sides_agree(wo, wi, lo.z, li.z) {
+            return (Rgb::BLACK, 0.0);
+        }
+        (self.bxdf.f(lo, li, mode), self.bxdf.pdf_mode(lo, li, mode))
+    }
+
     #[inline]
     pub fn sample_f(&self, wo: Vec3, uc: f32, u: Vec2, mode: TransportMode) -> Option<BsdfSample> {
         let lo = self.frame.to_local(wo);

@@ -495,3 +495,45 @@ fn smooth_dielectric_sampling_is_unchanged() {
     assert_eq!(s.kind, LobeKind::SpecularReflection);
     assert_eq!(s.pdf, 1.0);
 }
+
+#[test]
+fn f_pdf_is_f_and_pdf_mode_bit_for_bit() {
+    let bxdfs = [
+        Bxdf::Diffuse(DiffuseBxdf { r: Rgb::splat(0.5) }),
+        conductor(0.3, 0.1),
+        dielectric(0.3, 1.5),
+        dielectric(0.0, 1.5),
+        Bxdf::DiffuseTransmission(DiffuseTransmissionBxdf {
+            r: Rgb::splat(0.3),
+            t: Rgb::splat(0.6),
+        }),
+        coated_diffuse(0.2, 0.5, 0.0),
+        coated_conductor(0.1, 0.3),
+    ];
+    // A shading normal tilted from the geometric one, so that some pairs are rejected
+    // because the two disagree about reflection against transmission.
+    let ns = Vec3::new(0.3, -0.2, 1.0).normalize();
+    let ng = Vec3::new(0.0, 0.1, 1.0).normalize();
+    let mut rng = Pcg32::new(11, 3);
+    let mut rejected = 0;
+    for bxdf in bxdfs {
+        let bsdf = Bsdf::new(ns, Vec3::new(1.0, 0.2, 0.0), ng, bxdf);
+        for _ in 0..4000 {
+            let mut u = || Vec2::new(rng.uniform(), rng.uniform());
+            let wo = sampling::sample_uniform_sphere(u());
+            let wi = sampling::sample_uniform_sphere(u());
+            for mode in [TransportMode::Radiance, TransportMode::Importance] {
+                let (f, pdf) = bsdf.f_pdf(wo, wi, mode);
+                let (f0, pdf0) = (bsdf.f(wo, wi, mode), bsdf.pdf_mode(wo, wi, mode));
+                let bits = |c: Rgb| [c[0].to_bits(), c[1].to_bits(), c[2].to_bits()];
+                assert_eq!(bits(f), bits(f0), "{bxdf:?} {wo:?} {wi:?}");
+                assert_eq!(pdf.to_bits(), pdf0.to_bits(), "{bxdf:?} {wo:?} {wi:?}");
+                rejected += (f0.is_black() && pdf0 == 0.0) as usize;
+            }
+        }
+    }
+    assert!(
+        rejected > 0,
+        "no pair was rejected: the test misses that branch"
+    );
+}
