@@ -147,11 +147,18 @@ fn render_bench(a: BenchRenderArgs) -> Result<ExitCode> {
         rps.push(rays / wall / 1e6);
         spcs.push(samples / cpu / 1e6);
     }
+    let best = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    // The best run as well: on a shared machine it is the one least disturbed by other
+    // tenants, and the figure Mitsuba's benchmark script reports.
+    let (best_sps, best_rps, best_spcs) = (best(&sps), best(&rps), best(&spcs));
     println!(
         "median: {:.3} M samples/s, {:.3} Mrays/s, {:.3} M samples per CPU-second",
         median(sps),
         median(rps),
         median(spcs)
+    );
+    println!(
+        "best: {best_sps:.3} M samples/s, {best_rps:.3} Mrays/s, {best_spcs:.3} M samples per CPU-second"
     );
     Ok(ExitCode::SUCCESS)
 }
