@@ -398,3 +398,31 @@ fn contribution(
     };
     Some((ray, t_max, ld))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    /// `restart` writes every field `new` sets: a field it missed would carry one path's
+    /// state into the next in the wavefront's slots.
+    #[test]
+    fn restart_is_new_in_place() {
+        let mut p = PathState::new(&Ray::new(Vec3::ZERO, Vec3::Z));
+        p.l = Rgb::WHITE;
+        p.beta = Rgb::splat(0.25);
+        p.depth = 5;
+        p.specular_bounce = true;
+        p.eta_scale = 2.25;
+        p.prev_ctx = Some(LightSampleContext {
+            p: Vec3::ONE,
+            n: Vec3::Y,
+            p_error: Vec3::splat(1e-6),
+        });
+        p.prev_pdf = 3.0;
+        p.any_non_specular = true;
+        let ray = Ray::new(Vec3::new(1.0, 2.0, 3.0), Vec3::X);
+        p.restart(&ray);
+        assert_eq!(format!("{p:?}"), format!("{:?}", PathState::new(&ray)));
+    }
+}

@@ -387,6 +387,22 @@ mod tests {
         (a - b).abs() / ulp
     }
 
+    /// `xs` in groups of `N` lanes, the last one padded with its first value; `None` (with
+    /// a message) on a CPU without AVX, where the lanes are not used.
+    #[cfg(target_arch = "x86_64")]
+    fn lane_groups<T: Copy, const N: usize>(xs: &[T]) -> Option<Vec<[T; N]>> {
+        if !crate::math::lanes::avx_available() {
+            eprintln!("no AVX: the lanes are not used on this CPU");
+            return None;
+        }
+        let group = |c: &[T]| {
+            let mut g = [c[0]; N];
+            g[..c.len()].copy_from_slice(c);
+            g
+        };
+        Some(xs.chunks(N).map(group).collect())
+    }
+
     fn arguments() -> Vec<f64> {
         let mut rng = XorShift64Star(29);
         let mut xs: Vec<f64> = (0..200_000)
@@ -475,14 +491,11 @@ mod tests {
     #[test]
     fn eight_f32_lanes_are_the_scalar_ones_bit_for_bit() {
         use std::arch::x86_64::*;
-        if !crate::math::lanes::avx_available() {
-            eprintln!("no AVX: the lanes are not used on this CPU");
-            return;
-        }
         let xs: Vec<f32> = arguments().into_iter().map(|x| x as f32).collect();
-        for chunk in xs.chunks(8) {
-            let mut x = [chunk[0]; 8];
-            x[..chunk.len()].copy_from_slice(chunk);
+        let Some(groups) = lane_groups::<f32, 8>(&xs) else {
+            return;
+        };
+        for x in groups {
             let (mut s, mut c) = ([0.0f32; 8], [0.0f32; 8]);
             // SAFETY: AVX is available; eight f32 each.
             unsafe {
@@ -564,14 +577,10 @@ mod tests {
     #[test]
     fn four_atan2_lanes_are_the_scalar_ones_bit_for_bit() {
         use std::arch::x86_64::*;
-        if !crate::math::lanes::avx_available() {
-            eprintln!("no AVX: the lanes are not used on this CPU");
+        let Some(groups) = lane_groups::<(f64, f64), 4>(&atan2_arguments()) else {
             return;
-        }
-        let args = atan2_arguments();
-        for chunk in args.chunks(4) {
-            let mut p = [chunk[0]; 4];
-            p[..chunk.len()].copy_from_slice(chunk);
+        };
+        for p in groups {
             let mut out = [0.0f64; 4];
             // SAFETY: AVX is available; four f64 each.
             unsafe {
@@ -596,14 +605,10 @@ mod tests {
     #[test]
     fn four_lanes_are_the_scalar_ones_bit_for_bit() {
         use std::arch::x86_64::*;
-        if !crate::math::lanes::avx_available() {
-            eprintln!("no AVX: the lanes are not used on this CPU");
+        let Some(groups) = lane_groups::<f64, 4>(&arguments()) else {
             return;
-        }
-        let xs = arguments();
-        for chunk in xs.chunks(4) {
-            let mut x = [chunk[0]; 4];
-            x[..chunk.len()].copy_from_slice(chunk);
+        };
+        for x in groups {
             let (mut s, mut c) = ([0.0f64; 4], [0.0f64; 4]);
             // SAFETY: AVX is available; four f64 each.
             unsafe {

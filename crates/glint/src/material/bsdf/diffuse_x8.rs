@@ -31,20 +31,7 @@ pub fn available() -> bool {
 }
 
 /// [`Bsdf::sample_f`] for eight queries whose BSDFs are all [`Bxdf::Diffuse`] (panics
-/// otherwise).
-///
-/// # Safety
-/// The CPU must support AVX ([`available`]).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-pub unsafe fn sample8(q: &[DiffuseQuery; LANES]) -> [Option<BsdfSample>; LANES] {
-    let mut out = [None; LANES];
-    // SAFETY: AVX is available (this function's contract).
-    unsafe { sample8_into(q, LANES, |k, s| out[k] = s) };
-    out
-}
-
-/// [`sample8`] handing the first `n` lanes' samples to `put(lane, sample)`, which stores
+/// otherwise), handing the first `n` lanes' samples to `put(lane, sample)`, which stores
 /// each where it belongs: an array of eight returned samples was built through an
 /// out-of-line closure per lane and copied out by wider loads than its stores.
 ///
@@ -53,7 +40,7 @@ pub unsafe fn sample8(q: &[DiffuseQuery; LANES]) -> [Option<BsdfSample>; LANES] 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 #[inline]
-pub unsafe fn sample8_into(
+pub unsafe fn sample8(
     q: &[DiffuseQuery; LANES],
     n: usize,
     mut put: impl FnMut(usize, Option<BsdfSample>),
@@ -145,7 +132,7 @@ pub unsafe fn sample_batch<'a>(
             *lane = query(slot, u);
         }
         // SAFETY: AVX is available (this function's contract).
-        unsafe { sample8_into(&lanes, chunk.len(), |k, s| out[chunk[k].0] = s) };
+        unsafe { sample8(&lanes, chunk.len(), |k, s| out[chunk[k].0] = s) };
     }
 }
 
@@ -202,8 +189,9 @@ mod tests {
                     u,
                 }
             });
+            let mut lanes = [None; LANES];
             // SAFETY: AVX is available.
-            let lanes = unsafe { sample8(&q) };
+            unsafe { sample8(&q, LANES, |k, s| lanes[k] = s) };
             for (k, (lane, q)) in lanes.iter().zip(&q).enumerate() {
                 let one = q.bsdf.sample_f(q.wo, 0.5, q.u, TransportMode::Radiance);
                 assert_eq!(
