@@ -3,8 +3,10 @@
 //! Each node bins its primitives' centroids into [`BINS`] equal intervals of the centroid
 //! bounds on all three axes, evaluates the surface area heuristic at every bin boundary and
 //! splits at the cheapest one, or makes a leaf when that is cheaper (and the node holds at most
-//! [`MAX_LEAF_SIZE`] primitives). When the SAH cannot split (all centroids coincide, or the node
-//! has no area) a node that is too big for a leaf is split at the median by count. Subtrees
+//! the leaf size asked for, [`MAX_LEAF_SIZE`] or fewer primitives). Nodes of at most
+//! [`EXACT_BELOW`] primitives evaluate the SAH exactly instead, between the primitives sorted
+//! by centroid. When the SAH cannot split (all centroids coincide, or the node has no area) a
+//! node that is too big for a leaf is split at the median by count. Subtrees
 //! above [`PARALLEL_SUBTREE`] primitives are built with `rayon::join`, and nodes above
 //! [`PARALLEL_BINNING`] primitives bin and bound in parallel chunks; smaller subtrees are
 //! built sequentially straight into flat node arrays, and smaller nodes hand their halves the
@@ -77,7 +79,8 @@ impl Counts {
     }
 }
 
-pub(super) fn build(bounds: &[Aabb], traversal_cost: f32, block: u32) -> Bvh {
+pub(super) fn build(bounds: &[Aabb], traversal_cost: f32, block: u32, max_leaf: usize) -> Bvh {
+    assert!((1..=MAX_LEAF_SIZE).contains(&max_leaf));
     assert!(
         bounds.len() < u32::MAX as usize,
         "too many primitives for one BVH"
@@ -117,6 +120,7 @@ pub(super) fn build(bounds: &[Aabb], traversal_cost: f32, block: u32) -> Bvh {
     let cost = Cost {
         traversal: traversal_cost,
         block: block.max(1),
+        max_leaf,
     };
     let (root, counts) = build_node(&mut prims, 0, 0, cost, None);
     let mut nodes = Vec::with_capacity(counts.nodes);
@@ -348,6 +352,8 @@ fn merge_bins(mut a: BinAccs, b: &BinAccs) -> BinAccs {
 struct Cost {
     traversal: f32,
     block: u32,
+    /// The most primitives a leaf may hold (at most [`MAX_LEAF_SIZE`]).
+    max_leaf: usize,
 }
 
 impl Cost {
@@ -467,6 +473,63 @@ enum Split {
     },
 }
 
+/// Nodes with at most this many primitives are split by an exact sweep ([`split_exact`]).
+const EXACT_BELOW: usize = 8;
+
+/// [`split`] for a small node: the SAH at every position between the primitives sorted
+/// by centroid on each axis, which for a few primitives is both exact and cheaper than
+/// binning. Leaf when that is no more expensive, as the binned split decides.
+fn split_exact(prims: &mut [Prim], ct: Cost, bounds: Aabb) -> Split {
+    let n = prims.len();
+    debug_assert!((2..=EXACT_BELOW).contains(&n));
+    let area = bounds.surface_area();
+    let mut order = [[0u8; EXACT_BELOW]; 3];
+    let mut best: Option<(f32, usize, usize)> = None;
+    for (axis, order) in order.iter_mut().enumerate() {
+        let order = &mut order[..n];
+        for (i, o) in order.iter_mut().enumerate() {
+            *o = i as u8;
+        }
+        // Stable: equal centroids keep their order.
+        order.sort_by(|&a, &b| {
+            let (a, b) = (&prims[a as usize], &prims[b as usize]);
+            a.centroid[axis].total_cmp(&b.centroid[axis])
+        });
+        let mut right = [0.0f32; EXACT_BELOW];
+        let mut acc = Aabb::EMPTY;
+        for i in (1..n).rev() {
+            acc = acc.union(&prims[order[i] as usize].bounds);
+            right[i] = ct.tests((n - i) as u32) * acc.surface_area();
+        }
+        let mut acc = Aabb::EMPTY;
+        for i in 1..n {
+            acc = acc.union(&prims[order[i - 1] as usize].bounds);
+            let cost = ct.traversal + (ct.tests(i as u32) * acc.surface_area() + right[i]) / area;
+            if !matches!(best, Some((c, _, _)) if c <= cost) {
+                best = Some((cost, axis, i));
+            }
+        }
+    }
+    let Some((cost, axis, mid)) = best else {
+        return Split::Leaf(bounds);
+    };
+    if n <= ct.max_leaf && ct.tests(n as u32) <= cost {
+        return Split::Leaf(bounds);
+    }
+    let mut sorted = [prims[0]; EXACT_BELOW];
+    for (s, &o) in sorted.iter_mut().zip(&order[axis][..n]) {
+        *s = prims[o as usize];
+    }
+    prims.copy_from_slice(&sorted[..n]);
+    let halves = [&prims[..mid], &prims[mid..]].map(node_bounds);
+    Split::Interior {
+        bounds,
+        axis,
+        mid,
+        halves: Some(halves),
+    }
+}
+
 /// Decides the node over `prims` (at `depth`) and, for an interior node, partitions them.
 /// `nb`: their bounds and centroid bounds, if known.
 fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Aabb, Aabb)>) -> Split {
@@ -477,10 +540,14 @@ fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Aabb, Aabb)>) -
     }
 
     let area = bounds.surface_area();
+    // Each exact split takes at least one primitive off: `n` levels at most from here.
+    if n <= EXACT_BELOW && depth + n < MAX_DEPTH && area > 0.0 && area.is_finite() {
+        return split_exact(prims, ct, bounds);
+    }
     let map = BinMap::new(&cbounds);
     // Depth guard: if a median split would be needed from here to keep every leaf within
     // MAX_DEPTH, stop using the SAH (which may split unevenly).
-    let median_depth = ceil_log2(n.div_ceil(MAX_LEAF_SIZE));
+    let median_depth = ceil_log2(n.div_ceil(ct.max_leaf));
     let sah_allowed = depth + median_depth + 1 < MAX_DEPTH;
 
     let axis = cbounds.max_extent_axis();
@@ -488,7 +555,7 @@ fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Aabb, Aabb)>) -
         let bins = bin_prims(prims, &map);
         if let Some((cost, a, split)) = best_split(&bins, &map, area, ct) {
             let leaf_cost = ct.tests(n as u32);
-            if n <= MAX_LEAF_SIZE && leaf_cost <= cost {
+            if n <= ct.max_leaf && leaf_cost <= cost {
                 return Split::Leaf(bounds);
             }
             let goes_left = |p: &Prim| map.bin(p.centroid, a) <= split;
@@ -526,7 +593,7 @@ fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Aabb, Aabb)>) -
             }
         }
     }
-    if n <= MAX_LEAF_SIZE {
+    if n <= ct.max_leaf {
         return Split::Leaf(bounds);
     }
     // Median split by count along the widest centroid axis.

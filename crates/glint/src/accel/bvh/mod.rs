@@ -68,19 +68,30 @@ impl Bvh {
     /// Builds a BVH over `bounds` (one box per primitive). Primitives with empty or NaN bounds
     /// can never be hit and are left out.
     pub fn build(bounds: &[Aabb]) -> Bvh {
-        build::build(bounds, TRAVERSAL_COST, 1)
+        build::build(bounds, TRAVERSAL_COST, 1, MAX_LEAF_SIZE)
     }
 
     /// As [`Bvh::build`] with another SAH traversal cost (relative to one primitive test):
     /// a higher cost makes larger leaves.
     pub fn build_with_cost(bounds: &[Aabb], traversal_cost: f32) -> Bvh {
-        build::build(bounds, traversal_cost, 1)
+        build::build(bounds, traversal_cost, 1, MAX_LEAF_SIZE)
     }
 
     /// As [`Bvh::build_with_cost`] for leaves that are tested `block` primitives at a time:
     /// the SAH charges a leaf of `n` primitives `⌈n / block⌉` tests.
     pub fn build_with_block_cost(bounds: &[Aabb], traversal_cost: f32, block: u32) -> Bvh {
-        build::build(bounds, traversal_cost, block)
+        build::build(bounds, traversal_cost, block, MAX_LEAF_SIZE)
+    }
+
+    /// As [`Bvh::build_with_block_cost`] with leaves of at most `max_leaf` primitives
+    /// (≤ [`MAX_LEAF_SIZE`]): the fine tree the wide BVH's collapse chooses its leaves from.
+    pub fn build_with_leaf_size(
+        bounds: &[Aabb],
+        traversal_cost: f32,
+        block: u32,
+        max_leaf: usize,
+    ) -> Bvh {
+        build::build(bounds, traversal_cost, block, max_leaf)
     }
 
     /// The bounds of all primitives ([`Aabb::EMPTY`] when there are none).

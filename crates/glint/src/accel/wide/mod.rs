@@ -18,14 +18,16 @@
 //! bit-identical to `intersect_triangle` on the same vertices. The binary build's SAH charges
 //! a leaf one test per packet (`⌈n / 4⌉`), as Embree's does.
 //!
-//! Collapse: starting from a binary node's two children, the interior child with the largest
-//! surface area is repeatedly replaced by its own two children until there are [`WIDTH`] or
-//! only leaves remain (the greedy rule of Wald et al. 2008 §3). The binary builder's SAH decides
-//! leaf sizes (at most [`MAX_LEAF_SIZE`]). The leaves' packets are built beforehand, in
-//! parallel ([`pack`]).
+//! Collapse ([`collapse`]): a fine binary tree (leaves of at most one packet) is collapsed by
+//! dynamic programming over its SAH costs (Ylitie et al. 2017), which chooses the wide nodes
+//! and the leaves (at most [`MAX_LEAF_SIZE`] primitives, merged from the binary tree's) at
+//! once; a greedy collapse (Wald et al. 2008 §3: open the largest child until eight) keeps the
+//! binary builder's leaves, which a binary SAH chooses too coarse where big flat primitives
+//! meet (a room's walls). The leaves' packets are then built in parallel ([`pack`]).
 //!
 //! [`WatertightRay`]: crate::shape::triangle::WatertightRay
 
+mod collapse;
 mod pack;
 pub mod simd;
 mod traverse;
@@ -39,7 +41,7 @@ pub use simd::Kernel;
 use super::bvh::{Bvh, MAX_DEPTH, MAX_LEAF_SIZE, TRAVERSAL_COST};
 use super::AccelInfo;
 use crate::geometry::Aabb;
-use crate::memory::{back_with_huge_pages, collect_with_huge_pages, vec_with_huge_pages};
+use crate::memory::{back_with_huge_pages, collect_with_huge_pages};
 use crate::shape::triangle::is_degenerate;
 use glam::Vec3;
 pub use tri4::{Layout, TriangleRef, SHARED_LAYOUT_FROM};
@@ -137,10 +139,16 @@ impl WideNode {
     }
 }
 
-/// SAH traversal cost of the binary build that is collapsed, relative to one leaf test of a
-/// packet of four triangles ([`tri4`]; the SAH charges a leaf `⌈n / 4⌉` tests). See
-/// benches/README.md for the values measured.
-pub const WIDE_TRAVERSAL_COST: f32 = 1.0;
+/// The most primitives a leaf of the binary tree that is collapsed holds (one packet): the
+/// collapse merges them into leaves of up to [`MAX_LEAF_SIZE`] where that is cheaper.
+const FINE_LEAF: usize = LANES;
+
+/// The SAH traversal cost of that binary tree, relative to one packet test: low, so that it
+/// offers the collapse the splits of one packet into smaller leaves where their boxes are
+/// smaller (two walls of a room, which one box around both hides), and not zero, which
+/// splits nearly every packet and builds the 1.31M icosphere 1.3× slower for no gain in
+/// the collapse (benches/README.md).
+const FINE_TRAVERSAL_COST: f32 = 0.1;
 
 /// The leaf packets, in one of the two [`Layout`]s.
 #[derive(Clone, Debug)]
@@ -268,29 +276,27 @@ impl WideBvh {
         } else {
             bounds
         };
-        let bin = Bvh::build_with_block_cost(bounds, WIDE_TRAVERSAL_COST, LANES as u32);
-        let info = bin.info();
+        // A fine binary tree, whose nodes and leaves the collapse chooses from.
+        let bin = Bvh::build_with_leaf_size(bounds, FINE_TRAVERSAL_COST, LANES as u32, FINE_LEAF);
+        let bounds_all = bin.bounds();
+        let collapse::Collapsed { mut nodes, leaves } = collapse::collapse(&bin);
         // The triangles in leaf order, fetched in parallel, then packed in parallel.
         let tri_of: Vec<Option<TriangleRef>> = collect_with_huge_pages(
             bin.prim_indices
                 .par_iter()
                 .map(|&i| triangle(i).map(Into::into)),
         );
-        let packed = pack::pack(&bin, &tri_of, layout);
+        let packed = pack::pack(bin.prim_indices(), &leaves, &tri_of, layout);
         drop(tri_of);
-        let mut nodes = vec_with_huge_pages(bin.nodes.len() / 3 + 1);
-        let mut bounds_all = Aabb::EMPTY;
-        if let Some(root) = bin.nodes.first() {
-            bounds_all = root.bounds();
-            if root.is_leaf() {
-                let mut n = WideNode::EMPTY_NODE;
-                n.set_bounds(0, &root.bounds());
-                let (at, hint) = packed.leaves[0];
-                n.child[0] = at;
-                n.count[0] = root.count as u32 | hint << COUNT_BITS;
-                nodes.push(n);
-            } else {
-                collapse(&bin, 0, &mut nodes, &packed.leaves);
+        drop(bin);
+        // Leaf children name their leaf until now: their first packet and vertex hint.
+        for n in nodes.iter_mut() {
+            for i in 0..WIDTH {
+                if n.child[i] != EMPTY && n.count[i] > 0 {
+                    let (at, hint) = packed.leaves[n.child[i] as usize];
+                    n.child[i] = at;
+                    n.count[i] |= hint << COUNT_BITS;
+                }
             }
         }
         nodes.shrink_to_fit();
@@ -304,7 +310,7 @@ impl WideBvh {
             kernel: Kernel::detect(),
             bounds: bounds_all,
             prim_count: bounds.len(),
-            leaf_count: info.leaf_count,
+            leaf_count: leaves.len(),
             max_depth: 0,
             sah_cost: 0.0,
         };
@@ -419,50 +425,4 @@ impl WideBvh {
             }),
         }
     }
-}
-
-/// Emits the wide node for binary interior node `idx` (and, recursively, its subtree);
-/// returns its index. `leaves[i]` is binary leaf `i`'s first packet and its
-/// [`vertex_hint`] ([`pack::Packed::leaves`]).
-fn collapse(bin: &Bvh, idx: usize, out: &mut Vec<WideNode>, leaves: &[(u32, u32)]) -> u32 {
-    let slot = out.len();
-    out.push(WideNode::EMPTY_NODE);
-    let nodes = &bin.nodes;
-    let kids = |i: usize| (i + 1, nodes[i].offset as usize);
-    let (a, b) = kids(idx);
-    let mut children = [0; WIDTH];
-    (children[0], children[1]) = (a, b);
-    let mut n = 2;
-    while n < WIDTH {
-        // The interior child with the largest surface area.
-        let mut best: Option<(usize, f32)> = None;
-        for (j, &c) in children[..n].iter().enumerate() {
-            if !nodes[c].is_leaf() {
-                let a = nodes[c].bounds().surface_area();
-                if best.is_none_or(|(_, ba)| a > ba) {
-                    best = Some((j, a));
-                }
-            }
-        }
-        let Some((j, _)) = best else { break };
-        let (l, r) = kids(children[j]);
-        children[j] = l;
-        children[n] = r;
-        n += 1;
-    }
-    for (i, &c) in children[..n].iter().enumerate() {
-        let node = &nodes[c];
-        let (child, count) = if node.is_leaf() {
-            debug_assert!(node.count as usize <= MAX_LEAF_SIZE);
-            let (at, hint) = leaves[c];
-            (at, node.count as u32 | hint << COUNT_BITS)
-        } else {
-            (collapse(bin, c, out, leaves), 0)
-        };
-        let w = &mut out[slot];
-        w.set_bounds(i, &node.bounds());
-        w.child[i] = child;
-        w.count[i] = count;
-    }
-    slot as u32
 }

@@ -1,13 +1,12 @@
-//! Leaf packing: the primitives of a binary BVH's leaves into SIMD packets of four, in
-//! parallel. Leaves are packed in the binary tree's leaf order (its depth-first order), each
-//! leaf's packets contiguous. In the shared layout, mesh vertices are stored once, in the
-//! order the leaves first use them (the order a sequential pass would meet them), so that a
+//! Leaf packing: the primitives of the wide BVH's leaves into SIMD packets of four, in
+//! parallel. Leaves are packed in the order of their primitives (the binary tree's
+//! depth-first order), each leaf's packets contiguous. In the shared layout, mesh vertices
+//! are stored once, in the order the leaves first use them (the order a sequential pass would meet them), so that a
 //! leaf's own vertices are the last it names and those it shares with earlier leaves sit just
 //! below ([`super::vertex_hint`]).
 
 use super::tri4::{Tri4, Tri4i, TriangleRef, Vertices, LANES};
 use super::{Layout, Packets, COUNT_BITS, OTHER};
-use crate::accel::bvh::Bvh;
 use crate::memory::collect_with_huge_pages;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
@@ -18,32 +17,35 @@ const CHUNK: usize = 16 * 1024;
 /// A mesh vertex's first use not found yet.
 const UNSEEN: u32 = u32::MAX;
 
-/// Packed leaves: the packets, and for each binary node that is a leaf its first packet and
-/// its vertex hint (0 for interior nodes, and for hints too large for the count word).
+/// Packed leaves: the packets, and for each leaf its first packet and its vertex hint (0
+/// for hints too large for the count word).
 pub(super) struct Packed {
     pub prims: Packets,
     pub leaves: Vec<(u32, u32)>,
 }
 
-/// Packs the leaves of `bin`; `tris` holds the primitives in leaf order (`bin.prim_indices`),
-/// `None` for those that are not stored triangles.
-pub(super) fn pack(bin: &Bvh, tris: &[Option<TriangleRef>], layout: Layout) -> Packed {
+/// Packs `leaves` (each its first primitive in `prims` and its count, in storage order);
+/// `prims` holds the primitive indices in leaf order (the binary tree's `prim_indices`) and
+/// `tris` their triangles, `None` for those that are not stored triangles.
+pub(super) fn pack(
+    prims: &[u32],
+    leaves: &[(u32, u32)],
+    tris: &[Option<TriangleRef>],
+    layout: Layout,
+) -> Packed {
     // Each leaf's first packet, and each packet's first primitive and lane count.
-    let mut leaves = vec![(0u32, 0u32); bin.nodes.len()];
     let mut packets: Vec<(u32, u32)> = Vec::new();
-    let mut leaf_packets: Vec<(usize, std::ops::Range<usize>)> = Vec::new();
-    for (i, n) in bin.nodes.iter().enumerate() {
-        if n.is_leaf() {
-            let at = packets.len();
-            let (first, count) = (n.offset, n.count as u32);
-            for start in (first..first + count).step_by(LANES) {
-                packets.push((start, (first + count - start).min(LANES as u32)));
-            }
-            leaves[i].0 = at as u32;
-            leaf_packets.push((i, at..packets.len()));
+    let mut leaf_packets: Vec<std::ops::Range<usize>> = Vec::with_capacity(leaves.len());
+    let mut firsts = Vec::with_capacity(leaves.len());
+    for &(first, count) in leaves {
+        let at = packets.len();
+        for start in (first..first + count).step_by(LANES) {
+            packets.push((start, (first + count - start).min(LANES as u32)));
         }
+        firsts.push(at as u32);
+        leaf_packets.push(at..packets.len());
     }
-    let prims = bin.prim_indices();
+    let mut leaves: Vec<(u32, u32)> = firsts.into_iter().map(|at| (at, 0)).collect();
     let prims = match layout {
         Layout::Copies => Packets::Copies(collect_with_huge_pages(packets.par_iter().map(
             |&(start, lanes)| {
@@ -74,7 +76,7 @@ pub(super) fn pack(bin: &Bvh, tris: &[Option<TriangleRef>], layout: Layout) -> P
             }));
             let hints: Vec<u32> = leaf_packets
                 .par_iter()
-                .map(|(_, range)| {
+                .map(|range| {
                     let top = packets[range.clone()]
                         .iter()
                         .flat_map(|p| p.v.iter().flatten())
@@ -88,8 +90,8 @@ pub(super) fn pack(bin: &Bvh, tris: &[Option<TriangleRef>], layout: Layout) -> P
                     }
                 })
                 .collect();
-            for ((i, _), hint) in leaf_packets.iter().zip(hints) {
-                leaves[*i].1 = hint;
+            for (leaf, hint) in leaves.iter_mut().zip(hints) {
+                leaf.1 = hint;
             }
             Packets::Shared {
                 packets,

@@ -420,10 +420,6 @@ fn ordered_traversal_visits_fewer_nodes_than_binary() {
     let bin = Accel::build(AccelKind::Bvh2, &bounds);
     let w = Accel::build(AccelKind::Bvh, &bounds);
     let (bi, wi) = (bin.info(), w.info());
-    // The leaves are those of the binary tree built with the wide SAH cost (packets of 4).
-    let same_cost =
-        crate::accel::Bvh::build_with_block_cost(&bounds, super::WIDE_TRAVERSAL_COST, LANES as u32);
-    assert_eq!(same_cost.info().leaf_count, wi.leaf_count);
     assert!(wi.avg_leaf_size > bi.avg_leaf_size);
     assert!(wi.node_count * 2 < bi.node_count, "{wi:?} vs {bi:?}");
     let rays = random_rays(&mut rng, &tris, w.bounds(), 2000);
@@ -482,4 +478,72 @@ fn default_layout_follows_size() {
         Some(Layout::Shared)
     );
     assert_eq!(layout(AccelKind::Bvh2, &bounds[..1000]), None);
+}
+
+/// Six walls of a room (two triangles each) around two small boxes that stand a little
+/// off the floor (so that no face of theirs lies in a wall's flat box): the walls' boxes
+/// are flat, any two of them span the room, so a binary SAH keeps them in room-sized
+/// leaves; the collapse gives each wall a leaf of its own (cornell-256's case).
+#[test]
+fn room_walls_get_leaves_of_their_own() {
+    let quad =
+        |o: Vec3, u: Vec3, v: Vec3| -> [Tri; 2] { [[o, o + u, o + u + v], [o, o + u + v, o + v]] };
+    let mut tris: Vec<Tri> = Vec::new();
+    let (x, y, z) = (Vec3::X * 2.0, Vec3::Y * 2.0, Vec3::Z * 2.0);
+    let c = Vec3::splat(-1.0);
+    for q in [
+        quad(c, x, z),
+        quad(c + y, x, z),
+        quad(c, x, y),
+        quad(c + z, x, y),
+        quad(c, y, z),
+        quad(c + x, y, z),
+    ] {
+        tris.extend(q);
+    }
+    let walls = tris.len();
+    for (o, s) in [
+        (Vec3::new(-0.6, -0.9, -0.5), 0.5),
+        (Vec3::new(0.2, -0.9, 0.1), 0.3),
+    ] {
+        let (a, b, h) = (Vec3::X * s, Vec3::Z * s, Vec3::Y * 2.0 * s);
+        for q in [
+            quad(o, a, b),
+            quad(o + h, a, b),
+            quad(o, a, h),
+            quad(o + b, a, h),
+            quad(o, b, h),
+            quad(o + a, b, h),
+        ] {
+            tris.extend(q);
+        }
+    }
+    let w = build_tris(&tris);
+    let Packets::Copies(packets) = &w.prims else {
+        panic!("a small mesh has the copies layout")
+    };
+    // Each leaf's primitives.
+    let mut leaves: Vec<Vec<u32>> = Vec::new();
+    for n in &w.nodes {
+        for i in 0..WIDTH {
+            let count = super::leaf_count(n.count[i]) as usize;
+            if n.child[i] == EMPTY || count == 0 {
+                continue;
+            }
+            let first = n.child[i] as usize;
+            let mut held: Vec<u32> = packets[first..first + count.div_ceil(LANES)]
+                .iter()
+                .flat_map(|p| p.prim)
+                .filter(|&p| p != PAD)
+                .collect();
+            held.sort();
+            leaves.push(held);
+        }
+    }
+    assert_eq!(leaves.iter().map(Vec::len).sum::<usize>(), tris.len());
+    for wall in 0..walls / 2 {
+        let (a, b) = (2 * wall as u32, 2 * wall as u32 + 1);
+        let leaf = leaves.iter().find(|l| l.contains(&a)).expect("in a leaf");
+        assert_eq!(leaf, &vec![a, b], "wall {wall} shares its leaf");
+    }
 }
