@@ -485,26 +485,38 @@ fn split_exact(prims: &mut [Prim], ct: Cost, bounds: Aabb) -> Split {
     let area = bounds.surface_area();
     let mut order = [[0u8; EXACT_BELOW]; 3];
     let mut best: Option<(f32, usize, usize)> = None;
+    // The boxes in SIMD registers, for the sweeps' unions.
+    let mut los = [Vec3A::ZERO; EXACT_BELOW];
+    let mut his = [Vec3A::ZERO; EXACT_BELOW];
+    for (k, p) in prims.iter().enumerate() {
+        (los[k], his[k]) = (Vec3A::from(p.bounds.min), Vec3A::from(p.bounds.max));
+    }
     for (axis, order) in order.iter_mut().enumerate() {
         let order = &mut order[..n];
         for (i, o) in order.iter_mut().enumerate() {
             *o = i as u8;
         }
-        // Stable: equal centroids keep their order.
-        order.sort_by(|&a, &b| {
-            let (a, b) = (&prims[a as usize], &prims[b as usize]);
-            a.centroid[axis].total_cmp(&b.centroid[axis])
-        });
-        let mut right = [0.0f32; EXACT_BELOW];
-        let mut acc = Aabb::EMPTY;
-        for i in (1..n).rev() {
-            acc = acc.union(&prims[order[i] as usize].bounds);
-            right[i] = ct.tests((n - i) as u32) * acc.surface_area();
-        }
-        let mut acc = Aabb::EMPTY;
+        // Insertion sort (stable: equal centroids keep their order), for a handful.
+        let key = |o: u8| prims[o as usize].centroid[axis];
         for i in 1..n {
-            acc = acc.union(&prims[order[i - 1] as usize].bounds);
-            let cost = ct.traversal + (ct.tests(i as u32) * acc.surface_area() + right[i]) / area;
+            let mut j = i;
+            while j > 0 && key(order[j - 1]).total_cmp(&key(order[j])).is_gt() {
+                order.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        let mut right = [0.0f32; EXACT_BELOW];
+        let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+        for i in (1..n).rev() {
+            let o = order[i] as usize;
+            (lo, hi) = (lo.min(los[o]), hi.max(his[o]));
+            right[i] = ct.tests((n - i) as u32) * area_a(lo, hi);
+        }
+        let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+        for i in 1..n {
+            let o = order[i - 1] as usize;
+            (lo, hi) = (lo.min(los[o]), hi.max(his[o]));
+            let cost = ct.traversal + (ct.tests(i as u32) * area_a(lo, hi) + right[i]) / area;
             if !matches!(best, Some((c, _, _)) if c <= cost) {
                 best = Some((cost, axis, i));
             }
@@ -528,6 +540,13 @@ fn split_exact(prims: &mut [Prim], ct: Cost, bounds: Aabb) -> Split {
         mid,
         halves: Some(halves),
     }
+}
+
+/// The surface area of the non-empty box `lo`..`hi` ([`Aabb::surface_area`]'s formula).
+#[inline]
+fn area_a(lo: Vec3A, hi: Vec3A) -> f32 {
+    let d = hi - lo;
+    2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
 }
 
 /// Decides the node over `prims` (at `depth`) and, for an interior node, partitions them.

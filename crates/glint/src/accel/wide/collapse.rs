@@ -27,11 +27,90 @@ pub const NODE_COST: f32 = 0.5;
 struct Plan<'a> {
     bin: &'a Bvh,
     /// Per binary node: the first of its primitives (in `bin.prim_indices`) and their count.
-    range: Vec<(u32, u32)>,
+    range: Vec<[u32; 2]>,
     /// Per binary node: the subtree's cost in at most `j + 1` slots.
     cost: Vec<[f32; WIDTH]>,
-    /// Per binary node: whether, as one slot, it is a leaf (else a wide node).
-    leaf: Vec<bool>,
+    /// Per binary node: whether, as one slot, it is a wide node (else a leaf).
+    wide: Vec<bool>,
+}
+
+/// Subtrees of at least this many binary nodes plan their two halves in parallel.
+const PARALLEL_PLAN: usize = 16 * 1024;
+
+/// One binary subtree's share of the plan: the entries of its nodes, which are contiguous
+/// in the depth-first array (the node, its first child's subtree, its second's).
+struct Part<'p> {
+    range: &'p mut [[u32; 2]],
+    cost: &'p mut [[f32; WIDTH]],
+    wide: &'p mut [bool],
+}
+
+impl Part<'_> {
+    /// This part split into its first node and the subtrees starting at `at` and after.
+    fn split(&mut self, at: usize) -> (Part<'_>, Part<'_>) {
+        let (l_range, r_range) = self.range[1..].split_at_mut(at - 1);
+        let (l_cost, r_cost) = self.cost[1..].split_at_mut(at - 1);
+        let (l_wide, r_wide) = self.wide[1..].split_at_mut(at - 1);
+        (
+            Part {
+                range: l_range,
+                cost: l_cost,
+                wide: l_wide,
+            },
+            Part {
+                range: r_range,
+                cost: r_cost,
+                wide: r_wide,
+            },
+        )
+    }
+}
+
+/// Plans binary node `i` (entry `k` of `part`) from its children's entries `l` and `r`.
+fn plan_node(node: &crate::accel::bvh::Node, part: &mut Part, k: usize, l: usize, r: usize) {
+    let a = area(&node.bounds());
+    if node.is_leaf() {
+        part.range[k] = [node.offset, node.count as u32];
+        part.cost[k] = [a * tests(node.count as u32); WIDTH];
+        part.wide[k] = false;
+        return;
+    }
+    debug_assert_eq!(part.range[l][0] + part.range[l][1], part.range[r][0]);
+    let count = part.range[l][1] + part.range[r][1];
+    part.range[k] = [part.range[l][0], count];
+    let (cl, cr) = (part.cost[l], part.cost[r]);
+    let as_node = a * NODE_COST + shared(&cl, &cr, WIDTH).0;
+    let as_leaf = a * tests(count);
+    let is_leaf = count as usize <= MAX_LEAF_SIZE && as_leaf <= as_node;
+    part.wide[k] = !is_leaf;
+    let mut c = [if is_leaf { as_leaf } else { as_node }; WIDTH];
+    for j in 2..=WIDTH {
+        c[j - 1] = c[j - 2].min(shared(&cl, &cr, j).0);
+    }
+    part.cost[k] = c;
+}
+
+/// Plans the binary subtree rooted at node `base`, whose nodes' entries `part` holds: large
+/// subtrees by halves in parallel, small ones back to front (children follow their parent).
+fn plan_subtree(nodes: &[crate::accel::bvh::Node], base: usize, part: &mut Part) {
+    let n = part.cost.len();
+    if n < PARALLEL_PLAN || nodes[base].is_leaf() {
+        for k in (0..n).rev() {
+            let node = &nodes[base + k];
+            let (l, r) = (k + 1, (node.offset as usize).wrapping_sub(base));
+            plan_node(node, part, k, l, r);
+        }
+        return;
+    }
+    let second = nodes[base].offset as usize - base;
+    {
+        let (mut left, mut right) = part.split(second);
+        rayon::join(
+            || plan_subtree(nodes, base + 1, &mut left),
+            || plan_subtree(nodes, base + second, &mut right),
+        );
+    }
+    plan_node(&nodes[base], part, 0, 1, second);
 }
 
 /// The wide nodes (node 0 the root) and the leaves in the order their primitives are stored:
@@ -72,37 +151,20 @@ fn shared(l: &[f32; WIDTH], r: &[f32; WIDTH], j: usize) -> (f32, usize) {
 
 impl<'a> Plan<'a> {
     fn new(bin: &'a Bvh) -> Plan<'a> {
-        let nodes = &bin.nodes;
-        let n = nodes.len();
+        let n = bin.nodes.len();
+        // Zeroed vectors: the allocator's fresh zero pages, touched first by the planning.
         let mut plan = Plan {
             bin,
-            range: vec![(0, 0); n],
+            range: vec![[0; 2]; n],
             cost: vec![[0.0; WIDTH]; n],
-            leaf: vec![true; n],
+            wide: vec![false; n],
         };
-        // Children follow their parent in the depth-first array: bottom up is back to front.
-        for i in (0..n).rev() {
-            let node = &nodes[i];
-            let a = area(&node.bounds());
-            if node.is_leaf() {
-                plan.range[i] = (node.offset, node.count as u32);
-                plan.cost[i] = [a * tests(node.count as u32); WIDTH];
-                continue;
-            }
-            let (l, r) = (i + 1, node.offset as usize);
-            debug_assert_eq!(plan.range[l].0 + plan.range[l].1, plan.range[r].0);
-            let count = plan.range[l].1 + plan.range[r].1;
-            plan.range[i] = (plan.range[l].0, count);
-            let as_node = a * NODE_COST + shared(&plan.cost[l], &plan.cost[r], WIDTH).0;
-            let as_leaf = a * tests(count);
-            let is_leaf = count as usize <= MAX_LEAF_SIZE && as_leaf <= as_node;
-            plan.leaf[i] = is_leaf;
-            let mut c = [if is_leaf { as_leaf } else { as_node }; WIDTH];
-            for j in 2..=WIDTH {
-                c[j - 1] = c[j - 2].min(shared(&plan.cost[l], &plan.cost[r], j).0);
-            }
-            plan.cost[i] = c;
-        }
+        let mut part = Part {
+            range: &mut plan.range,
+            cost: &mut plan.cost,
+            wide: &mut plan.wide,
+        };
+        plan_subtree(&bin.nodes, 0, &mut part);
         plan
     }
 
@@ -139,9 +201,10 @@ impl<'a> Plan<'a> {
         self.slots(r, WIDTH - k, &mut kids);
         debug_assert!(kids.len() <= WIDTH);
         for (s, &c) in kids.iter().enumerate() {
-            let (child, count) = if self.leaf[c] {
-                out.leaves.push(self.range[c]);
-                ((out.leaves.len() - 1) as u32, self.range[c].1)
+            let (child, count) = if !self.wide[c] {
+                let [first, count] = self.range[c];
+                out.leaves.push((first, count));
+                ((out.leaves.len() - 1) as u32, count)
             } else {
                 (self.emit(c, out), 0)
             };
@@ -165,13 +228,14 @@ pub(super) fn collapse(bin: &Bvh) -> Collapsed {
         return out;
     }
     let plan = Plan::new(bin);
-    if plan.leaf[0] {
+    if !plan.wide[0] {
         // The whole tree is one leaf: a root with one child.
         let mut n = WideNode::EMPTY_NODE;
         n.set_bounds(0, &bin.nodes[0].bounds());
-        out.leaves.push(plan.range[0]);
+        let [first, count] = plan.range[0];
+        out.leaves.push((first, count));
         n.child[0] = 0;
-        n.count[0] = plan.range[0].1;
+        n.count[0] = count;
         out.nodes.push(n);
     } else {
         plan.emit(0, &mut out);

@@ -145,9 +145,9 @@ const FINE_LEAF: usize = LANES;
 
 /// The SAH traversal cost of that binary tree, relative to one packet test: low, so that it
 /// offers the collapse the splits of one packet into smaller leaves where their boxes are
-/// smaller (two walls of a room, which one box around both hides), and not zero, which
-/// splits nearly every packet and builds the 1.31M icosphere 1.3× slower for no gain in
-/// the collapse (benches/README.md).
+/// smaller (two walls of a room, which one box around both hides), and not zero, which on
+/// cornell-256 gains nothing over 0.1 and splits more packets than the collapse merges
+/// back (the 82k icosphere: 65.5 against 58.2 bytes per triangle; benches/README.md).
 const FINE_TRAVERSAL_COST: f32 = 0.1;
 
 /// The leaf packets, in one of the two [`Layout`]s.

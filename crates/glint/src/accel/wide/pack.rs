@@ -1,9 +1,9 @@
 //! Leaf packing: the primitives of the wide BVH's leaves into SIMD packets of four, in
 //! parallel. Leaves are packed in the order of their primitives (the binary tree's
 //! depth-first order), each leaf's packets contiguous. In the shared layout, mesh vertices
-//! are stored once, in the order the leaves first use them (the order a sequential pass would meet them), so that a
-//! leaf's own vertices are the last it names and those it shares with earlier leaves sit just
-//! below ([`super::vertex_hint`]).
+//! are stored once, in the order the leaves first use them (the order a sequential pass
+//! would meet them), so that a leaf's own vertices are the last it names and those it
+//! shares with earlier leaves sit just below ([`super::vertex_hint`]).
 
 use super::tri4::{Tri4, Tri4i, TriangleRef, Vertices, LANES};
 use super::{Layout, Packets, COUNT_BITS, OTHER};
