@@ -488,35 +488,32 @@ fn default_layout_follows_size() {
 fn room_walls_get_leaves_of_their_own() {
     let quad =
         |o: Vec3, u: Vec3, v: Vec3| -> [Tri; 2] { [[o, o + u, o + u + v], [o, o + u + v, o + v]] };
-    let mut tris: Vec<Tri> = Vec::new();
-    let (x, y, z) = (Vec3::X * 2.0, Vec3::Y * 2.0, Vec3::Z * 2.0);
-    let c = Vec3::splat(-1.0);
-    for q in [
-        quad(c, x, z),
-        quad(c + y, x, z),
-        quad(c, x, y),
-        quad(c + z, x, y),
-        quad(c, y, z),
-        quad(c + x, y, z),
-    ] {
-        tris.extend(q);
-    }
-    let walls = tris.len();
-    for (o, s) in [
-        (Vec3::new(-0.6, -0.9, -0.5), 0.5),
-        (Vec3::new(0.2, -0.9, 0.1), 0.3),
-    ] {
-        let (a, b, h) = (Vec3::X * s, Vec3::Z * s, Vec3::Y * 2.0 * s);
-        for q in [
+    // The six faces of the box at corner `o` with edges `a`, `b` (horizontal) and `h`.
+    let cuboid = |o: Vec3, a: Vec3, b: Vec3, h: Vec3| {
+        [
             quad(o, a, b),
             quad(o + h, a, b),
             quad(o, a, h),
             quad(o + b, a, h),
             quad(o, b, h),
             quad(o + a, b, h),
-        ] {
-            tris.extend(q);
-        }
+        ]
+    };
+    let mut tris: Vec<Tri> = Vec::new();
+    let room = cuboid(
+        Vec3::splat(-1.0),
+        Vec3::X * 2.0,
+        Vec3::Z * 2.0,
+        Vec3::Y * 2.0,
+    );
+    tris.extend(room.iter().flatten());
+    let walls = tris.len();
+    for (o, s) in [
+        (Vec3::new(-0.6, -0.9, -0.5), 0.5),
+        (Vec3::new(0.2, -0.9, 0.1), 0.3),
+    ] {
+        let boxed = cuboid(o, Vec3::X * s, Vec3::Z * s, Vec3::Y * 2.0 * s);
+        tris.extend(boxed.iter().flatten());
     }
     let w = build_tris(&tris);
     let Packets::Copies(packets) = &w.prims else {
