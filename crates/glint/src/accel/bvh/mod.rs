@@ -77,14 +77,10 @@ impl Bvh {
         build::build(bounds, traversal_cost, 1, MAX_LEAF_SIZE)
     }
 
-    /// As [`Bvh::build_with_cost`] for leaves that are tested `block` primitives at a time:
-    /// the SAH charges a leaf of `n` primitives `⌈n / block⌉` tests.
-    pub fn build_with_block_cost(bounds: &[Aabb], traversal_cost: f32, block: u32) -> Bvh {
-        build::build(bounds, traversal_cost, block, MAX_LEAF_SIZE)
-    }
-
-    /// As [`Bvh::build_with_block_cost`] with leaves of at most `max_leaf` primitives
-    /// (≤ [`MAX_LEAF_SIZE`]): the fine tree the wide BVH's collapse chooses its leaves from.
+    /// As [`Bvh::build_with_cost`] for leaves that are tested `block` primitives at a time
+    /// (the SAH charges a leaf of `n` primitives `⌈n / block⌉` tests) and hold at most
+    /// `max_leaf` (≤ [`MAX_LEAF_SIZE`]): the fine tree the wide BVH's collapse chooses its
+    /// leaves from.
     pub fn build_with_leaf_size(
         bounds: &[Aabb],
         traversal_cost: f32,

@@ -66,7 +66,7 @@ impl Part<'_> {
     }
 }
 
-/// Plans binary node `i` (entry `k` of `part`) from its children's entries `l` and `r`.
+/// Plans binary node `node` (entry `k` of `part`) from its children's entries `l` and `r`.
 fn plan_node(node: &crate::accel::bvh::Node, part: &mut Part, k: usize, l: usize, r: usize) {
     let a = area(&node.bounds());
     if node.is_leaf() {
@@ -79,13 +79,15 @@ fn plan_node(node: &crate::accel::bvh::Node, part: &mut Part, k: usize, l: usize
     let count = part.range[l][1] + part.range[r][1];
     part.range[k] = [part.range[l][0], count];
     let (cl, cr) = (part.cost[l], part.cost[r]);
-    let as_node = a * NODE_COST + shared(&cl, &cr, WIDTH).0;
+    // The children's cheapest sharing of 2…WIDTH slots, each computed once.
+    let open: [f32; WIDTH] = std::array::from_fn(|i| shared(&cl, &cr, i + 1).0);
+    let as_node = a * NODE_COST + open[WIDTH - 1];
     let as_leaf = a * tests(count);
     let is_leaf = count as usize <= MAX_LEAF_SIZE && as_leaf <= as_node;
     part.wide[k] = !is_leaf;
     let mut c = [if is_leaf { as_leaf } else { as_node }; WIDTH];
     for j in 2..=WIDTH {
-        c[j - 1] = c[j - 2].min(shared(&cl, &cr, j).0);
+        c[j - 1] = c[j - 2].min(open[j - 1]);
     }
     part.cost[k] = c;
 }
@@ -346,7 +348,10 @@ mod tests {
                 }
             }
             let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
-            let bin = Bvh::build_with_leaf_size(&bounds, 0.1, 4, 4);
+            // The production tree's parameters.
+            use super::super::{FINE_LEAF, FINE_TRAVERSAL_COST, LANES};
+            let bin =
+                Bvh::build_with_leaf_size(&bounds, FINE_TRAVERSAL_COST, LANES as u32, FINE_LEAF);
             let plan = Plan::new(&bin);
             let dp = collapse(&bin);
             check_leaves(&dp, n, true);

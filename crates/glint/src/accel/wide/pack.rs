@@ -36,16 +36,14 @@ pub(super) fn pack(
     // Each leaf's first packet, and each packet's first primitive and lane count.
     let mut packets: Vec<(u32, u32)> = Vec::new();
     let mut leaf_packets: Vec<std::ops::Range<usize>> = Vec::with_capacity(leaves.len());
-    let mut firsts = Vec::with_capacity(leaves.len());
     for &(first, count) in leaves {
         let at = packets.len();
         for start in (first..first + count).step_by(LANES) {
             packets.push((start, (first + count - start).min(LANES as u32)));
         }
-        firsts.push(at as u32);
         leaf_packets.push(at..packets.len());
     }
-    let mut leaves: Vec<(u32, u32)> = firsts.into_iter().map(|at| (at, 0)).collect();
+    let mut leaves: Vec<(u32, u32)> = leaf_packets.iter().map(|r| (r.start as u32, 0)).collect();
     let prims = match layout {
         Layout::Copies => Packets::Copies(collect_with_huge_pages(packets.par_iter().map(
             |&(start, lanes)| {
