@@ -19,100 +19,105 @@
 
 use super::super::bvh::{Bvh, MAX_LEAF_SIZE};
 use super::{WideNode, WIDTH};
+use crate::memory::vec_with_huge_pages;
 
 /// The SAH cost of one wide node's box test, relative to one leaf packet's triangle test.
 pub const NODE_COST: f32 = 0.5;
 
-/// The primitives under each binary node and the cheapest costs of its subtree.
+/// The choices the dynamic programme made, per binary node, for [`Plan::emit`].
 struct Plan<'a> {
     bin: &'a Bvh,
-    /// Per binary node: the first of its primitives (in `bin.prim_indices`) and their count.
-    range: Vec<[u32; 2]>,
-    /// Per binary node: the subtree's cost in at most `j + 1` slots.
-    cost: Vec<[f32; WIDTH]>,
-    /// Per binary node: whether, as one slot, it is a wide node (else a leaf).
-    wide: Vec<bool>,
+    /// Per binary node, entry `j − 1` for `j` = 2…[`WIDTH`] slots: how many of them its first
+    /// child takes when the two children share them (cheaper than the node in one slot), or 0
+    /// when the node keeps one slot. Entry 0: how many of a wide node's slots its first child
+    /// takes when the node is one wide node, or 0 when it is one leaf. Eight bytes a node
+    /// rather than its eight costs: the costs are only needed until the parent is planned.
+    choice: Vec<[u8; WIDTH]>,
+    /// The root's cost in one slot (the tests compare it with the emitted tree's).
+    #[cfg_attr(not(test), allow(dead_code))]
+    cost: f32,
 }
 
 /// Subtrees of at least this many binary nodes plan their two halves in parallel.
 const PARALLEL_PLAN: usize = 16 * 1024;
 
-/// One binary subtree's share of the plan: the entries of its nodes, which are contiguous
-/// in the depth-first array (the node, its first child's subtree, its second's).
-struct Part<'p> {
-    range: &'p mut [[u32; 2]],
-    cost: &'p mut [[f32; WIDTH]],
-    wide: &'p mut [bool],
+/// A planned subtree: its cost in at most `j` = 1…[`WIDTH`] slots (entry `j − 1`) and how
+/// many primitives it holds.
+#[derive(Clone, Copy)]
+struct Planned {
+    cost: [f32; WIDTH],
+    count: u32,
 }
 
-impl Part<'_> {
-    /// This part split into its first node and the subtrees starting at `at` and after.
-    fn split(&mut self, at: usize) -> (Part<'_>, Part<'_>) {
-        let (l_range, r_range) = self.range[1..].split_at_mut(at - 1);
-        let (l_cost, r_cost) = self.cost[1..].split_at_mut(at - 1);
-        let (l_wide, r_wide) = self.wide[1..].split_at_mut(at - 1);
-        (
-            Part {
-                range: l_range,
-                cost: l_cost,
-                wide: l_wide,
-            },
-            Part {
-                range: r_range,
-                cost: r_cost,
-                wide: r_wide,
-            },
-        )
-    }
-}
-
-/// Plans binary node `node` (entry `k` of `part`) from its children's entries `l` and `r`.
-fn plan_node(node: &crate::accel::bvh::Node, part: &mut Part, k: usize, l: usize, r: usize) {
+/// Plans binary node `node` from its children's plans (none for a leaf); writes its choices.
+fn plan_node(
+    node: &crate::accel::bvh::Node,
+    kids: Option<(Planned, Planned)>,
+    choice: &mut [u8; WIDTH],
+) -> Planned {
     let a = area(&node.bounds());
-    if node.is_leaf() {
-        part.range[k] = [node.offset, node.count as u32];
-        part.cost[k] = [a * tests(node.count as u32); WIDTH];
-        part.wide[k] = false;
-        return;
-    }
-    debug_assert_eq!(part.range[l][0] + part.range[l][1], part.range[r][0]);
-    let count = part.range[l][1] + part.range[r][1];
-    part.range[k] = [part.range[l][0], count];
-    let (cl, cr) = (part.cost[l], part.cost[r]);
+    let Some((l, r)) = kids else {
+        let count = node.count as u32;
+        *choice = [0; WIDTH];
+        return Planned {
+            cost: [a * tests(count); WIDTH],
+            count,
+        };
+    };
+    let count = l.count + r.count;
     // The children's cheapest sharing of 2…WIDTH slots, each computed once.
-    let open: [f32; WIDTH] = std::array::from_fn(|i| shared(&cl, &cr, i + 1).0);
-    let as_node = a * NODE_COST + open[WIDTH - 1];
+    let open: [(f32, usize); WIDTH] = std::array::from_fn(|i| shared(&l.cost, &r.cost, i + 1));
+    let as_node = a * NODE_COST + open[WIDTH - 1].0;
     let as_leaf = a * tests(count);
     let is_leaf = count as usize <= MAX_LEAF_SIZE && as_leaf <= as_node;
-    part.wide[k] = !is_leaf;
-    let mut c = [if is_leaf { as_leaf } else { as_node }; WIDTH];
+    let own = if is_leaf { as_leaf } else { as_node };
+    choice[0] = if is_leaf { 0 } else { open[WIDTH - 1].1 as u8 };
+    let mut c = [own; WIDTH];
     for j in 2..=WIDTH {
-        c[j - 1] = c[j - 2].min(open[j - 1]);
+        // False for a NaN cost: the subtree then keeps one slot.
+        choice[j - 1] = if open[j - 1].0 < own {
+            open[j - 1].1 as u8
+        } else {
+            0
+        };
+        c[j - 1] = c[j - 2].min(open[j - 1].0);
     }
-    part.cost[k] = c;
+    Planned { cost: c, count }
 }
 
-/// Plans the binary subtree rooted at node `base`, whose nodes' entries `part` holds: large
-/// subtrees by halves in parallel, small ones back to front (children follow their parent).
-fn plan_subtree(nodes: &[crate::accel::bvh::Node], base: usize, part: &mut Part) {
-    let n = part.cost.len();
+/// Plans the binary subtree rooted at node `base`, whose nodes' choices `choice` holds, and
+/// returns its plan: large subtrees by halves in parallel (a subtree's nodes are contiguous in
+/// the depth-first array: the node, its first child's subtree, its second's), small ones
+/// back to front, their plans on a stack (back to front, a node's second subtree is done
+/// first, then its first, then the node, which pops the first's plan, then the second's).
+fn plan_subtree(
+    nodes: &[crate::accel::bvh::Node],
+    base: usize,
+    choice: &mut [[u8; WIDTH]],
+) -> Planned {
+    let n = choice.len();
     if n < PARALLEL_PLAN || nodes[base].is_leaf() {
+        let mut stack: Vec<Planned> = Vec::with_capacity(64);
         for k in (0..n).rev() {
             let node = &nodes[base + k];
-            let (l, r) = (k + 1, (node.offset as usize).wrapping_sub(base));
-            plan_node(node, part, k, l, r);
+            let kids = (!node.is_leaf()).then(|| {
+                let l = stack.pop().expect("a node's first subtree is planned");
+                let r = stack.pop().expect("a node's second subtree is planned");
+                (l, r)
+            });
+            stack.push(plan_node(node, kids, &mut choice[k]));
         }
-        return;
+        debug_assert_eq!(stack.len(), 1);
+        return stack[0];
     }
     let second = nodes[base].offset as usize - base;
-    {
-        let (mut left, mut right) = part.split(second);
-        rayon::join(
-            || plan_subtree(nodes, base + 1, &mut left),
-            || plan_subtree(nodes, base + second, &mut right),
-        );
-    }
-    plan_node(&nodes[base], part, 0, 1, second);
+    let (first, rest) = choice.split_at_mut(1);
+    let (left, right) = rest.split_at_mut(second - 1);
+    let (l, r) = rayon::join(
+        || plan_subtree(nodes, base + 1, left),
+        || plan_subtree(nodes, base + second, right),
+    );
+    plan_node(&nodes[base], Some((l, r)), &mut first[0])
 }
 
 /// The wide nodes (node 0 the root) and the leaves in the order their primitives are stored:
@@ -153,58 +158,67 @@ fn shared(l: &[f32; WIDTH], r: &[f32; WIDTH], j: usize) -> (f32, usize) {
 
 impl<'a> Plan<'a> {
     fn new(bin: &'a Bvh) -> Plan<'a> {
-        let n = bin.nodes.len();
-        // Zeroed vectors: the allocator's fresh zero pages, touched first by the planning.
-        let mut plan = Plan {
+        let mut choice = vec_with_huge_pages(bin.nodes.len());
+        choice.resize(bin.nodes.len(), [0; WIDTH]);
+        let root = plan_subtree(&bin.nodes, 0, &mut choice);
+        Plan {
             bin,
-            range: vec![[0; 2]; n],
-            cost: vec![[0.0; WIDTH]; n],
-            wide: vec![false; n],
-        };
-        let mut part = Part {
-            range: &mut plan.range,
-            cost: &mut plan.cost,
-            wide: &mut plan.wide,
-        };
-        plan_subtree(&bin.nodes, 0, &mut part);
-        plan
+            choice,
+            cost: root.cost[0],
+        }
     }
 
     fn children(&self, i: usize) -> (usize, usize) {
         (i + 1, self.bin.nodes[i].offset as usize)
     }
 
-    /// Appends the slots subtree `i` fills when it may take `j` of them: itself, or its
-    /// children's slots (the cheaper; itself on a tie).
-    fn slots(&self, i: usize, j: usize, out: &mut Vec<usize>) {
-        if j > 1 && !self.bin.nodes[i].is_leaf() {
-            let (l, r) = self.children(i);
-            let (c, k) = shared(&self.cost[l], &self.cost[r], j);
-            let own = self.cost[i][0];
-            // False for a NaN cost: the subtree then keeps one slot.
-            if c < own {
-                self.slots(l, k, out);
-                self.slots(r, j - k, out);
-                return;
-            }
-        }
-        out.push(i);
+    /// Whether binary node `i`, in one slot, is a wide node (else a leaf).
+    fn is_wide(&self, i: usize) -> bool {
+        self.choice[i][0] != 0
     }
 
-    /// Emits the wide node for binary interior node `i` (not a leaf as one slot) and its
+    /// The primitives of binary node `i`'s subtree: the first (in `bin.prim_indices`) and
+    /// their count, from its first and last leaves.
+    fn range(&self, i: usize) -> (u32, u32) {
+        let nodes = &self.bin.nodes;
+        let (mut first, mut last) = (i, i);
+        while !nodes[first].is_leaf() {
+            first += 1;
+        }
+        while !nodes[last].is_leaf() {
+            last = nodes[last].offset as usize;
+        }
+        let start = nodes[first].offset;
+        (start, nodes[last].offset + nodes[last].count as u32 - start)
+    }
+
+    /// Appends the slots subtree `i` fills when it may take `j` of them: itself, or its
+    /// children's slots (the cheaper; itself on a tie).
+    fn slots(&self, i: usize, j: usize, out: &mut [usize; WIDTH], len: &mut usize) {
+        let k = self.choice[i][j - 1] as usize;
+        if j > 1 && k > 0 {
+            let (l, r) = self.children(i);
+            self.slots(l, k, out, len);
+            self.slots(r, j - k, out, len);
+            return;
+        }
+        out[*len] = i;
+        *len += 1;
+    }
+
+    /// Emits the wide node for binary interior node `i` (a wide node as one slot) and its
     /// subtree; returns its index.
     fn emit(&self, i: usize, out: &mut Collapsed) -> u32 {
         let at = out.nodes.len();
         out.nodes.push(WideNode::EMPTY_NODE);
         let (l, r) = self.children(i);
-        let (_, k) = shared(&self.cost[l], &self.cost[r], WIDTH);
-        let mut kids = Vec::with_capacity(WIDTH);
-        self.slots(l, k, &mut kids);
-        self.slots(r, WIDTH - k, &mut kids);
-        debug_assert!(kids.len() <= WIDTH);
-        for (s, &c) in kids.iter().enumerate() {
-            let (child, count) = if !self.wide[c] {
-                let [first, count] = self.range[c];
+        let k = self.choice[i][0] as usize;
+        let (mut kids, mut len) = ([0; WIDTH], 0);
+        self.slots(l, k, &mut kids, &mut len);
+        self.slots(r, WIDTH - k, &mut kids, &mut len);
+        for (s, &c) in kids[..len].iter().enumerate() {
+            let (child, count) = if !self.is_wide(c) {
+                let (first, count) = self.range(c);
                 out.leaves.push((first, count));
                 ((out.leaves.len() - 1) as u32, count)
             } else {
@@ -222,19 +236,25 @@ impl<'a> Plan<'a> {
 /// Collapses `bin` (whose leaves hold at most [`MAX_LEAF_SIZE`] primitives; finer leaves
 /// give the collapse more to choose from) into wide nodes.
 pub(super) fn collapse(bin: &Bvh) -> Collapsed {
-    let mut out = Collapsed {
-        nodes: Vec::new(),
-        leaves: Vec::new(),
-    };
     if bin.nodes.is_empty() {
-        return out;
+        return Collapsed {
+            nodes: Vec::new(),
+            leaves: Vec::new(),
+        };
     }
     let plan = Plan::new(bin);
-    if !plan.wide[0] {
+    // Reserved for the most there can be (a wide node per binary interior node, a leaf per
+    // binary leaf): growing them instead would copy them and fault in fresh pages each time.
+    let binary_leaves = bin.nodes.len().div_ceil(2);
+    let mut out = Collapsed {
+        nodes: vec_with_huge_pages(binary_leaves),
+        leaves: vec_with_huge_pages(binary_leaves),
+    };
+    if !plan.is_wide(0) {
         // The whole tree is one leaf: a root with one child.
         let mut n = WideNode::EMPTY_NODE;
         n.set_bounds(0, &bin.nodes[0].bounds());
-        let [first, count] = plan.range[0];
+        let (first, count) = plan.range(0);
         out.leaves.push((first, count));
         n.child[0] = 0;
         n.count[0] = count;
@@ -356,7 +376,7 @@ mod tests {
             let dp = collapse(&bin);
             check_leaves(&dp, n, true);
             let root = bin.nodes[0].bounds();
-            let planned = plan.cost[0][0] as f64;
+            let planned = plan.cost as f64;
             let emitted = cost_of(&dp, &root);
             assert!(
                 (emitted - planned).abs() <= 1e-5 * planned,

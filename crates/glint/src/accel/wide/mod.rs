@@ -280,14 +280,13 @@ impl WideBvh {
         let bin = Bvh::build_with_leaf_size(bounds, FINE_TRAVERSAL_COST, LANES as u32, FINE_LEAF);
         let bounds_all = bin.bounds();
         let collapse::Collapsed { mut nodes, leaves } = collapse::collapse(&bin);
-        // The triangles in leaf order, fetched in parallel, then packed in parallel.
-        let tri_of: Vec<Option<TriangleRef>> = collect_with_huge_pages(
-            bin.prim_indices
-                .par_iter()
-                .map(|&i| triangle(i).map(Into::into)),
+        // The leaves packed in parallel, their triangles fetched as they are.
+        let packed = pack::pack(
+            bin.prim_indices(),
+            &leaves,
+            |i| triangle(i).map(Into::into),
+            layout,
         );
-        let packed = pack::pack(bin.prim_indices(), &leaves, &tri_of, layout);
-        drop(tri_of);
         drop(bin);
         // Leaf children name their leaf until now: their first packet and vertex hint.
         for n in nodes.iter_mut() {

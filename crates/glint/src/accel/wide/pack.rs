@@ -24,13 +24,50 @@ pub(super) struct Packed {
     pub leaves: Vec<(u32, u32)>,
 }
 
+/// What the vertex numbering needs of each primitive in leaf order: its mesh (or
+/// [`NOT_TRIANGLE`], [`UNINDEXED`]) and its vertex indices in that mesh. A quarter of a
+/// [`TriangleRef`]'s size: the vertices themselves are fetched again where they are stored.
+#[derive(Clone, Copy)]
+struct VertexKeys {
+    mesh: u32,
+    idx: [u32; 3],
+}
+
+/// [`VertexKeys::mesh`] of a primitive that is not a stored triangle.
+const NOT_TRIANGLE: u32 = u32::MAX;
+/// [`VertexKeys::mesh`] of a triangle without mesh indices (or with a mesh number too large
+/// to key, which then stores its own vertices too).
+const UNINDEXED: u32 = u32::MAX - 1;
+
+impl VertexKeys {
+    fn of(t: Option<TriangleRef>) -> VertexKeys {
+        match t {
+            None => VertexKeys {
+                mesh: NOT_TRIANGLE,
+                idx: [0; 3],
+            },
+            Some(TriangleRef {
+                shared: Some((mesh, idx)),
+                ..
+            }) if mesh < UNINDEXED => VertexKeys { mesh, idx },
+            Some(_) => VertexKeys {
+                mesh: UNINDEXED,
+                idx: [0; 3],
+            },
+        }
+    }
+}
+
 /// Packs `leaves` (each its first primitive in `prims` and its count, in storage order);
 /// `prims` holds the primitive indices in leaf order (the binary tree's `prim_indices`) and
-/// `tris` their triangles, `None` for those that are not stored triangles.
+/// `triangle` gives a primitive's triangle, `None` for those that are not stored triangles.
+/// Triangles are fetched as they are packed rather than gathered into leaf order first: a
+/// copy of every triangle would be the build's largest temporary array, and faulting in its
+/// fresh pages cost more than fetching again.
 pub(super) fn pack(
     prims: &[u32],
     leaves: &[(u32, u32)],
-    tris: &[Option<TriangleRef>],
+    triangle: impl Fn(u32) -> Option<TriangleRef> + Sync,
     layout: Layout,
 ) -> Packed {
     // Each leaf's first packet, and each packet's first primitive and lane count.
@@ -49,25 +86,27 @@ pub(super) fn pack(
             |&(start, lanes)| {
                 let mut p = Tri4::EMPTY;
                 for lane in 0..lanes as usize {
-                    let at = start as usize + lane;
-                    p.set(lane, prims[at], tris[at].map(|t| t.v));
+                    let prim = prims[start as usize + lane];
+                    p.set(lane, prim, triangle(prim).map(|t| t.v));
                 }
                 p
             },
         ))),
         Layout::Shared => {
-            let numbering = number_vertices(tris);
+            let keys: Vec<VertexKeys> =
+                collect_with_huge_pages(prims.par_iter().map(|&i| VertexKeys::of(triangle(i))));
+            let numbering = number_vertices(&keys, |at| triangle(prims[at]).map(|t| t.v));
             let packets = collect_with_huge_pages(packets.par_iter().map(|&(start, lanes)| {
                 let mut p = Tri4i::EMPTY;
                 for lane in 0..lanes as usize {
                     let at = start as usize + lane;
-                    let Some(t) = &tris[at] else {
+                    if keys[at].mesh == NOT_TRIANGLE {
                         p.prim[lane] = prims[at] | OTHER;
                         continue;
-                    };
+                    }
                     p.prim[lane] = prims[at];
                     for k in 0..3 {
-                        p.v[k][lane] = numbering.index(at, t, k);
+                        p.v[k][lane] = numbering.index(at, &keys[at], k);
                     }
                 }
                 p
@@ -113,78 +152,83 @@ struct Numbering {
 }
 
 impl Numbering {
-    /// The stored number of vertex `k` of triangle `at` (whose reference is `t`).
+    /// The stored number of vertex `k` of the triangle at `at` (whose keys are `t`).
     #[inline]
-    fn index(&self, at: usize, t: &TriangleRef, k: usize) -> u32 {
-        match t.shared {
-            Some((mesh, idx)) => {
-                self.number[(self.base[mesh as usize] + idx[k]) as usize].load(Relaxed)
-            }
-            None => self.own[at][k],
+    fn index(&self, at: usize, t: &VertexKeys, k: usize) -> u32 {
+        if t.mesh == UNINDEXED {
+            self.own[at][k]
+        } else {
+            self.number[(self.base[t.mesh as usize] + t.idx[k]) as usize].load(Relaxed)
         }
     }
 }
 
 /// The shared layout's vertices: each mesh vertex once, in the order of first use (triangle
-/// by triangle in `tris`' order, its vertices in order), after the NaN vertex 0; a
-/// triangle without mesh indices stores its three.
-fn number_vertices(tris: &[Option<TriangleRef>]) -> Numbering {
+/// by triangle in `keys`' order, its vertices in order), after the NaN vertex 0; a triangle
+/// without mesh indices stores its three. `vertices(at)`: the vertices of the triangle at
+/// `at`, fetched for those that store a new one.
+fn number_vertices(
+    keys: &[VertexKeys],
+    vertices: impl Fn(usize) -> Option<[glam::Vec3; 3]> + Sync,
+) -> Numbering {
     // A flat key per mesh vertex: meshes numbered after one another.
     let mut base: Vec<u32> = Vec::new();
     let mut unshared = false;
-    for t in tris.iter().flatten() {
-        match t.shared {
-            Some((mesh, idx)) => {
+    for t in keys {
+        match t.mesh {
+            NOT_TRIANGLE => {}
+            UNINDEXED => unshared = true,
+            mesh => {
                 let m = mesh as usize;
                 if m >= base.len() {
                     base.resize(m + 1, 0);
                 }
-                base[m] = base[m].max(idx.iter().max().map_or(0, |&i| i.saturating_add(1)));
+                base[m] = base[m].max(t.idx.iter().max().map_or(0, |&i| i.saturating_add(1)));
             }
-            None => unshared = true,
         }
     }
-    let mut keys = 0u64;
+    let mut total_keys = 0u64;
     for b in base.iter_mut() {
         let n = *b as u64;
-        *b = keys.min(u32::MAX as u64) as u32;
-        keys += n;
+        *b = total_keys.min(u32::MAX as u64) as u32;
+        total_keys += n;
     }
-    assert!(keys < u32::MAX as u64, "too many mesh vertices for one BVH");
-    let key = |mesh: u32, i: u32| (base[mesh as usize] + i) as usize;
+    assert!(
+        total_keys < u32::MAX as u64,
+        "too many mesh vertices for one BVH"
+    );
+    let indexed = |t: &VertexKeys| t.mesh < UNINDEXED;
+    let key = |t: &VertexKeys, k: usize| (base[t.mesh as usize] + t.idx[k]) as usize;
 
     // The first triangle using each mesh vertex.
-    let first: Vec<AtomicU32> = (0..keys).into_par_iter().map(|_| UNSEEN.into()).collect();
-    tris.par_iter().enumerate().for_each(|(at, t)| {
-        if let Some(TriangleRef {
-            shared: Some((mesh, idx)),
-            ..
-        }) = t
-        {
-            for &i in idx {
-                first[key(*mesh, i)].fetch_min(at as u32, Relaxed);
+    let first: Vec<AtomicU32> = (0..total_keys)
+        .into_par_iter()
+        .map(|_| UNSEEN.into())
+        .collect();
+    keys.par_iter().enumerate().for_each(|(at, t)| {
+        if indexed(t) {
+            for k in 0..3 {
+                first[key(t, k)].fetch_min(at as u32, Relaxed);
             }
         }
     });
     // Which of a triangle's vertices it is the first to use (the first of equal indices).
     let new_at = |at: usize| -> [bool; 3] {
-        match &tris[at] {
-            None => [false; 3],
-            Some(TriangleRef { shared: None, .. }) => [true; 3],
-            Some(TriangleRef {
-                shared: Some((mesh, idx)),
-                ..
-            }) => std::array::from_fn(|k| {
-                first[key(*mesh, idx[k])].load(Relaxed) == at as u32 && !idx[..k].contains(&idx[k])
+        let t = &keys[at];
+        match t.mesh {
+            NOT_TRIANGLE => [false; 3],
+            UNINDEXED => [true; 3],
+            _ => std::array::from_fn(|k| {
+                first[key(t, k)].load(Relaxed) == at as u32 && !t.idx[..k].contains(&t.idx[k])
             }),
         }
     };
     // New vertices per chunk, and so where each chunk's are stored.
-    let chunks = tris.len().div_ceil(CHUNK);
+    let chunks = keys.len().div_ceil(CHUNK);
     let counts: Vec<usize> = (0..chunks)
         .into_par_iter()
         .map(|c| {
-            (c * CHUNK..tris.len().min((c + 1) * CHUNK))
+            (c * CHUNK..keys.len().min((c + 1) * CHUNK))
                 .map(|at| new_at(at).iter().filter(|&&n| n).count())
                 .sum()
         })
@@ -208,9 +252,9 @@ fn number_vertices(tris: &[Option<TriangleRef>]) -> Numbering {
     // Number the new vertices and store them. The first user of a mesh vertex records its
     // number under the vertex's key (exactly one triangle does; `first`, which other chunks
     // are still reading, stays as it is); a triangle without indices keeps its own.
-    let number: Vec<AtomicU32> = (0..keys).into_par_iter().map(|_| 0.into()).collect();
+    let number: Vec<AtomicU32> = (0..total_keys).into_par_iter().map(|_| 0.into()).collect();
     let mut own = if unshared {
-        vec![[0u32; 3]; tris.len()]
+        vec![[0u32; 3]; keys.len()]
     } else {
         Vec::new()
     };
@@ -227,18 +271,24 @@ fn number_vertices(tris: &[Option<TriangleRef>]) -> Numbering {
         .for_each(|(c, ((own, out), start))| {
             let mut n = start;
             let mut out = out.chunks_exact_mut(3);
-            for at in c * CHUNK..tris.len().min((c + 1) * CHUNK) {
-                let Some(t) = &tris[at] else { continue };
-                for (k, new) in new_at(at).into_iter().enumerate() {
+            for at in c * CHUNK..keys.len().min((c + 1) * CHUNK) {
+                let new = new_at(at);
+                if !new.contains(&true) {
+                    continue;
+                }
+                let Some(v) = vertices(at) else { continue };
+                let t = &keys[at];
+                for (k, new) in new.into_iter().enumerate() {
                     if !new {
                         continue;
                     }
                     if let Some(o) = out.next() {
-                        o.copy_from_slice(&t.v[k].to_array());
+                        o.copy_from_slice(&v[k].to_array());
                     }
-                    match t.shared {
-                        Some((mesh, idx)) => number[key(mesh, idx[k])].store(n, Relaxed),
-                        None => own[at - c * CHUNK][k] = n,
+                    if t.mesh == UNINDEXED {
+                        own[at - c * CHUNK][k] = n;
+                    } else {
+                        number[key(t, k)].store(n, Relaxed);
                     }
                     n += 1;
                 }
