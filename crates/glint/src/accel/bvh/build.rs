@@ -18,7 +18,7 @@
 use super::{Bvh, Node, MAX_DEPTH, MAX_LEAF_SIZE};
 use crate::geometry::Aabb;
 use crate::memory::collect_with_huge_pages;
-use glam::{Vec3, Vec3A};
+use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
 /// Centroid bins per axis.
@@ -29,11 +29,90 @@ const PARALLEL_SUBTREE: usize = 4096;
 const PARALLEL_BINNING: usize = 64 * 1024;
 const CHUNK: usize = 16 * 1024;
 
+/// A primitive as the builder moves it: its box in two SIMD registers, 32 bytes (not 40 with
+/// a stored centroid; the centroid is one addition away), its index in the unused `w` lanes:
+/// the low 23 bits in `lo.w`'s mantissa, the high 9 in `hi.w`'s, each with the exponent of
+/// 1.0, so that those lanes hold normal floats in [1, 2) and the arithmetic done on them
+/// alongside `x`, `y`, `z` never meets a denormal (which costs a microcode assist on some
+/// CPUs).
 #[derive(Clone, Copy)]
 struct Prim {
-    bounds: Aabb,
-    centroid: Vec3,
-    index: u32,
+    lo: Vec4,
+    hi: Vec4,
+}
+
+impl Prim {
+    fn new(b: &Aabb, index: u32) -> Prim {
+        let w = |bits: u32| f32::from_bits(0x3F80_0000 | bits);
+        Prim {
+            lo: b.min.extend(w(index & 0x7F_FFFF)),
+            hi: b.max.extend(w(index >> 23)),
+        }
+    }
+    #[inline]
+    fn index(&self) -> u32 {
+        (self.lo.w.to_bits() & 0x7F_FFFF) | ((self.hi.w.to_bits() & 0x1FF) << 23)
+    }
+    /// Twice the centroid. Bins, sorts and medians by centroid give the same answers on
+    /// doubled centroids: doubling is exact, and so are the halved bin scale and the doubled
+    /// centroid bounds.
+    #[inline]
+    fn center2(&self) -> Vec4 {
+        self.lo + self.hi
+    }
+}
+
+/// A box being grown, in SIMD registers (`w` lanes unused). Bounds are free of NaN (`build`
+/// drops such primitives), so the SIMD min/max gives the bounds `Aabb::union` would, up to
+/// the sign of a zero, which no surface area sees. Doubled centroids can be NaN (a box from
+/// −∞ to +∞): [`Box4::grow_point`] ignores those.
+#[derive(Clone, Copy)]
+struct Box4 {
+    lo: Vec4,
+    hi: Vec4,
+}
+
+impl Box4 {
+    const EMPTY: Box4 = Box4 {
+        lo: Vec4::INFINITY,
+        hi: Vec4::NEG_INFINITY,
+    };
+    #[inline(always)]
+    fn grow(&mut self, lo: Vec4, hi: Vec4) {
+        self.lo = self.lo.min(lo);
+        self.hi = self.hi.max(hi);
+    }
+    #[inline(always)]
+    fn union(mut self, o: &Box4) -> Box4 {
+        self.grow(o.lo, o.hi);
+        self
+    }
+    /// Grows the box to `c`; a NaN lane of `c` leaves it as it was (SSE's min and max return
+    /// their second operand when either is NaN).
+    #[inline(always)]
+    fn grow_point(&mut self, c: Vec4) {
+        self.lo = c.min(self.lo);
+        self.hi = c.max(self.hi);
+    }
+    /// [`Aabb::surface_area`] of the box, non-empty, with the same operations.
+    #[inline]
+    fn surface_area(&self) -> f32 {
+        area4(self.lo, self.hi)
+    }
+    fn aabb(&self) -> Aabb {
+        // An empty box's (+∞, −∞) is `Aabb::EMPTY`.
+        Aabb {
+            min: self.lo.truncate(),
+            max: self.hi.truncate(),
+        }
+    }
+}
+
+/// The surface area of the non-empty box `lo`..`hi` ([`Aabb::surface_area`]'s formula).
+#[inline(always)]
+fn area4(lo: Vec4, hi: Vec4) -> f32 {
+    let d = hi - lo;
+    2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
 }
 
 enum BuildNode {
@@ -86,20 +165,9 @@ pub(super) fn build(bounds: &[Aabb], traversal_cost: f32, block: u32, max_leaf: 
         "too many primitives for one BVH"
     );
     let keep = |b: &Aabb| !b.is_empty() && !b.min.is_nan() && !b.max.is_nan();
-    let prim = |(i, b): (usize, &Aabb)| {
-        let mut c = b.centroid();
-        // Infinite bounds: keep the primitive, bin it anywhere.
-        for k in 0..3 {
-            if !c[k].is_finite() {
-                c[k] = 0.0;
-            }
-        }
-        Prim {
-            bounds: *b,
-            centroid: c,
-            index: i as u32,
-        }
-    };
+    // Infinite bounds are kept: their centroids are infinite or NaN, which the bins clamp
+    // into the end bins and the centroid bounds ignore.
+    let prim = |(i, b): (usize, &Aabb)| Prim::new(b, i as u32);
     let make = |(i, b): (usize, &Aabb)| keep(b).then(|| prim((i, b)));
     // Usually every primitive is kept: then the array is written in place, in parallel.
     let mut prims: Vec<Prim> = if bounds.len() < PARALLEL_BINNING {
@@ -127,7 +195,7 @@ pub(super) fn build(bounds: &[Aabb], traversal_cost: f32, block: u32, max_leaf: 
     flatten(&root, &mut nodes);
     debug_assert_eq!(nodes.len(), counts.nodes);
     drop_tree(root);
-    let prim_indices = prims.iter().map(|p| p.index).collect();
+    let prim_indices = prims.iter().map(Prim::index).collect();
     Bvh {
         nodes,
         prim_indices,
@@ -187,33 +255,38 @@ fn flatten(n: &BuildNode, out: &mut Vec<Node>) {
     }
 }
 
-/// Bounds of the primitives and of their centroids.
-fn node_bounds(prims: &[Prim]) -> (Aabb, Aabb) {
-    let fold = |(b, c): (Aabb, Aabb), p: &Prim| (b.union(&p.bounds), c.union_point(p.centroid));
-    let merge = |(b0, c0): (Aabb, Aabb), (b1, c1): (Aabb, Aabb)| (b0.union(&b1), c0.union(&c1));
+/// Bounds of the primitives and of their doubled centroids.
+fn node_bounds(prims: &[Prim]) -> (Box4, Box4) {
+    let fold = |(mut b, mut c): (Box4, Box4), p: &Prim| {
+        b.grow(p.lo, p.hi);
+        c.grow_point(p.center2());
+        (b, c)
+    };
+    let merge = |(b0, c0): (Box4, Box4), (b1, c1): (Box4, Box4)| (b0.union(&b1), c0.union(&c1));
     if prims.len() >= PARALLEL_BINNING {
         prims
             .par_chunks(CHUNK)
-            .map(|c| c.iter().fold((Aabb::EMPTY, Aabb::EMPTY), fold))
-            .reduce(|| (Aabb::EMPTY, Aabb::EMPTY), merge)
+            .map(|c| c.iter().fold((Box4::EMPTY, Box4::EMPTY), fold))
+            .reduce(|| (Box4::EMPTY, Box4::EMPTY), merge)
     } else {
-        prims.iter().fold((Aabb::EMPTY, Aabb::EMPTY), fold)
+        prims.iter().fold((Box4::EMPTY, Box4::EMPTY), fold)
     }
 }
 
-/// Maps centroids to bins on each axis; identical arithmetic is used for binning and for
-/// partitioning, so a primitive always lands on the side its bin was counted on.
+/// Maps (doubled) centroids to bins on each axis; identical arithmetic is used for binning
+/// and for partitioning, so a primitive always lands on the side its bin was counted on.
 #[derive(Clone, Copy)]
 struct BinMap {
     min: Vec3,
     scale: Vec3,
-    /// `min` and `scale` in SIMD registers, for [`BinMap::bins3`].
-    min_a: Vec3A,
-    scale_a: Vec3A,
+    /// `min` and `scale` in SIMD registers (`w` 0), for [`BinMap::bins3`].
+    min_a: Vec4,
+    scale_a: Vec4,
 }
 
 impl BinMap {
-    fn new(cb: &Aabb) -> BinMap {
+    fn new(cb: &Box4) -> BinMap {
+        let cb = cb.aabb();
         let ext = cb.diagonal();
         let mut scale = Vec3::ZERO;
         for k in 0..3 {
@@ -224,12 +297,12 @@ impl BinMap {
         BinMap {
             min: cb.min,
             scale,
-            min_a: cb.min.into(),
-            scale_a: scale.into(),
+            min_a: cb.min.extend(0.0),
+            scale_a: scale.extend(0.0),
         }
     }
     #[inline]
-    fn bin(&self, c: Vec3, axis: usize) -> usize {
+    fn bin(&self, c: Vec4, axis: usize) -> usize {
         // Clamped first, in floats (NaN → 0: `max` returns the other operand), so the last
         // boundary maps into the last bin and the conversion is a plain truncation: the same
         // bin as a saturating `as usize` then `min`, without its range fix-ups (which cost a
@@ -242,17 +315,17 @@ impl BinMap {
     /// [`BinMap::bin`] on all three axes at once: the same IEEE operations lane by lane (the
     /// SIMD `max` also returns its second operand, 0, for NaN), so the same bins.
     #[inline]
-    fn bins3(&self, c: Vec3A) -> [usize; 3] {
+    fn bins3(&self, c: Vec4) -> [usize; 3] {
         let v = ((c - self.min_a) * self.scale_a)
-            .max(Vec3A::ZERO)
-            .min(Vec3A::splat((BINS - 1) as f32));
+            .max(Vec4::ZERO)
+            .min(Vec4::splat((BINS - 1) as f32));
         #[cfg(target_arch = "x86_64")]
         {
             use std::arch::x86_64::{_mm_cvttps_epi32, _mm_storeu_si128};
             let mut lanes = [0u32; 4];
             // SAFETY: SSE2 is part of x86_64; the store writes 16 bytes into `lanes`, which
-            // has 16. Every lane, the padding one too, was clamped into [0, BINS − 1] (NaN
-            // to 0), where truncation is exact.
+            // has 16. Every lane, `w` too, was clamped into [0, BINS − 1] (NaN to 0), where
+            // truncation is exact.
             unsafe {
                 _mm_storeu_si128(
                     lanes.as_mut_ptr().cast(),
@@ -272,22 +345,18 @@ impl BinMap {
     }
 }
 
-/// A bin while primitives are added: its bounds in SIMD registers (`Vec3A`), two min/max
-/// instructions per primitive where `Aabb::grow` takes six scalar selects. Bounds are free of
-/// NaN (`build` drops such primitives), so the SIMD min/max gives the same bounds, up to the
-/// sign of a zero, which no surface area sees; bins only price splits, so the tree is the same.
+/// A bin while primitives are added: its bounds as a [`Box4`], two min/max instructions per
+/// primitive where `Aabb::grow` takes six scalar selects.
 #[derive(Clone, Copy)]
 struct BinAcc {
-    lo: Vec3A,
-    hi: Vec3A,
+    b: Box4,
     count: u32,
 }
 
 type BinAccs = [[BinAcc; BINS]; 3];
 
 const EMPTY_ACC: BinAcc = BinAcc {
-    lo: Vec3A::INFINITY,
-    hi: Vec3A::NEG_INFINITY,
+    b: Box4::EMPTY,
     count: 0,
 };
 
@@ -299,12 +368,10 @@ const TWO_BIN_SETS_FROM: usize = 256;
 fn bin_prims(prims: &[Prim], map: &BinMap) -> BinAccs {
     #[inline(always)]
     fn add(bins: &mut BinAccs, p: &Prim, map: &BinMap) {
-        let (lo, hi) = (Vec3A::from(p.bounds.min), Vec3A::from(p.bounds.max));
-        for (axis, &i) in map.bins3(p.centroid.into()).iter().enumerate() {
+        for (axis, &i) in map.bins3(p.center2()).iter().enumerate() {
             let b = &mut bins[axis][i];
             b.count += 1;
-            b.lo = b.lo.min(lo);
-            b.hi = b.hi.max(hi);
+            b.b.grow(p.lo, p.hi);
         }
     }
     let bin_chunk = |chunk: &[Prim]| {
@@ -339,8 +406,7 @@ fn bin_prims(prims: &[Prim], map: &BinMap) -> BinAccs {
 fn merge_bins(mut a: BinAccs, b: &BinAccs) -> BinAccs {
     for (a, b) in a.iter_mut().flatten().zip(b.iter().flatten()) {
         a.count += b.count;
-        a.lo = a.lo.min(b.lo);
-        a.hi = a.hi.max(b.hi);
+        a.b = a.b.union(&b.b);
     }
     a
 }
@@ -364,25 +430,6 @@ impl Cost {
     }
 }
 
-impl BinAcc {
-    fn grow(&mut self, o: &BinAcc) {
-        self.lo = self.lo.min(o.lo);
-        self.hi = self.hi.max(o.hi);
-    }
-    /// [`Aabb::surface_area`] of the bounds, non-empty, with the same operations.
-    fn surface_area(&self) -> f32 {
-        let d = self.hi - self.lo;
-        2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
-    }
-    fn bounds(&self) -> Aabb {
-        // An empty bin's (+∞, −∞) is `Aabb::EMPTY`.
-        Aabb {
-            min: self.lo.into(),
-            max: self.hi.into(),
-        }
-    }
-}
-
 /// The cheapest SAH split: (cost, axis, last bin on the left side).
 fn best_split(bins: &BinAccs, map: &BinMap, area: f32, c: Cost) -> Option<(f32, usize, usize)> {
     let mut best: Option<(f32, usize, usize)> = None;
@@ -392,10 +439,10 @@ fn best_split(bins: &BinAccs, map: &BinMap, area: f32, c: Cost) -> Option<(f32, 
         }
         // Right-to-left sweep: cost contribution of the right side for a split after bin i.
         let mut right = [0.0f32; BINS];
-        let mut b = EMPTY_ACC;
+        let mut b = Box4::EMPTY;
         let mut n = 0u32;
         for i in (1..BINS).rev() {
-            b.grow(&bins[i]);
+            b = b.union(&bins[i].b);
             n += bins[i].count;
             right[i - 1] = if n > 0 {
                 c.tests(n) * b.surface_area()
@@ -403,10 +450,10 @@ fn best_split(bins: &BinAccs, map: &BinMap, area: f32, c: Cost) -> Option<(f32, 
                 f32::NAN
             };
         }
-        let mut b = EMPTY_ACC;
+        let mut b = Box4::EMPTY;
         let mut n = 0u32;
         for i in 0..BINS - 1 {
-            b.grow(&bins[i]);
+            b = b.union(&bins[i].b);
             n += bins[i].count;
             if n == 0 || right[i].is_nan() {
                 continue;
@@ -469,7 +516,7 @@ enum Split {
         bounds: Aabb,
         axis: usize,
         mid: usize,
-        halves: Option<[(Aabb, Aabb); 2]>,
+        halves: Option<[(Box4, Box4); 2]>,
     },
 }
 
@@ -485,19 +532,13 @@ fn split_exact(prims: &mut [Prim], ct: Cost, bounds: Aabb) -> Split {
     let area = bounds.surface_area();
     let mut order = [[0u8; EXACT_BELOW]; 3];
     let mut best: Option<(f32, usize, usize)> = None;
-    // The boxes in SIMD registers, for the sweeps' unions.
-    let mut los = [Vec3A::ZERO; EXACT_BELOW];
-    let mut his = [Vec3A::ZERO; EXACT_BELOW];
-    for (k, p) in prims.iter().enumerate() {
-        (los[k], his[k]) = (Vec3A::from(p.bounds.min), Vec3A::from(p.bounds.max));
-    }
     for (axis, order) in order.iter_mut().enumerate() {
         let order = &mut order[..n];
         for (i, o) in order.iter_mut().enumerate() {
             *o = i as u8;
         }
         // Insertion sort (stable: equal centroids keep their order), for a handful.
-        let key = |o: u8| prims[o as usize].centroid[axis];
+        let key = |o: u8| prims[o as usize].center2()[axis];
         for i in 1..n {
             let mut j = i;
             while j > 0 && key(order[j - 1]).total_cmp(&key(order[j])).is_gt() {
@@ -506,17 +547,17 @@ fn split_exact(prims: &mut [Prim], ct: Cost, bounds: Aabb) -> Split {
             }
         }
         let mut right = [0.0f32; EXACT_BELOW];
-        let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+        let mut b = Box4::EMPTY;
         for i in (1..n).rev() {
-            let o = order[i] as usize;
-            (lo, hi) = (lo.min(los[o]), hi.max(his[o]));
-            right[i] = ct.tests((n - i) as u32) * area_a(lo, hi);
+            let p = &prims[order[i] as usize];
+            b.grow(p.lo, p.hi);
+            right[i] = ct.tests((n - i) as u32) * b.surface_area();
         }
-        let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+        let mut b = Box4::EMPTY;
         for i in 1..n {
-            let o = order[i - 1] as usize;
-            (lo, hi) = (lo.min(los[o]), hi.max(his[o]));
-            let cost = ct.traversal + (ct.tests(i as u32) * area_a(lo, hi) + right[i]) / area;
+            let p = &prims[order[i - 1] as usize];
+            b.grow(p.lo, p.hi);
+            let cost = ct.traversal + (ct.tests(i as u32) * b.surface_area() + right[i]) / area;
             if !matches!(best, Some((c, _, _)) if c <= cost) {
                 best = Some((cost, axis, i));
             }
@@ -542,18 +583,12 @@ fn split_exact(prims: &mut [Prim], ct: Cost, bounds: Aabb) -> Split {
     }
 }
 
-/// The surface area of the non-empty box `lo`..`hi` ([`Aabb::surface_area`]'s formula).
-#[inline]
-fn area_a(lo: Vec3A, hi: Vec3A) -> f32 {
-    let d = hi - lo;
-    2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
-}
-
 /// Decides the node over `prims` (at `depth`) and, for an interior node, partitions them.
 /// `nb`: their bounds and centroid bounds, if known.
-fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Aabb, Aabb)>) -> Split {
+fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Box4, Box4)>) -> Split {
     let n = prims.len();
     let (bounds, cbounds) = nb.unwrap_or_else(|| node_bounds(prims));
+    let bounds = bounds.aabb();
     if n == 1 {
         return Split::Leaf(bounds);
     }
@@ -569,7 +604,7 @@ fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Aabb, Aabb)>) -
     let median_depth = ceil_log2(n.div_ceil(ct.max_leaf));
     let sah_allowed = depth + median_depth + 1 < MAX_DEPTH;
 
-    let axis = cbounds.max_extent_axis();
+    let axis = cbounds.aabb().max_extent_axis();
     if sah_allowed && area > 0.0 && area.is_finite() && map.scale != Vec3::ZERO {
         let bins = bin_prims(prims, &map);
         if let Some((cost, a, split)) = best_split(&bins, &map, area, ct) {
@@ -577,27 +612,19 @@ fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Aabb, Aabb)>) -
             if n <= ct.max_leaf && leaf_cost <= cost {
                 return Split::Leaf(bounds);
             }
-            let goes_left = |p: &Prim| map.bin(p.centroid, a) <= split;
+            let goes_left = |p: &Prim| map.bin(p.center2(), a) <= split;
             // Small nodes also gather their halves' centroid bounds while partitioning, and
             // take the halves' bounds from the bins, sparing each half a pass over its
             // primitives. Large ones leave that to the halves, which do it in parallel.
             let (m, halves) = if n < PARALLEL_BINNING {
-                // Centroid bounds per side in SIMD min/max: centroids are finite, and only
-                // the sign of a zero could differ from `Aabb::union_point`'s, which no bin or
-                // surface area sees.
-                let (mut front_cb, mut back_cb) = (EMPTY_ACC, EMPTY_ACC);
+                let (mut front_cb, mut back_cb) = (Box4::EMPTY, Box4::EMPTY);
                 let m = partition(prims, goes_left, |p, front| {
-                    let c = Vec3A::from(p.centroid);
                     let side = if front { &mut front_cb } else { &mut back_cb };
-                    (side.lo, side.hi) = (side.lo.min(c), side.hi.max(c));
+                    side.grow_point(p.center2());
                 });
-                let side = |bins: &[BinAcc]| {
-                    let mut b = EMPTY_ACC;
-                    bins.iter().for_each(|x| b.grow(x));
-                    b.bounds()
-                };
+                let side = |bins: &[BinAcc]| bins.iter().fold(Box4::EMPTY, |b, x| b.union(&x.b));
                 let (lb, rb) = (side(&bins[a][..=split]), side(&bins[a][split + 1..]));
-                (m, Some([(lb, front_cb.bounds()), (rb, back_cb.bounds())]))
+                (m, Some([(lb, front_cb), (rb, back_cb)]))
             } else {
                 (partition(prims, goes_left, |_, _| {}), None)
             };
@@ -617,7 +644,7 @@ fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Aabb, Aabb)>) -
     }
     // Median split by count along the widest centroid axis.
     let mid = n / 2;
-    prims.select_nth_unstable_by(mid, |a, b| a.centroid[axis].total_cmp(&b.centroid[axis]));
+    prims.select_nth_unstable_by(mid, |a, b| a.center2()[axis].total_cmp(&b.center2()[axis]));
     Split::Interior {
         bounds,
         axis,
@@ -634,7 +661,7 @@ fn build_node(
     first: usize,
     depth: usize,
     ct: Cost,
-    nb: Option<(Aabb, Aabb)>,
+    nb: Option<(Box4, Box4)>,
 ) -> (BuildNode, Counts) {
     if prims.len() < PARALLEL_SUBTREE {
         let mut nodes = Vec::new();
@@ -674,7 +701,7 @@ fn build_flat(
     first: usize,
     depth: usize,
     ct: Cost,
-    nb: Option<(Aabb, Aabb)>,
+    nb: Option<(Box4, Box4)>,
     out: &mut Vec<Node>,
 ) -> Counts {
     let node = |b: &Aabb, offset: u32, count: usize, axis: usize| Node {
@@ -717,7 +744,10 @@ mod tests {
     /// and negatives to 0), then the last boundary and beyond into the last bin.
     #[test]
     fn bin_matches_the_saturating_conversion() {
-        let map = BinMap::new(&Aabb::new(Vec3::splat(-1.0), Vec3::new(1.0, 3.0, 1e30)));
+        let map = BinMap::new(&Box4 {
+            lo: Vec4::new(-1.0, -1.0, -1.0, 1.0),
+            hi: Vec4::new(1.0, 3.0, 1e30, 1.5),
+        });
         let mut xs = vec![
             f32::NAN,
             f32::INFINITY,
@@ -735,7 +765,8 @@ mod tests {
         let mut rng = crate::math::rng::XorShift64Star(3);
         xs.extend((0..10_000).map(|_| (rng.next_f32() * 2.4 - 1.2) * 4.0));
         for &x in &xs {
-            let c = Vec3::splat(x);
+            // `w` as a primitive's doubled centroid has it: a float in [2, 4).
+            let c = Vec3::splat(x).extend(3.0);
             for axis in 0..3 {
                 let reference =
                     (((c[axis] - map.min[axis]) * map.scale[axis]) as usize).min(BINS - 1);
@@ -745,9 +776,23 @@ mod tests {
         // The three-lane form picks each axis's bin, with a different value on each axis.
         for (i, &x) in xs.iter().enumerate() {
             let (y, z) = (xs[(i * 7 + 3) % xs.len()], xs[(i * 13 + 5) % xs.len()]);
-            let c = Vec3::new(x, y, z);
+            let c = Vec4::new(x, y, z, 3.0);
             let expected = [map.bin(c, 0), map.bin(c, 1), map.bin(c, 2)];
-            assert_eq!(map.bins3(c.into()), expected, "c = {c}");
+            assert_eq!(map.bins3(c), expected, "c = {c}");
+        }
+    }
+
+    /// A primitive keeps its index (every bit of it, split over the two `w` lanes), its box
+    /// and its doubled centroid; the `w` lanes are normal floats whatever the index.
+    #[test]
+    fn prims_keep_index_box_and_centroid() {
+        let b = Aabb::new(Vec3::new(-1.5, 0.25, 3.0), Vec3::new(2.0, 0.5, 1e20));
+        for index in [0, 1, 0x7F_FFFF, 0x80_0000, 0x1234_5678, u32::MAX - 1, u32::MAX] {
+            let p = Prim::new(&b, index);
+            assert_eq!(p.index(), index);
+            assert_eq!((p.lo.truncate(), p.hi.truncate()), (b.min, b.max));
+            assert_eq!(p.center2().truncate(), b.min + b.max);
+            assert!(p.lo.w.is_normal() && p.hi.w.is_normal() && p.center2().w.is_normal());
         }
     }
 }
