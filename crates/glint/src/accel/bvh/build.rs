@@ -787,7 +787,15 @@ mod tests {
     #[test]
     fn prims_keep_index_box_and_centroid() {
         let b = Aabb::new(Vec3::new(-1.5, 0.25, 3.0), Vec3::new(2.0, 0.5, 1e20));
-        for index in [0, 1, 0x7F_FFFF, 0x80_0000, 0x1234_5678, u32::MAX - 1, u32::MAX] {
+        for index in [
+            0,
+            1,
+            0x7F_FFFF,
+            0x80_0000,
+            0x1234_5678,
+            u32::MAX - 1,
+            u32::MAX,
+        ] {
             let p = Prim::new(&b, index);
             assert_eq!(p.index(), index);
             assert_eq!((p.lo.truncate(), p.hi.truncate()), (b.min, b.max));

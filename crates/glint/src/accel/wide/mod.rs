@@ -42,8 +42,8 @@ use super::bvh::{Bvh, MAX_DEPTH, MAX_LEAF_SIZE, TRAVERSAL_COST};
 use super::AccelInfo;
 use crate::geometry::Aabb;
 use crate::memory::{back_with_huge_pages, collect_with_huge_pages};
-use crate::shape::triangle::is_degenerate;
 use glam::Vec3;
+use pack::VertexKeys;
 pub use tri4::{Layout, TriangleRef, SHARED_LAYOUT_FROM};
 use tri4::{Tri4, Tri4i, Vertices, LANES};
 
@@ -250,23 +250,40 @@ impl WideBvh {
         use rayon::prelude::*;
         // Which primitives are triangles, and whether any is degenerate (those are left out
         // of the tree). The triangles themselves are fetched once the leaf order is known.
+        // For the shared layout, this reads each primitive's vertex keys too: here, in the
+        // order the caller stores them, reading them is cheap, and the packing needs them.
         const TRI: u8 = 1;
         const OTHER_PRIM: u8 = 2;
         const DEGENERATE: u8 = 4;
-        let kind = |i: u32| match triangle(i).map(Into::into) {
-            Some(TriangleRef { v: [a, b, c], .. }) if is_degenerate(a, b, c) => TRI | DEGENERATE,
-            Some(_) => TRI,
-            None => OTHER_PRIM,
+        let kind_of = |k: &VertexKeys| match k.mesh {
+            pack::NOT_TRIANGLE => OTHER_PRIM,
+            pack::DEGENERATE => TRI | DEGENERATE,
+            _ => TRI,
         };
-        let kinds = (0..bounds.len() as u32)
-            .into_par_iter()
-            .map(kind)
-            .reduce(|| 0, |a, b| a | b);
+        let kind = |i: u32| kind_of(&VertexKeys::of(triangle(i).map(Into::into)));
+        let keys: Option<Vec<VertexKeys>> = matches!(layout, Layout::Shared).then(|| {
+            collect_with_huge_pages(
+                (0..bounds.len() as u32)
+                    .into_par_iter()
+                    .map(|i| VertexKeys::of(triangle(i).map(Into::into))),
+            )
+        });
+        let kinds = match &keys {
+            Some(keys) => keys.par_iter().map(kind_of).reduce(|| 0, |a, b| a | b),
+            None => (0..bounds.len() as u32)
+                .into_par_iter()
+                .map(kind)
+                .reduce(|| 0, |a, b| a | b),
+        };
         let (has_tris, has_others) = (kinds & TRI != 0, kinds & OTHER_PRIM != 0);
         let filtered: Vec<Aabb>;
         let bounds = if kinds & DEGENERATE != 0 {
+            let degenerate = |i: usize| match &keys {
+                Some(keys) => keys[i].mesh == pack::DEGENERATE,
+                None => kind(i as u32) & DEGENERATE != 0,
+            };
             filtered = collect_with_huge_pages(bounds.par_iter().enumerate().map(|(i, b)| {
-                if kind(i as u32) & DEGENERATE != 0 {
+                if degenerate(i) {
                     Aabb::EMPTY
                 } else {
                     *b
@@ -286,6 +303,7 @@ impl WideBvh {
             &leaves,
             |i| triangle(i).map(Into::into),
             layout,
+            keys,
         );
         drop(bin);
         // Leaf children name their leaf until now: their first packet and vertex hint.

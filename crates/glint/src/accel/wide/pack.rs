@@ -8,6 +8,7 @@
 use super::tri4::{Tri4, Tri4i, TriangleRef, Vertices, LANES};
 use super::{Layout, Packets, COUNT_BITS, OTHER};
 use crate::memory::collect_with_huge_pages;
+use crate::shape::triangle::is_degenerate;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
@@ -24,37 +25,37 @@ pub(super) struct Packed {
     pub leaves: Vec<(u32, u32)>,
 }
 
-/// What the vertex numbering needs of each primitive in leaf order: its mesh (or
-/// [`NOT_TRIANGLE`], [`UNINDEXED`]) and its vertex indices in that mesh. A quarter of a
+/// What the vertex numbering needs of a primitive: its mesh (or [`NOT_TRIANGLE`],
+/// [`UNINDEXED`], [`DEGENERATE`]) and its vertex indices in that mesh. A quarter of a
 /// [`TriangleRef`]'s size: the vertices themselves are fetched again where they are stored.
 #[derive(Clone, Copy)]
-struct VertexKeys {
-    mesh: u32,
+pub(super) struct VertexKeys {
+    pub mesh: u32,
     idx: [u32; 3],
 }
 
 /// [`VertexKeys::mesh`] of a primitive that is not a stored triangle.
-const NOT_TRIANGLE: u32 = u32::MAX;
+pub(super) const NOT_TRIANGLE: u32 = u32::MAX;
 /// [`VertexKeys::mesh`] of a triangle without mesh indices (or with a mesh number too large
 /// to key, which then stores its own vertices too).
 const UNINDEXED: u32 = u32::MAX - 1;
+/// [`VertexKeys::mesh`] of a degenerate triangle, which the tree leaves out.
+pub(super) const DEGENERATE: u32 = u32::MAX - 2;
 
 impl VertexKeys {
-    fn of(t: Option<TriangleRef>) -> VertexKeys {
-        match t {
-            None => VertexKeys {
-                mesh: NOT_TRIANGLE,
-                idx: [0; 3],
-            },
+    pub(super) fn of(t: Option<TriangleRef>) -> VertexKeys {
+        let (mesh, idx) = match t {
+            None => (NOT_TRIANGLE, [0; 3]),
+            Some(TriangleRef { v: [a, b, c], .. }) if is_degenerate(a, b, c) => {
+                (DEGENERATE, [0; 3])
+            }
             Some(TriangleRef {
                 shared: Some((mesh, idx)),
                 ..
-            }) if mesh < UNINDEXED => VertexKeys { mesh, idx },
-            Some(_) => VertexKeys {
-                mesh: UNINDEXED,
-                idx: [0; 3],
-            },
-        }
+            }) if mesh < DEGENERATE => (mesh, idx),
+            Some(_) => (UNINDEXED, [0; 3]),
+        };
+        VertexKeys { mesh, idx }
     }
 }
 
@@ -63,12 +64,14 @@ impl VertexKeys {
 /// `triangle` gives a primitive's triangle, `None` for those that are not stored triangles.
 /// Triangles are fetched as they are packed rather than gathered into leaf order first: a
 /// copy of every triangle would be the build's largest temporary array, and faulting in its
-/// fresh pages cost more than fetching again.
+/// fresh pages cost more than fetching again. The shared layout takes each primitive's
+/// [`VertexKeys`] by primitive index where the caller read them already (`keys_by_prim`).
 pub(super) fn pack(
     prims: &[u32],
     leaves: &[(u32, u32)],
     triangle: impl Fn(u32) -> Option<TriangleRef> + Sync,
     layout: Layout,
+    keys_by_prim: Option<Vec<VertexKeys>>,
 ) -> Packed {
     // Each leaf's first packet, and each packet's first primitive and lane count.
     let mut packets: Vec<(u32, u32)> = Vec::new();
@@ -93,8 +96,16 @@ pub(super) fn pack(
             },
         ))),
         Layout::Shared => {
-            let keys: Vec<VertexKeys> =
-                collect_with_huge_pages(prims.par_iter().map(|&i| VertexKeys::of(triangle(i))));
+            // In leaf order: from the keys by primitive, one cache line each, rather than by
+            // fetching each triangle again (its indices and three vertices, scattered).
+            let keys: Vec<VertexKeys> = match keys_by_prim {
+                Some(by_prim) => {
+                    collect_with_huge_pages(prims.par_iter().map(|&i| by_prim[i as usize]))
+                }
+                None => {
+                    collect_with_huge_pages(prims.par_iter().map(|&i| VertexKeys::of(triangle(i))))
+                }
+            };
             let numbering = number_vertices(&keys, |at| triangle(prims[at]).map(|t| t.v));
             let packets = collect_with_huge_pages(packets.par_iter().map(|&(start, lanes)| {
                 let mut p = Tri4i::EMPTY;
@@ -176,7 +187,7 @@ fn number_vertices(
     let mut unshared = false;
     for t in keys {
         match t.mesh {
-            NOT_TRIANGLE => {}
+            NOT_TRIANGLE | DEGENERATE => {}
             UNINDEXED => unshared = true,
             mesh => {
                 let m = mesh as usize;
@@ -197,7 +208,7 @@ fn number_vertices(
         total_keys < u32::MAX as u64,
         "too many mesh vertices for one BVH"
     );
-    let indexed = |t: &VertexKeys| t.mesh < UNINDEXED;
+    let indexed = |t: &VertexKeys| t.mesh < DEGENERATE;
     let key = |t: &VertexKeys, k: usize| (base[t.mesh as usize] + t.idx[k]) as usize;
 
     // The first triangle using each mesh vertex.
@@ -216,7 +227,7 @@ fn number_vertices(
     let new_at = |at: usize| -> [bool; 3] {
         let t = &keys[at];
         match t.mesh {
-            NOT_TRIANGLE => [false; 3],
+            NOT_TRIANGLE | DEGENERATE => [false; 3],
             UNINDEXED => [true; 3],
             _ => std::array::from_fn(|k| {
                 first[key(t, k)].load(Relaxed) == at as u32 && !t.idx[..k].contains(&t.idx[k])

@@ -324,6 +324,26 @@ fn empty_one_triangle_and_degenerate() {
     let w = build_tris(&[bad, tri]);
     assert_eq!(w.prims.len(), 1);
     assert_eq!(closest_inline(&w, &ray, f32::INFINITY).unwrap().0, 1);
+    // The same in the shared layout, whose vertex keys mark the degenerate one; its vertices
+    // (indices 3, 4, 5 of the mesh) are not stored.
+    let pair = [bad, tri];
+    let bounds: Vec<Aabb> = pair.iter().map(tri_bounds).collect();
+    let w = WideBvh::build_with_layout(
+        &bounds,
+        |i| {
+            Some(TriangleRef {
+                v: pair[i as usize],
+                shared: Some((0, [0, 1, 2].map(|k| 3 * (1 - i) + k))),
+            })
+        },
+        Layout::Shared,
+    );
+    let Packets::Shared { packets, verts } = &w.prims else {
+        panic!("shared layout")
+    };
+    assert_eq!(packets.len(), 1);
+    assert_eq!((verts.memory_bytes() / 4 - 1) / 3, 1 + 3, "the NaN vertex and three");
+    assert_eq!(closest_inline(&w, &ray, f32::INFINITY).unwrap().0, 1);
 }
 
 /// Rays from inside a closed mesh aimed exactly at shared vertices and edges must all hit
