@@ -365,50 +365,64 @@ const EMPTY_ACC: BinAcc = BinAcc {
 /// wait for the previous one's update of them.
 const TWO_BIN_SETS_FROM: usize = 256;
 
-fn bin_prims(prims: &[Prim], map: &BinMap) -> BinAccs {
+const _: () = assert!(BINS.is_power_of_two());
+
+/// Bins `prims` into `bins` (which start empty). Filled in place: returned by value, the
+/// 2.3 KB of bins were copied three times per node.
+fn bin_prims(prims: &[Prim], map: &BinMap, bins: &mut BinAccs) {
     #[inline(always)]
     fn add(bins: &mut BinAccs, p: &Prim, map: &BinMap) {
         for (axis, &i) in map.bins3(p.center2()).iter().enumerate() {
-            let b = &mut bins[axis][i];
+            // `i` is below BINS already (clamped); the mask tells the compiler so, which
+            // drops a bounds check per axis.
+            let b = &mut bins[axis][i & (BINS - 1)];
             b.count += 1;
             b.b.grow(p.lo, p.hi);
         }
     }
-    let bin_chunk = |chunk: &[Prim]| {
-        let mut bins: BinAccs = [[EMPTY_ACC; BINS]; 3];
+    let bin_chunk = |chunk: &[Prim], bins: &mut BinAccs| {
         if chunk.len() < TWO_BIN_SETS_FROM {
             for p in chunk {
-                add(&mut bins, p, map);
+                add(bins, p, map);
             }
-            return bins;
+            return;
         }
         let mut other: BinAccs = [[EMPTY_ACC; BINS]; 3];
         let pairs = chunk.chunks_exact(2);
         for p in pairs.remainder() {
-            add(&mut bins, p, map);
+            add(bins, p, map);
         }
         for pair in pairs {
-            add(&mut bins, &pair[0], map);
+            add(bins, &pair[0], map);
             add(&mut other, &pair[1], map);
         }
-        merge_bins(bins, &other)
+        merge_bins(bins, &other);
     };
     if prims.len() >= PARALLEL_BINNING {
-        prims
+        *bins = prims
             .par_chunks(CHUNK)
-            .map(bin_chunk)
-            .reduce(|| [[EMPTY_ACC; BINS]; 3], |a, b| merge_bins(a, &b))
+            .map(|chunk| {
+                let mut b = [[EMPTY_ACC; BINS]; 3];
+                bin_chunk(chunk, &mut b);
+                b
+            })
+            .reduce(
+                || [[EMPTY_ACC; BINS]; 3],
+                |mut a, b| {
+                    merge_bins(&mut a, &b);
+                    a
+                },
+            );
     } else {
-        bin_chunk(prims)
+        bin_chunk(prims, bins);
     }
 }
 
-fn merge_bins(mut a: BinAccs, b: &BinAccs) -> BinAccs {
+fn merge_bins(a: &mut BinAccs, b: &BinAccs) {
     for (a, b) in a.iter_mut().flatten().zip(b.iter().flatten()) {
         a.count += b.count;
         a.b = a.b.union(&b.b);
     }
-    a
 }
 
 /// SAH constants: the cost of a traversal step relative to one leaf test, and how many
@@ -606,7 +620,8 @@ fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Box4, Box4)>) -
 
     let axis = cbounds.aabb().max_extent_axis();
     if sah_allowed && area > 0.0 && area.is_finite() && map.scale != Vec3::ZERO {
-        let bins = bin_prims(prims, &map);
+        let mut bins = [[EMPTY_ACC; BINS]; 3];
+        bin_prims(prims, &map, &mut bins);
         if let Some((cost, a, split)) = best_split(&bins, &map, area, ct) {
             let leaf_cost = ct.tests(n as u32);
             if n <= ct.max_leaf && leaf_cost <= cost {
