@@ -191,9 +191,9 @@ pub(super) fn build(bounds: &[Aabb], traversal_cost: f32, block: u32, max_leaf: 
         max_leaf,
     };
     let (root, counts) = build_node(&mut prims, 0, 0, cost, None);
-    let mut nodes = Vec::with_capacity(counts.nodes);
-    flatten(&root, &mut nodes);
-    debug_assert_eq!(nodes.len(), counts.nodes);
+    // Zeroed (fresh pages, faulted in as `flatten` writes them, on both sides of each join).
+    let mut nodes = vec![Node::default(); counts.nodes];
+    flatten(&root, &mut nodes, 0);
     drop_tree(root);
     let prim_indices = prims.iter().map(Prim::index).collect();
     Bvh {
@@ -213,45 +213,65 @@ fn drop_tree(n: BuildNode) {
     }
 }
 
-fn flatten(n: &BuildNode, out: &mut Vec<Node>) {
-    let idx = out.len();
+/// The number of nodes in the subtree `n`.
+fn node_count(n: &BuildNode) -> usize {
+    match n {
+        BuildNode::Leaf { .. } => 1,
+        BuildNode::Interior { children, .. } => {
+            1 + node_count(&children.0) + node_count(&children.1)
+        }
+        BuildNode::Flat(nodes) => nodes.len(),
+    }
+}
+
+/// Writes the subtree `n` depth first into `out`, which is exactly its size and starts at
+/// node `idx` of the whole array; the two halves of an interior node in parallel (a serial
+/// copy of a large tree's nodes took a twentieth of its build).
+fn flatten(n: &BuildNode, out: &mut [Node], idx: usize) {
     match n {
         BuildNode::Leaf {
             bounds,
             first,
             count,
-        } => out.push(Node {
-            min: bounds.min.to_array(),
-            max: bounds.max.to_array(),
-            offset: *first,
-            count: *count as u16,
-            axis: 0,
-            _pad: 0,
-        }),
+        } => {
+            out[0] = Node {
+                min: bounds.min.to_array(),
+                max: bounds.max.to_array(),
+                offset: *first,
+                count: *count as u16,
+                axis: 0,
+                _pad: 0,
+            }
+        }
         BuildNode::Interior {
             bounds,
             axis,
             children,
         } => {
-            out.push(Node {
+            let first = node_count(&children.0);
+            out[0] = Node {
                 min: bounds.min.to_array(),
                 max: bounds.max.to_array(),
-                offset: 0,
+                offset: (idx + 1 + first) as u32,
                 count: 0,
                 axis: *axis,
                 _pad: 0,
-            });
-            flatten(&children.0, out);
-            out[idx].offset = out.len() as u32;
-            flatten(&children.1, out);
+            };
+            let (l, r) = out[1..].split_at_mut(first);
+            rayon::join(
+                || flatten(&children.0, l, idx + 1),
+                || flatten(&children.1, r, idx + 1 + first),
+            );
         }
-        BuildNode::Flat(nodes) => out.extend(nodes.iter().map(|n| {
-            let mut n = *n;
-            if !n.is_leaf() {
-                n.offset += idx as u32;
+        BuildNode::Flat(nodes) => {
+            debug_assert_eq!(out.len(), nodes.len());
+            for (o, n) in out.iter_mut().zip(nodes) {
+                *o = *n;
+                if !n.is_leaf() {
+                    o.offset += idx as u32;
+                }
             }
-            n
-        })),
+        }
     }
 }
 

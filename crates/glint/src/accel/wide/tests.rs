@@ -342,7 +342,11 @@ fn empty_one_triangle_and_degenerate() {
         panic!("shared layout")
     };
     assert_eq!(packets.len(), 1);
-    assert_eq!((verts.memory_bytes() / 4 - 1) / 3, 1 + 3, "the NaN vertex and three");
+    assert_eq!(
+        (verts.memory_bytes() / 4 - 1) / 3,
+        1 + 3,
+        "the NaN vertex and three"
+    );
     assert_eq!(closest_inline(&w, &ray, f32::INFINITY).unwrap().0, 1);
 }
 
