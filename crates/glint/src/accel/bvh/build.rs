@@ -297,7 +297,6 @@ fn node_bounds(prims: &[Prim]) -> (Box4, Box4) {
 /// and for partitioning, so a primitive always lands on the side its bin was counted on.
 #[derive(Clone, Copy)]
 struct BinMap {
-    min: Vec3,
     scale: Vec3,
     /// `min` and `scale` in SIMD registers (`w` 0), for [`BinMap::bins3`].
     min_a: Vec4,
@@ -315,22 +314,31 @@ impl BinMap {
             }
         }
         BinMap {
-            min: cb.min,
             scale,
             min_a: cb.min.extend(0.0),
             scale_a: scale.extend(0.0),
         }
     }
-    #[inline]
+    /// The bin of doubled centroid `c` on `axis` (the tests' reference for [`BinMap::bins3`]
+    /// and [`BinMap::goes_left`]).
+    #[cfg(test)]
     fn bin(&self, c: Vec4, axis: usize) -> usize {
         // Clamped first, in floats (NaN → 0: `max` returns the other operand), so the last
-        // boundary maps into the last bin and the conversion is a plain truncation: the same
-        // bin as a saturating `as usize` then `min`, without its range fix-ups (which cost a
-        // seventh of the build: this runs four times per primitive per level).
-        let v = ((c[axis] - self.min[axis]) * self.scale[axis])
+        // boundary maps into the last bin and the conversion is a plain truncation.
+        let v = ((c[axis] - self.min_a[axis]) * self.scale[axis])
             .max(0.0)
             .min((BINS - 1) as f32);
         v as u32 as usize
+    }
+    /// Whether doubled centroid `c` falls in bin `split` or below on `axis` (`limit` is
+    /// `split + 1` in every lane): the bin is at most `split` exactly when the scaled offset
+    /// (the same IEEE operations as the binning's) is below `split + 1`, or NaN (bin 0). No
+    /// clamp, no conversion, and no jump to pick the axis's lane, which made the partition
+    /// the build's costliest loop.
+    #[inline(always)]
+    fn goes_left(&self, c: Vec4, axis: usize, limit: Vec4) -> bool {
+        let v = (c - self.min_a) * self.scale_a;
+        v.cmpge(limit).bitmask() & (1 << axis) == 0
     }
     /// [`BinMap::bin`] on all three axes at once: the same IEEE operations lane by lane (the
     /// SIMD `max` also returns its second operand, 0, for NaN), so the same bins.
@@ -647,7 +655,8 @@ fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Box4, Box4)>) -
             if n <= ct.max_leaf && leaf_cost <= cost {
                 return Split::Leaf(bounds);
             }
-            let goes_left = |p: &Prim| map.bin(p.center2(), a) <= split;
+            let limit = Vec4::splat((split + 1) as f32);
+            let goes_left = |p: &Prim| map.goes_left(p.center2(), a, limit);
             // Small nodes also gather their halves' centroid bounds while partitioning, and
             // take the halves' bounds from the bins, sparing each half a pass over its
             // primitives. Large ones leave that to the halves, which do it in parallel.
@@ -804,7 +813,7 @@ mod tests {
             let c = Vec3::splat(x).extend(3.0);
             for axis in 0..3 {
                 let reference =
-                    (((c[axis] - map.min[axis]) * map.scale[axis]) as usize).min(BINS - 1);
+                    (((c[axis] - map.min_a[axis]) * map.scale[axis]) as usize).min(BINS - 1);
                 assert_eq!(map.bin(c, axis), reference, "x = {x}, axis {axis}");
             }
         }
@@ -814,6 +823,17 @@ mod tests {
             let c = Vec4::new(x, y, z, 3.0);
             let expected = [map.bin(c, 0), map.bin(c, 1), map.bin(c, 2)];
             assert_eq!(map.bins3(c), expected, "c = {c}");
+            // The partition's side agrees with the bin for every split.
+            for split in 0..BINS - 1 {
+                let limit = Vec4::splat((split + 1) as f32);
+                for (axis, &bin) in expected.iter().enumerate() {
+                    assert_eq!(
+                        map.goes_left(c, axis, limit),
+                        bin <= split,
+                        "c = {c}, axis {axis}, split {split}"
+                    );
+                }
+            }
         }
     }
 
