@@ -298,7 +298,7 @@ fn node_bounds(prims: &[Prim]) -> (Box4, Box4) {
 #[derive(Clone, Copy)]
 struct BinMap {
     scale: Vec3,
-    /// `min` and `scale` in SIMD registers (`w` 0), for [`BinMap::bins3`].
+    /// The centroid bounds' minimum and `scale` in SIMD registers (`w` 0).
     min_a: Vec4,
     scale_a: Vec4,
 }
@@ -565,6 +565,14 @@ enum Split {
 /// Nodes with at most this many primitives are split by an exact sweep ([`split_exact`]).
 const EXACT_BELOW: usize = 8;
 
+/// `f`'s bits as an integer whose order is `f32::total_cmp`'s (the same transform: negative
+/// floats' magnitude bits flipped).
+#[inline(always)]
+fn total_order_key(f: f32) -> i32 {
+    let b = f.to_bits() as i32;
+    b ^ ((((b >> 31) as u32) >> 1) as i32)
+}
+
 /// [`split`] for a small node: the SAH at every position between the primitives sorted
 /// by centroid on each axis, which for a few primitives is both exact and cheaper than
 /// binning. Leaf when that is no more expensive, as the binned split decides.
@@ -573,6 +581,15 @@ fn split_exact(prims: &mut [Prim], ct: Cost, bounds: Aabb) -> Split {
     debug_assert!((2..=EXACT_BELOW).contains(&n));
     let area = bounds.surface_area();
     let mut order = [[0u8; EXACT_BELOW]; 3];
+    // The doubled centroids as integers that order as `f32::total_cmp` orders the floats:
+    // computed once each, not twice per comparison (with a jump to pick the axis's lane).
+    let mut keys = [[0i32; EXACT_BELOW]; 3];
+    for (k, p) in prims.iter().enumerate() {
+        let c = p.center2();
+        keys[0][k] = total_order_key(c.x);
+        keys[1][k] = total_order_key(c.y);
+        keys[2][k] = total_order_key(c.z);
+    }
     let mut best: Option<(f32, usize, usize)> = None;
     for (axis, order) in order.iter_mut().enumerate() {
         let order = &mut order[..n];
@@ -580,10 +597,10 @@ fn split_exact(prims: &mut [Prim], ct: Cost, bounds: Aabb) -> Split {
             *o = i as u8;
         }
         // Insertion sort (stable: equal centroids keep their order), for a handful.
-        let key = |o: u8| prims[o as usize].center2()[axis];
+        let key = |o: u8| keys[axis][o as usize];
         for i in 1..n {
             let mut j = i;
-            while j > 0 && key(order[j - 1]).total_cmp(&key(order[j])).is_gt() {
+            while j > 0 && key(order[j - 1]) > key(order[j]) {
                 order.swap(j - 1, j);
                 j -= 1;
             }
@@ -833,6 +850,38 @@ mod tests {
                         "c = {c}, axis {axis}, split {split}"
                     );
                 }
+            }
+        }
+    }
+
+    /// The integer keys order floats as `total_cmp` does, NaN, infinities and signed zeros too.
+    #[test]
+    fn total_order_keys_sort_as_total_cmp() {
+        let mut rng = crate::math::rng::XorShift64Star(9);
+        let mut xs = vec![
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            0.0,
+            -0.0,
+        ];
+        xs.extend([
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            1e-45,
+            -1e-45,
+            f32::MAX,
+            f32::MIN,
+        ]);
+        xs.extend((0..500).map(|_| (rng.next_f32() - 0.5) * 1e3));
+        for &a in &xs {
+            for &b in &xs {
+                assert_eq!(
+                    total_order_key(a).cmp(&total_order_key(b)),
+                    a.total_cmp(&b),
+                    "{a} against {b}"
+                );
             }
         }
     }
