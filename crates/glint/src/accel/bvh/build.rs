@@ -95,9 +95,10 @@ impl Box4 {
         self.hi = c.max(self.hi);
     }
     /// [`Aabb::surface_area`] of the box, non-empty, with the same operations.
-    #[inline]
+    #[inline(always)]
     fn surface_area(&self) -> f32 {
-        area4(self.lo, self.hi)
+        let d = self.hi - self.lo;
+        2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
     }
     fn aabb(&self) -> Aabb {
         // An empty box's (+∞, −∞) is `Aabb::EMPTY`.
@@ -106,13 +107,6 @@ impl Box4 {
             max: self.hi.truncate(),
         }
     }
-}
-
-/// The surface area of the non-empty box `lo`..`hi` ([`Aabb::surface_area`]'s formula).
-#[inline(always)]
-fn area4(lo: Vec4, hi: Vec4) -> f32 {
-    let d = hi - lo;
-    2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
 }
 
 enum BuildNode {
@@ -125,6 +119,8 @@ enum BuildNode {
         bounds: Aabb,
         axis: u8,
         children: Box<(BuildNode, BuildNode)>,
+        /// The first child's subtree's node count (where the second starts when flat).
+        first_nodes: usize,
     },
     /// A subtree built sequentially, already flat ([`build_flat`]): its interior nodes'
     /// offsets count from its own first node.
@@ -213,17 +209,6 @@ fn drop_tree(n: BuildNode) {
     }
 }
 
-/// The number of nodes in the subtree `n`.
-fn node_count(n: &BuildNode) -> usize {
-    match n {
-        BuildNode::Leaf { .. } => 1,
-        BuildNode::Interior { children, .. } => {
-            1 + node_count(&children.0) + node_count(&children.1)
-        }
-        BuildNode::Flat(nodes) => nodes.len(),
-    }
-}
-
 /// Writes the subtree `n` depth first into `out`, which is exactly its size and starts at
 /// node `idx` of the whole array; the two halves of an interior node in parallel (a serial
 /// copy of a large tree's nodes took a twentieth of its build).
@@ -247,8 +232,9 @@ fn flatten(n: &BuildNode, out: &mut [Node], idx: usize) {
             bounds,
             axis,
             children,
+            first_nodes,
         } => {
-            let first = node_count(&children.0);
+            let first = *first_nodes;
             out[0] = Node {
                 min: bounds.min.to_array(),
                 max: bounds.max.to_array(),
@@ -297,8 +283,8 @@ fn node_bounds(prims: &[Prim]) -> (Box4, Box4) {
 /// and for partitioning, so a primitive always lands on the side its bin was counted on.
 #[derive(Clone, Copy)]
 struct BinMap {
-    scale: Vec3,
-    /// The centroid bounds' minimum and `scale` in SIMD registers (`w` 0).
+    /// The centroid bounds' minimum and the bins per unit on each axis (0 for an axis
+    /// without extent), in SIMD registers (`w` 0).
     min_a: Vec4,
     scale_a: Vec4,
 }
@@ -314,7 +300,6 @@ impl BinMap {
             }
         }
         BinMap {
-            scale,
             min_a: cb.min.extend(0.0),
             scale_a: scale.extend(0.0),
         }
@@ -325,7 +310,7 @@ impl BinMap {
     fn bin(&self, c: Vec4, axis: usize) -> usize {
         // Clamped first, in floats (NaN → 0: `max` returns the other operand), so the last
         // boundary maps into the last bin and the conversion is a plain truncation.
-        let v = ((c[axis] - self.min_a[axis]) * self.scale[axis])
+        let v = ((c[axis] - self.min_a[axis]) * self.scale_a[axis])
             .max(0.0)
             .min((BINS - 1) as f32);
         v as u32 as usize
@@ -476,7 +461,7 @@ impl Cost {
 fn best_split(bins: &BinAccs, map: &BinMap, area: f32, c: Cost) -> Option<(f32, usize, usize)> {
     let mut best: Option<(f32, usize, usize)> = None;
     for (axis, bins) in bins.iter().enumerate() {
-        if map.scale[axis] == 0.0 {
+        if map.scale_a[axis] == 0.0 {
             continue;
         }
         // Right-to-left sweep: cost contribution of the right side for a split after bin i.
@@ -664,7 +649,7 @@ fn split(prims: &mut [Prim], depth: usize, ct: Cost, nb: Option<(Box4, Box4)>) -
     let sah_allowed = depth + median_depth + 1 < MAX_DEPTH;
 
     let axis = cbounds.aabb().max_extent_axis();
-    if sah_allowed && area > 0.0 && area.is_finite() && map.scale != Vec3::ZERO {
+    if sah_allowed && area > 0.0 && area.is_finite() && map.scale_a != Vec4::ZERO {
         let mut bins = [[EMPTY_ACC; BINS]; 3];
         bin_prims(prims, &map, &mut bins);
         if let Some((cost, a, split)) = best_split(&bins, &map, area, ct) {
@@ -748,6 +733,7 @@ fn build_node(
                     bounds,
                     axis: axis as u8,
                     children: Box::new((l, r)),
+                    first_nodes: lc.nodes,
                 },
                 Counts::interior(lc, rc),
             )
@@ -830,7 +816,7 @@ mod tests {
             let c = Vec3::splat(x).extend(3.0);
             for axis in 0..3 {
                 let reference =
-                    (((c[axis] - map.min_a[axis]) * map.scale[axis]) as usize).min(BINS - 1);
+                    (((c[axis] - map.min_a[axis]) * map.scale_a[axis]) as usize).min(BINS - 1);
                 assert_eq!(map.bin(c, axis), reference, "x = {x}, axis {axis}");
             }
         }

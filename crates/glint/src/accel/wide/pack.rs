@@ -65,7 +65,8 @@ impl VertexKeys {
 /// Triangles are fetched as they are packed rather than gathered into leaf order first: a
 /// copy of every triangle would be the build's largest temporary array, and faulting in its
 /// fresh pages cost more than fetching again. The shared layout takes each primitive's
-/// [`VertexKeys`] by primitive index where the caller read them already (`keys_by_prim`).
+/// [`VertexKeys`] by primitive index, which the caller read already (`keys_by_prim`, `Some`
+/// for that layout).
 pub(super) fn pack(
     prims: &[u32],
     leaves: &[(u32, u32)],
@@ -98,14 +99,10 @@ pub(super) fn pack(
         Layout::Shared => {
             // In leaf order: from the keys by primitive, one cache line each, rather than by
             // fetching each triangle again (its indices and three vertices, scattered).
-            let keys: Vec<VertexKeys> = match keys_by_prim {
-                Some(by_prim) => {
-                    collect_with_huge_pages(prims.par_iter().map(|&i| by_prim[i as usize]))
-                }
-                None => {
-                    collect_with_huge_pages(prims.par_iter().map(|&i| VertexKeys::of(triangle(i))))
-                }
-            };
+            let by_prim = keys_by_prim.expect("the shared layout's keys are read with the kinds");
+            let keys: Vec<VertexKeys> =
+                collect_with_huge_pages(prims.par_iter().map(|&i| by_prim[i as usize]));
+            drop(by_prim);
             let numbering = number_vertices(&keys, |at| triangle(prims[at]).map(|t| t.v));
             let packets = collect_with_huge_pages(packets.par_iter().map(|&(start, lanes)| {
                 let mut p = Tri4i::EMPTY;
