@@ -29,10 +29,24 @@ impl Ray {
 #[inline]
 pub fn offset_ray_origin(p: Vec3, p_err: Vec3, n: Vec3, w: Vec3) -> Vec3 {
     let d = n.abs().dot(p_err);
-    let mut offset = d * n;
-    if w.dot(n) < 0.0 {
-        offset = -offset;
+    let flip = w.dot(n) < 0.0;
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: SSE2 is part of x86-64.
+        unsafe { offset_round_sse2(p, d * n, flip) }
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        offset_round_scalar(p, d * n, flip)
+    }
+}
+
+/// The end of [`offset_ray_origin`] as pbrt-v4 writes it: `offset` negated when `flip`,
+/// added to `p`, each component then one ulp further away from `p`.
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+#[inline]
+fn offset_round_scalar(p: Vec3, offset: Vec3, flip: bool) -> Vec3 {
+    let offset = if flip { -offset } else { offset };
     let mut po = p + offset;
     for i in 0..3 {
         if offset[i] > 0.0 {
@@ -42,4 +56,142 @@ pub fn offset_ray_origin(p: Vec3, p_err: Vec3, n: Vec3, w: Vec3) -> Vec3 {
         }
     }
     po
+}
+
+/// [`offset_round_scalar`] without branches, the three components in SSE2 lanes: the same
+/// values, bit for bit (tested), where the scalar code's per-component branches, whose
+/// direction follows the normal's signs, were mispredicted on every other surface.
+/// `next_float_up`/`next_float_down` become integer steps of the bit patterns by ±1 chosen
+/// by sign masks.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn offset_round_sse2(p: Vec3, offset: Vec3, flip: bool) -> Vec3 {
+    use std::arch::x86_64::*;
+    let sign = _mm_set1_ps(-0.0);
+    let zero = _mm_setzero_ps();
+    let select = |m: __m128, a: __m128, b: __m128| _mm_or_ps(_mm_and_ps(m, a), _mm_andnot_ps(m, b));
+    let o = _mm_setr_ps(offset.x, offset.y, offset.z, 0.0);
+    let o = if flip { _mm_xor_ps(o, sign) } else { o };
+    let v = _mm_add_ps(_mm_setr_ps(p.x, p.y, p.z, 0.0), o);
+    let is_zero = _mm_cmpeq_ps(v, zero);
+    let two = _mm_set1_epi32(2);
+    let one = _mm_set1_epi32(1);
+    // next_float_up: −0 taken as +0; one step up the bit pattern from v ≥ 0, down below it;
+    // +∞ kept.
+    let vu = _mm_andnot_ps(_mm_and_ps(is_zero, sign), v);
+    let ge = _mm_castps_si128(_mm_cmpge_ps(vu, zero));
+    let stepped = _mm_add_epi32(
+        _mm_castps_si128(vu),
+        _mm_sub_epi32(_mm_and_si128(ge, two), one),
+    );
+    let up = select(
+        _mm_cmpeq_ps(vu, _mm_set1_ps(f32::INFINITY)),
+        vu,
+        _mm_castsi128_ps(stepped),
+    );
+    // next_float_down: +0 taken as −0; one step down the bit pattern from v > 0, up below
+    // it; −∞ kept.
+    let vd = _mm_or_ps(v, _mm_and_ps(is_zero, sign));
+    let gt = _mm_castps_si128(_mm_cmpgt_ps(vd, zero));
+    let stepped = _mm_add_epi32(
+        _mm_castps_si128(vd),
+        _mm_sub_epi32(one, _mm_and_si128(gt, two)),
+    );
+    let down = select(
+        _mm_cmpeq_ps(vd, _mm_set1_ps(f32::NEG_INFINITY)),
+        vd,
+        _mm_castsi128_ps(stepped),
+    );
+    let r = select(
+        _mm_cmpgt_ps(o, zero),
+        up,
+        select(_mm_cmplt_ps(o, zero), down, v),
+    );
+    let mut out = [0.0f32; 4];
+    _mm_storeu_ps(out.as_mut_ptr(), r);
+    Vec3::new(out[0], out[1], out[2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The branch-free rounding is pbrt-v4's, bit for bit (NaN for NaN): on signed zeros, infinities,
+    /// NaN, the smallest subnormals, the largest finite values and random values, with
+    /// offsets of every sign (zero and NaN included).
+    #[test]
+    fn offset_rounding_is_the_scalar_one() {
+        let special = [
+            0.0,
+            -0.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::from_bits(1),
+            -f32::from_bits(1),
+            f32::MAX,
+            -f32::MAX,
+            f32::MIN_POSITIVE,
+            1.0,
+            -1.0,
+        ];
+        let offsets = [
+            1e-6,
+            -1e-6,
+            0.0,
+            -0.0,
+            f32::NAN,
+            f32::INFINITY,
+            -f32::from_bits(1),
+        ];
+        let mut cases = Vec::new();
+        for &a in &special {
+            for &o in &offsets {
+                cases.push((a, o));
+            }
+        }
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            f32::from_bits((state >> 32) as u32)
+        };
+        for _ in 0..20_000 {
+            let (a, o) = (next(), next());
+            cases.push((a, o));
+            cases.push((a, o * 1e-30));
+        }
+        for w in cases.chunks(3) {
+            let get = |k: usize| w.get(k).copied().unwrap_or((0.5, -0.25));
+            let p = Vec3::new(get(0).0, get(1).0, get(2).0);
+            let off = Vec3::new(get(0).1, get(1).1, get(2).1);
+            for flip in [false, true] {
+                let want = offset_round_scalar(p, off, flip);
+                let got = offset_ray_origin_parts(p, off, flip);
+                for k in 0..3 {
+                    // A NaN's sign is not kept by either (the compiler may turn p + (−o)
+                    // into p − o); any NaN matches any other.
+                    let same = got[k].to_bits() == want[k].to_bits()
+                        || (got[k].is_nan() && want[k].is_nan());
+                    assert!(
+                        same,
+                        "p {p:?} offset {off:?} flip {flip}: {got:?} against {want:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    fn offset_ray_origin_parts(p: Vec3, offset: Vec3, flip: bool) -> Vec3 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: SSE2 is part of x86-64.
+            unsafe { offset_round_sse2(p, offset, flip) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            offset_round_scalar(p, offset, flip)
+        }
+    }
 }
