@@ -61,18 +61,34 @@ fn offset_round_scalar(p: Vec3, offset: Vec3, flip: bool) -> Vec3 {
 /// [`offset_round_scalar`] without branches, the three components in SSE2 lanes: the same
 /// values, bit for bit (tested), where the scalar code's per-component branches, whose
 /// direction follows the normal's signs, were mispredicted on every other surface.
-/// `next_float_up`/`next_float_down` become integer steps of the bit patterns by ±1 chosen
-/// by sign masks.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn offset_round_sse2(p: Vec3, offset: Vec3, flip: bool) -> Vec3 {
     use std::arch::x86_64::*;
+    let o = _mm_setr_ps(offset.x, offset.y, offset.z, 0.0);
+    // The sign flip as a mask too: as a branch it followed the surfaces' orientations.
+    let flip = _mm_castsi128_ps(_mm_set1_epi32(-(flip as i32)));
+    let o = _mm_xor_ps(o, _mm_and_ps(_mm_set1_ps(-0.0), flip));
+    let v = _mm_add_ps(_mm_setr_ps(p.x, p.y, p.z, 0.0), o);
+    let r = round_away_sse2(v, o);
+    let mut out = [0.0f32; 4];
+    _mm_storeu_ps(out.as_mut_ptr(), r);
+    Vec3::new(out[0], out[1], out[2])
+}
+
+/// Each lane of `v` (an offset point p + o) one ulp further in the direction of its offset
+/// `o`: `next_float_up` where o > 0, `next_float_down` where o < 0, unchanged where o is zero
+/// or NaN. The two become integer steps of the bit patterns by ±1, chosen by sign masks.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn round_away_sse2(
+    v: std::arch::x86_64::__m128,
+    o: std::arch::x86_64::__m128,
+) -> std::arch::x86_64::__m128 {
+    use std::arch::x86_64::*;
     let sign = _mm_set1_ps(-0.0);
     let zero = _mm_setzero_ps();
     let select = |m: __m128, a: __m128, b: __m128| _mm_or_ps(_mm_and_ps(m, a), _mm_andnot_ps(m, b));
-    let o = _mm_setr_ps(offset.x, offset.y, offset.z, 0.0);
-    let o = if flip { _mm_xor_ps(o, sign) } else { o };
-    let v = _mm_add_ps(_mm_setr_ps(p.x, p.y, p.z, 0.0), o);
     let is_zero = _mm_cmpeq_ps(v, zero);
     let two = _mm_set1_epi32(2);
     let one = _mm_set1_epi32(1);
@@ -102,14 +118,44 @@ unsafe fn offset_round_sse2(p: Vec3, offset: Vec3, flip: bool) -> Vec3 {
         vd,
         _mm_castsi128_ps(stepped),
     );
-    let r = select(
+    select(
         _mm_cmpgt_ps(o, zero),
         up,
         select(_mm_cmplt_ps(o, zero), down, v),
-    );
-    let mut out = [0.0f32; 4];
-    _mm_storeu_ps(out.as_mut_ptr(), r);
-    Vec3::new(out[0], out[1], out[2])
+    )
+}
+
+/// [`offset_ray_origin`] for eight points at once, lane by lane the same values (tested):
+/// `p`, `p_err`, `n` and `w` hold the eight points' components. The rounding runs on the
+/// two halves of each component in SSE2 lanes (AVX has no eight-lane integer steps).
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+pub(crate) unsafe fn offset_ray_origin8(
+    p: crate::math::lanes::f32x8::V3,
+    p_err: crate::math::lanes::f32x8::V3,
+    n: crate::math::lanes::f32x8::V3,
+    w: crate::math::lanes::f32x8::V3,
+) -> crate::math::lanes::f32x8::V3 {
+    use crate::math::lanes::f32x8::*;
+    use std::arch::x86_64::*;
+    let d = dot([abs(n[0]), abs(n[1]), abs(n[2])], p_err);
+    let flip = and(lt(dot(w, n), splat(0.0)), splat(-0.0));
+    [0, 1, 2].map(|c| {
+        let o = xor(mul(d, n[c]), flip);
+        let v = add(p[c], o);
+        // SAFETY: SSE2 is part of x86-64.
+        let (lo, hi) = unsafe {
+            (
+                round_away_sse2(_mm256_castps256_ps128(v), _mm256_castps256_ps128(o)),
+                round_away_sse2(_mm256_extractf128_ps::<1>(v), _mm256_extractf128_ps::<1>(o)),
+            )
+        };
+        _mm256_set_m128(hi, lo)
+    })
 }
 
 #[cfg(test)]
@@ -177,6 +223,63 @@ mod tests {
                     assert!(
                         same,
                         "p {p:?} offset {off:?} flip {flip}: {got:?} against {want:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The eight-lane offset is the scalar one, lane by lane, on random points, errors,
+    /// normals and directions (exact zeros among them).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn eight_lane_offsets_are_the_scalar_ones() {
+        if !crate::math::lanes::avx_available() {
+            eprintln!("no AVX: the lanes are not used on this CPU");
+            return;
+        }
+        let mut rng = crate::math::XorShift64Star(11);
+        let mut v = |scale: f32| {
+            let x = rng.next_f32();
+            if x < 0.05 {
+                0.0
+            } else {
+                (rng.next_f32() - 0.5) * scale
+            }
+        };
+        for case in 0..5_000 {
+            let mut q = [[Vec3::ZERO; 4]; 8];
+            for lane in q.iter_mut() {
+                *lane = [
+                    Vec3::new(v(20.0), v(20.0), v(20.0)),
+                    Vec3::new(v(1e-5), v(1e-5), v(1e-5)).abs(),
+                    Vec3::new(v(2.0), v(2.0), v(2.0)).normalize_or_zero(),
+                    Vec3::new(v(2.0), v(2.0), v(2.0)),
+                ];
+            }
+            let get = |j: usize| {
+                let f = |c: usize| {
+                    // SAFETY: AVX is available (checked above).
+                    unsafe {
+                        std::arch::x86_64::_mm256_setr_ps(
+                            q[0][j][c], q[1][j][c], q[2][j][c], q[3][j][c], q[4][j][c], q[5][j][c],
+                            q[6][j][c], q[7][j][c],
+                        )
+                    }
+                };
+                [f(0), f(1), f(2)]
+            };
+            // SAFETY: AVX is available (checked above).
+            let got = unsafe { offset_ray_origin8(get(0), get(1), get(2), get(3)) };
+            // SAFETY: as above.
+            let got = got.map(|c| unsafe { crate::math::lanes::f32x8::store(c) });
+            for (k, lane) in q.iter().enumerate() {
+                let want = offset_ray_origin(lane[0], lane[1], lane[2], lane[3]);
+                for c in 0..3 {
+                    assert_eq!(
+                        got[c][k].to_bits(),
+                        want[c].to_bits(),
+                        "case {case} lane {k}: {lane:?}"
                     );
                 }
             }

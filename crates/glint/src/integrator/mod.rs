@@ -3,6 +3,7 @@
 pub mod ao;
 pub mod bdpt;
 pub mod path;
+pub(crate) mod path_x8;
 pub mod raycast;
 pub mod simplepath;
 pub mod sppm;

@@ -55,6 +55,12 @@ impl PathState {
         self.any_non_specular = false;
     }
 
+    /// The path's throughput.
+    #[inline(always)]
+    pub(crate) fn beta(&self) -> Rgb {
+        self.beta
+    }
+
     pub fn new(camera_ray: &Ray) -> PathState {
         PathState {
             l: Rgb::BLACK,
@@ -302,7 +308,7 @@ pub fn shadow_test(
     ls: &LightLiSample,
 ) -> Option<ShadowTest> {
     let light = &scene.lights[req.light as usize];
-    contribution(si, bsdf, light, p_choose, ls).map(|(ray, t_max, ld)| ShadowTest {
+    contribution(si, bsdf, light.is_delta(), p_choose, ls).map(|(ray, t_max, ld)| ShadowTest {
         ray,
         t_max,
         l: p.beta * ld,
@@ -345,7 +351,7 @@ fn light_contribution(
 ) -> Option<(Ray, f32, Rgb)> {
     let light = &scene.lights[req.light as usize];
     let ls = light.sample_li_mis(&req.ctx, req.u, &scene.shapes)?;
-    contribution(si, bsdf, light, p_choose, &ls)
+    contribution(si, bsdf, light.is_delta(), p_choose, &ls)
 }
 
 /// The first half of pbrt-v4 `SampleLd`: the light chosen for `si`, with its probability,
@@ -374,13 +380,14 @@ pub fn light_numbers(
     (ctx, ul, u)
 }
 
-/// The second half of pbrt-v4 `SampleLd`, from `light`'s sample `ls`: the shadow ray, its
-/// extent, and the MIS-weighted contribution if the ray is unblocked.
+/// The second half of pbrt-v4 `SampleLd`, from a light's sample `ls` (`is_delta`: the
+/// light is a delta light): the shadow ray, its extent, and the MIS-weighted contribution
+/// if the ray is unblocked.
 #[inline(always)]
-fn contribution(
+pub(crate) fn contribution(
     si: &SurfaceInteraction,
     bsdf: &Bsdf,
-    light: &crate::light::Light,
+    is_delta: bool,
     p_choose: f32,
     ls: &LightLiSample,
 ) -> Option<(Ray, f32, Rgb)> {
@@ -391,7 +398,7 @@ fn contribution(
     }
     let (ray, t_max) = Tracer::shadow_ray(si, ls);
     let p_l = p_choose * ls.pdf;
-    let ld = if light.is_delta() {
+    let ld = if is_delta {
         f * ls.l / p_l
     } else {
         f * ls.l * (power_heuristic(1.0, p_l, 1.0, p_b) / p_l)

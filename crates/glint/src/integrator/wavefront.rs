@@ -18,6 +18,7 @@
 //! them, so the image is bit-identical to that loop's (tested).
 
 use super::path::{light_numbers, shadow_test, PathIntegrator, PathState, Shade, ShadowTest};
+use super::path_x8::{self, ShadowQuery};
 use super::Tracer;
 use crate::film::Tile;
 use crate::geometry::SurfaceInteraction;
@@ -44,6 +45,23 @@ struct Lane {
     job: usize,
     weight: f32,
     shadow: Option<ShadowTest>,
+}
+
+/// The shadow tests of the first `n` diffuse light samples `qs` (of slots `slots`), eight
+/// at a time in SIMD lanes ([`path_x8::shadow8`]).
+fn flush_shadows(
+    qs: &[ShadowQuery; path_x8::LANES],
+    slots: &[usize; path_x8::LANES],
+    n: usize,
+    lanes: &mut [Lane],
+) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: queries are only batched where `path_x8::available()`, i.e. with AVX.
+    unsafe {
+        path_x8::shadow8(qs, n, |k, test| lanes[slots[k]].shadow = test)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (qs, slots, n, lanes);
 }
 
 /// Whether the wavefront loop is faster than one path at a time on `scene`: where some of
@@ -168,13 +186,45 @@ pub(crate) fn render_tile(
                     asked.push((*i, p_choose));
                 }
             }
-            // Stage 4: all the light samples at once, and their shadow rays.
+            // Stage 4: all the light samples at once, and their shadow rays: the diffuse
+            // surfaces' eight at a time in SIMD lanes.
             sample_li_mis_batch(&scene.lights, &scene.shapes, &reqs, &mut samples);
+            let lanes8 = path_x8::available();
+            let mut batch8: Option<([ShadowQuery; path_x8::LANES], [usize; path_x8::LANES])> = None;
+            let mut n8 = 0;
             for ((req, &(i, p_choose)), ls) in reqs.iter().zip(&asked).zip(&samples) {
                 if let (Some(ls), Some(si), Some(bsdf)) = (ls, &hits[i], &bsdfs[i]) {
-                    lanes[i].shadow =
-                        shadow_test(scene, &lanes[i].path, si, bsdf, (req, p_choose), ls);
+                    let light = &scene.lights[req.light as usize];
+                    match path_x8::takes(bsdf, light, ls).filter(|_| lanes8) {
+                        Some(r) => {
+                            let q = ShadowQuery {
+                                si,
+                                bsdf,
+                                r,
+                                ls,
+                                p_choose,
+                                beta: lanes[i].path.beta(),
+                            };
+                            // Lazily: the first query fills every lane, so that a partial
+                            // batch's idle lanes hold a valid one.
+                            #[allow(clippy::unnecessary_lazy_evaluations)]
+                            let (qs, slots) = batch8.get_or_insert_with(|| ([q; 8], [i; 8]));
+                            (qs[n8], slots[n8]) = (q, i);
+                            n8 += 1;
+                            if n8 == path_x8::LANES {
+                                flush_shadows(qs, slots, n8, &mut lanes);
+                                n8 = 0;
+                            }
+                        }
+                        None => {
+                            lanes[i].shadow =
+                                shadow_test(scene, &lanes[i].path, si, bsdf, (req, p_choose), ls)
+                        }
+                    }
                 }
+            }
+            if let (Some((qs, slots)), true) = (&batch8, n8 > 0) {
+                flush_shadows(qs, slots, n8, &mut lanes);
             }
             // Stage 5: the next rays, from BSDF samples taken with `next_ray`'s numbers;
             // the diffuse surfaces' eight at a time in SIMD lanes.
