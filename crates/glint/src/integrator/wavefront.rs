@@ -8,8 +8,9 @@
 //! has the figures): the triangle hits' interaction records run eight at a time in AVX lanes
 //! ([`crate::scene::Scene::intersect_many`]), the light BVH weighs eight receivers at once
 //! ([`crate::light::LightSampler::sample_many`]), the spherical-triangle light samples run
-//! four at a time ([`crate::light::sample_li_mis_batch`]) and the diffuse BSDF samples eight
-//! at a time ([`crate::material::bsdf::diffuse_x8`]).
+//! four at a time ([`crate::light::sample_li_mis_batch`]), the diffuse BSDF samples eight
+//! at a time ([`crate::material::bsdf::diffuse_x8`]) and so do the diffuse surfaces' shadow
+//! tests (`path_x8.rs`).
 //!
 //! Every path is exactly [`PathIntegrator::li`]'s: the parts of the same
 //! [`PathIntegrator::step`], each path with its own sampler state drawing the same numbers,
