@@ -7,9 +7,8 @@
 //! every shadow test is bit-identical to the scalar one (tested). The wavefront path loop
 //! runs its diffuse surfaces' light samples this way when the light is an area light whose
 //! sample lies on a surface ([`takes`]); the others, and CPUs without AVX, run the scalar
-//! code. What eight lanes share is a chain of about a hundred dependent operations per
-//! sample: two frame products, the heuristic's division, and the two origin offsets with
-//! their roundings.
+//! code. What eight lanes share is each sample's chain of dependent operations: two frame
+//! products, the heuristic's divisions, and the two origin offsets with their roundings.
 
 use super::path::ShadowTest;
 use crate::geometry::SurfaceInteraction;

@@ -209,7 +209,8 @@ pub(crate) fn render_tile(
                             // Lazily: the first query fills every lane, so that a partial
                             // batch's idle lanes hold a valid one.
                             #[allow(clippy::unnecessary_lazy_evaluations)]
-                            let (qs, slots) = batch8.get_or_insert_with(|| ([q; 8], [i; 8]));
+                            let (qs, slots) = batch8
+                                .get_or_insert_with(|| ([q; path_x8::LANES], [i; path_x8::LANES]));
                             (qs[n8], slots[n8]) = (q, i);
                             n8 += 1;
                             if n8 == path_x8::LANES {
