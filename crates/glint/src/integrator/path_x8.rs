@@ -154,10 +154,6 @@ mod tests {
     use crate::math::XorShift64Star;
     use glam::{Vec2, Vec3};
 
-    fn unit(rng: &mut XorShift64Star) -> Vec3 {
-        crate::math::sampling::sample_uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32()))
-    }
-
     /// Every lane's shadow test is the scalar `contribution`'s, bit for bit (its ray, extent
     /// and radiance, or none), on random receivers, shading normals tilted off the
     /// geometric ones, light samples above and below both, black and infinite
@@ -176,10 +172,10 @@ mod tests {
             let mut lss = Vec::new();
             let mut extra = Vec::new();
             for _ in 0..LANES {
-                let n = unit(&mut rng);
-                let ns = (n + 0.5 * unit(&mut rng)).normalize_or_zero();
-                let p = 4.0 * unit(&mut rng) * rng.next_f32();
-                let ray = Ray::new(p + unit(&mut rng), unit(&mut rng));
+                let n = rng.next_unit_vector();
+                let ns = (n + 0.5 * rng.next_unit_vector()).normalize_or_zero();
+                let p = 4.0 * rng.next_unit_vector() * rng.next_f32();
+                let ray = Ray::new(p + rng.next_unit_vector(), rng.next_unit_vector());
                 let err = Vec3::splat(1e-6 * rng.next_f32());
                 let mut si = SurfaceInteraction::new(
                     &ray,
@@ -187,7 +183,7 @@ mod tests {
                     (p, err),
                     (n, ns),
                     Vec2::ZERO,
-                    unit(&mut rng),
+                    rng.next_unit_vector(),
                 );
                 si.time = rng.next_f32();
                 let r = match (rng.next_f32() * 8.0) as u32 {
@@ -196,7 +192,7 @@ mod tests {
                     _ => Rgb::new(rng.next_f32(), rng.next_f32(), rng.next_f32()),
                 };
                 let bsdf = Bsdf::new(ns, si.dpdu, n, Bxdf::Diffuse(DiffuseBxdf { r }));
-                let p_light = p + 3.0 * unit(&mut rng);
+                let p_light = p + 3.0 * rng.next_unit_vector();
                 let wi = (p_light - p).normalize();
                 let pdf = match (rng.next_f32() * 10.0) as u32 {
                     0 => 0.0,
@@ -211,7 +207,7 @@ mod tests {
                     pdf,
                     p_light,
                     p_light_error: Vec3::splat(1e-6 * rng.next_f32()),
-                    n_light: unit(&mut rng),
+                    n_light: rng.next_unit_vector(),
                     at_infinity: false,
                 };
                 let p_choose = if rng.next_f32() < 0.05 {

@@ -21,6 +21,13 @@ impl XorShift64Star {
     pub fn next_f32(&mut self) -> f32 {
         (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
     }
+
+    /// A direction uniform on the unit sphere, from two [`XorShift64Star::next_f32`].
+    #[inline]
+    pub fn next_unit_vector(&mut self) -> glam::Vec3 {
+        let u = glam::Vec2::new(self.next_f32(), self.next_f32());
+        super::sampling::sample_uniform_sphere(u)
+    }
 }
 
 #[cfg(test)]

@@ -142,10 +142,6 @@ mod tests {
     use crate::material::bsdf::{DiffuseBxdf, TransportMode};
     use crate::math::{Rgb, XorShift64Star};
 
-    fn unit(rng: &mut XorShift64Star) -> Vec3 {
-        crate::math::sampling::sample_uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32()))
-    }
-
     #[test]
     fn eight_lane_diffuse_samples_are_the_scalar_ones_bit_for_bit() {
         if !available() {
@@ -157,16 +153,21 @@ mod tests {
         for case in 0..20_000 {
             let bsdfs: Vec<Bsdf> = (0..LANES)
                 .map(|_| {
-                    let ns = unit(&mut rng);
+                    let ns = rng.next_unit_vector();
                     // The geometric normal near the shading one, sometimes across it, so
                     // that the frames disagree for some directions.
-                    let ng = (ns + 0.7 * unit(&mut rng)).normalize_or_zero();
+                    let ng = (ns + 0.7 * rng.next_unit_vector()).normalize_or_zero();
                     let r = match (rng.next_f32() * 8.0) as u32 {
                         0 => Rgb::BLACK,
                         1 => Rgb::new(f32::INFINITY, 0.5, 0.5),
                         _ => Rgb::new(rng.next_f32(), rng.next_f32(), rng.next_f32()),
                     };
-                    Bsdf::new(ns, unit(&mut rng), ng, Bxdf::Diffuse(DiffuseBxdf { r }))
+                    Bsdf::new(
+                        ns,
+                        rng.next_unit_vector(),
+                        ng,
+                        Bxdf::Diffuse(DiffuseBxdf { r }),
+                    )
                 })
                 .collect();
             let q: [DiffuseQuery; LANES] = std::array::from_fn(|k| {
@@ -181,7 +182,7 @@ mod tests {
                 let wo = if rng.next_f32() < 0.02 {
                     bsdfs[k].frame.x
                 } else {
-                    unit(&mut rng)
+                    rng.next_unit_vector()
                 };
                 DiffuseQuery {
                     bsdf: &bsdfs[k],
