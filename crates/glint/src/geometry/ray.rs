@@ -29,20 +29,25 @@ impl Ray {
 #[inline]
 pub fn offset_ray_origin(p: Vec3, p_err: Vec3, n: Vec3, w: Vec3) -> Vec3 {
     let d = n.abs().dot(p_err);
-    let flip = w.dot(n) < 0.0;
+    offset_round(p, d * n, w.dot(n) < 0.0)
+}
+
+/// `offset` negated when `flip`, added to `p`, each component then one ulp further away from
+/// `p`: without branches where SSE2 is (every x86-64), else as pbrt-v4 writes it.
+#[inline(always)]
+fn offset_round(p: Vec3, offset: Vec3, flip: bool) -> Vec3 {
     #[cfg(target_arch = "x86_64")]
     {
         // SAFETY: SSE2 is part of x86-64.
-        unsafe { offset_round_sse2(p, d * n, flip) }
+        unsafe { offset_round_sse2(p, offset, flip) }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        offset_round_scalar(p, d * n, flip)
+        offset_round_scalar(p, offset, flip)
     }
 }
 
-/// The end of [`offset_ray_origin`] as pbrt-v4 writes it: `offset` negated when `flip`,
-/// added to `p`, each component then one ulp further away from `p`.
+/// [`offset_round`] as pbrt-v4 writes it, with a branch per component.
 #[cfg_attr(target_arch = "x86_64", allow(dead_code))]
 #[inline]
 fn offset_round_scalar(p: Vec3, offset: Vec3, flip: bool) -> Vec3 {
@@ -162,9 +167,9 @@ pub(crate) unsafe fn offset_ray_origin8(
 mod tests {
     use super::*;
 
-    /// The branch-free rounding is pbrt-v4's, bit for bit (NaN for NaN): on signed zeros, infinities,
-    /// NaN, the smallest subnormals, the largest finite values and random values, with
-    /// offsets of every sign (zero and NaN included).
+    /// The branch-free rounding is pbrt-v4's, bit for bit (NaN for NaN): on signed zeros,
+    /// infinities, NaN, the smallest subnormals, the largest finite values and random
+    /// values, with offsets of every sign (zero and NaN included).
     #[test]
     fn offset_rounding_is_the_scalar_one() {
         let special = [
@@ -196,13 +201,9 @@ mod tests {
                 cases.push((a, o));
             }
         }
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            f32::from_bits((state >> 32) as u32)
-        };
+        // Random bit patterns: every sign, exponent and mantissa.
+        let mut rng = crate::math::XorShift64Star(0x2545_f491_4f6c_dd1d);
+        let mut next = || f32::from_bits((rng.next_u64() >> 32) as u32);
         for _ in 0..20_000 {
             let (a, o) = (next(), next());
             cases.push((a, o));
@@ -214,7 +215,7 @@ mod tests {
             let off = Vec3::new(get(0).1, get(1).1, get(2).1);
             for flip in [false, true] {
                 let want = offset_round_scalar(p, off, flip);
-                let got = offset_ray_origin_parts(p, off, flip);
+                let got = offset_round(p, off, flip);
                 for k in 0..3 {
                     // A NaN's sign is not kept by either (the compiler may turn p + (−o)
                     // into p − o); any NaN matches any other.
@@ -283,18 +284,6 @@ mod tests {
                     );
                 }
             }
-        }
-    }
-
-    fn offset_ray_origin_parts(p: Vec3, offset: Vec3, flip: bool) -> Vec3 {
-        #[cfg(target_arch = "x86_64")]
-        {
-            // SAFETY: SSE2 is part of x86-64.
-            unsafe { offset_round_sse2(p, offset, flip) }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            offset_round_scalar(p, offset, flip)
         }
     }
 }
