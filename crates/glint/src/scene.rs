@@ -518,10 +518,10 @@ impl Scene {
         type Batch<'a> = ([MeshHit<'a>; LANES], [(usize, Prim); LANES]);
         let mut batch: Option<Batch> = None;
         let mut n = 0;
-        for (slot, ray) in rays {
-            let Some((prim, hit)) = self.closest_world(ray, t_max, stats.as_deref_mut()) else {
+        let mut take = |slot: usize, ray: &'r Ray, best: Option<(u32, Hit)>, out: &mut [_]| {
+            let Some((prim, hit)) = best else {
                 out[slot] = None;
-                continue;
+                return;
             };
             let p = self.prims.get(prim);
             let (AreaShape::Triangle { mesh, tri }, Hit::Triangle(h)) = (p.shape, hit) else {
@@ -529,7 +529,7 @@ impl Scene {
                     self.finish_interaction(&mut si);
                     si
                 });
-                continue;
+                return;
             };
             let q = MeshHit {
                 mesh: &self.shapes.meshes[mesh as usize],
@@ -546,9 +546,62 @@ impl Scene {
                 self.finish_triangle_hits(qs, meta, n, out);
                 n = 0;
             }
+        };
+        match (&self.accel, stats) {
+            // Every primitive a stored triangle: the rays traced a group per call.
+            (Accel::Wide(w), None) if w.triangles_only() => {
+                const GROUP: usize = 16;
+                let mut group: [(usize, &Ray); GROUP] = [(0, &Ray::PLACEHOLDER); GROUP];
+                let mut traced: [&Ray; GROUP] = [&Ray::PLACEHOLDER; GROUP];
+                let mut hits = [None; GROUP];
+                let mut len = 0;
+                let mut rays = rays.into_iter();
+                loop {
+                    let next = rays.next();
+                    if let Some((slot, r)) = next {
+                        (group[len], traced[len]) = ((slot, r), r);
+                        len += 1;
+                    }
+                    if len == GROUP || (next.is_none() && len > 0) {
+                        w.closest_triangles_many(&traced[..len], t_max, &mut hits);
+                        for (&(slot, ray), best) in group[..len].iter().zip(hits) {
+                            take(slot, ray, best.map(|(p, h)| (p, Hit::Triangle(h))), out);
+                        }
+                        len = 0;
+                    }
+                    if next.is_none() {
+                        break;
+                    }
+                }
+            }
+            (_, mut stats) => {
+                for (slot, ray) in rays {
+                    let best = self.closest_world(ray, t_max, stats.as_deref_mut());
+                    take(slot, ray, best, out);
+                }
+            }
         }
         if let (Some((qs, meta)), true) = (&batch, n > 0) {
             self.finish_triangle_hits(qs, meta, n, out);
+        }
+    }
+
+    /// [`Scene::intersect_p`] for each `(ray, t_max)` of `rays` into `out`: where every
+    /// primitive is a stored triangle and there are no instances, the rays traced a group
+    /// per call ([`crate::accel::wide::WideBvh::any_triangles_many`]).
+    pub fn intersect_p_many(
+        &self,
+        rays: &[(&Ray, f32)],
+        out: &mut [bool],
+        mut stats: Option<&mut TraversalStats>,
+    ) {
+        match (&self.accel, stats.is_none() && self.instances.is_empty()) {
+            (Accel::Wide(w), true) if w.triangles_only() => w.any_triangles_many(rays, out),
+            _ => {
+                for (&(ray, t_max), o) in rays.iter().zip(out.iter_mut()) {
+                    *o = self.intersect_p(ray, t_max, stats.as_deref_mut());
+                }
+            }
         }
     }
 

@@ -12,6 +12,13 @@ pub struct Ray {
 }
 
 impl Ray {
+    /// A valid ray that fills unused places of fixed-size ray arrays.
+    pub const PLACEHOLDER: Ray = Ray {
+        o: Vec3::ZERO,
+        d: Vec3::Z,
+        time: 0.0,
+    };
+
     #[inline]
     pub fn new(o: Vec3, d: Vec3) -> Ray {
         Ray { o, d, time: 0.0 }

@@ -113,6 +113,19 @@ impl<'a> Tracer<'a> {
         self.scene.intersect_p(ray, t_max, stats)
     }
 
+    /// [`Tracer::occluded`] for each `(ray, t_max)` of `rays` into `out`
+    /// ([`crate::scene::Scene::intersect_p_many`]).
+    #[inline]
+    pub fn occluded_many(&mut self, rays: &[(&Ray, f32)], out: &mut [bool]) {
+        self.counters.shadow_rays += rays.len() as u64;
+        let stats = if self.collect_stats {
+            Some(&mut self.counters.traversal)
+        } else {
+            None
+        };
+        self.scene.intersect_p_many(rays, out, stats)
+    }
+
     /// Whether the segment from a surface point to a light sample is unblocked.
     #[inline]
     pub fn unoccluded(

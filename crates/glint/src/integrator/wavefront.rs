@@ -22,7 +22,7 @@ use super::path::{light_numbers, shadow_test, PathIntegrator, PathState, Shade, 
 use super::path_x8::{self, ShadowQuery};
 use super::Tracer;
 use crate::film::Tile;
-use crate::geometry::SurfaceInteraction;
+use crate::geometry::{Ray, SurfaceInteraction};
 use crate::light::{sample_li_mis_batch, LiRequest};
 use crate::material::bsdf::diffuse_x8::{self, DiffuseQuery};
 use crate::material::bsdf::{Bxdf, TransportMode};
@@ -259,11 +259,22 @@ pub(crate) fn render_tile(
                     done[i] = p.follow_sample(t, &mut lane.path, si, bsdf, bs, &mut lane.sampler);
                 }
             }
-            // Stage 6: the shadow rays; the ended paths' results are kept.
+            // Stage 6: the shadow rays, traced together; the ended paths' results are kept.
+            let mut shadow_rays = [(&Ray::PLACEHOLDER, 0.0); PATHS_IN_FLIGHT];
+            let mut m = 0;
+            for lane in &lanes {
+                if let Some(s) = &lane.shadow {
+                    shadow_rays[m] = (&s.ray, s.t_max);
+                    m += 1;
+                }
+            }
+            let mut blocked = [false; PATHS_IN_FLIGHT];
+            t.occluded_many(&shadow_rays[..m], &mut blocked);
+            let mut blocked = blocked.iter();
             for (i, lane) in lanes.iter_mut().enumerate() {
                 // Read in place: a copy out of the slot is reloaded at once by wider loads.
                 if let Some(s) = &lane.shadow {
-                    if !t.occluded(&s.ray, s.t_max) {
+                    if !blocked.next().expect("one answer per shadow ray") {
                         lane.path.l += s.l;
                     }
                     lane.shadow = None;

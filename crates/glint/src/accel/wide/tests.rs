@@ -158,6 +158,73 @@ fn check_soup(seed: u64, n_tris: usize, n_rays: usize) {
     assert!(hits > n_rays / 10, "only {hits} of {n_rays} rays hit");
 }
 
+/// The batched queries give each ray exactly its one-ray answer, with every kernel and
+/// both layouts, including rays that hit nothing by rule (non-finite origin or direction,
+/// zero direction) and extents that admit nothing (0, negative, NaN).
+#[test]
+fn batched_queries_match_one_ray_at_a_time() {
+    let mut rng = Rng::new(11);
+    let tris = soup(&mut rng, 300);
+    let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
+    let world = bounds.iter().fold(Aabb::EMPTY, |a, b| a.union(b));
+    let mut rays = random_rays(&mut rng, &tris, world, 2000);
+    let inward = (world.centroid() - world.min).normalize();
+    for (o, d) in [
+        (Vec3::splat(f32::NAN), inward),
+        (world.min, Vec3::new(f32::NAN, 1.0, 1.0)),
+        (Vec3::new(f32::INFINITY, 0.0, 0.0), inward),
+        (world.min, Vec3::new(1.0, f32::NEG_INFINITY, 0.0)),
+        (world.centroid(), Vec3::ZERO),
+    ] {
+        rays.push((Ray::new(o, d), f32::INFINITY));
+    }
+    for t in [0.0, -1.0, f32::NAN] {
+        rays.push((Ray::new(world.min, inward), t));
+    }
+    let copies = build_tris(&tris);
+    let shared = WideBvh::build_with_layout(
+        &bounds,
+        |i| {
+            Some(TriangleRef {
+                v: tris[i as usize],
+                shared: Some((0, [3 * i, 3 * i + 1, 3 * i + 2])),
+            })
+        },
+        Layout::Shared,
+    );
+    let mut tested = 0;
+    for layout in [copies, shared] {
+        assert!(layout.triangles_only());
+        for kernel in [Kernel::Avx, Kernel::Sse, Kernel::Scalar] {
+            let mut w = layout.clone();
+            if !w.set_kernel(kernel) {
+                continue;
+            }
+            let any: Vec<(&Ray, f32)> = rays.iter().map(|(r, t)| (r, *t)).collect();
+            let mut blocked = vec![false; rays.len()];
+            w.any_triangles_many(&any, &mut blocked);
+            for (&(r, t), &b) in any.iter().zip(&blocked) {
+                assert_eq!(
+                    b,
+                    w.any_hit_triangles(r, t, None, |_, _| false),
+                    "{kernel:?} {r:?}"
+                );
+            }
+            let refs: Vec<&Ray> = rays.iter().map(|(r, _)| r).collect();
+            for t_max in [f32::INFINITY, 2.0, 0.0, f32::NAN] {
+                let mut hits = vec![None; rays.len()];
+                w.closest_triangles_many(&refs, t_max, &mut hits);
+                for (r, h) in refs.iter().zip(&hits) {
+                    assert_eq!(*h, closest_inline(&w, r, t_max), "{kernel:?} {r:?}");
+                }
+                tested += hits.iter().filter(|h| h.is_some()).count();
+            }
+            assert!(blocked.iter().any(|&b| b) && blocked.iter().any(|&b| !b));
+        }
+    }
+    assert!(tested > 1000, "only {tested} hits compared");
+}
+
 #[test]
 fn wide_matches_linear_small_soup() {
     check_soup(1, 50, 4000);

@@ -230,6 +230,92 @@ impl WideBvh {
         self.dispatch::<true, _>(ray, t_max, stats, &mut leaf)
     }
 
+    /// Whether every primitive is a stored triangle, so that the batched queries
+    /// ([`WideBvh::closest_triangles_many`], [`WideBvh::any_triangles_many`]) apply.
+    #[inline]
+    pub fn triangles_only(&self) -> bool {
+        self.has_tris && !self.has_others
+    }
+
+    /// [`WideBvh::closest_hit_triangles`] for each of `rays` (extent `t_max`) into `out`,
+    /// where [`WideBvh::triangles_only`]: the same traversals and hits, in one call. A
+    /// small scene's ray costs a few hundred instructions, of which the call, the kernel's
+    /// dispatch and loading the tree's fields were a fifth; here they are paid once a batch.
+    pub fn closest_triangles_many(
+        &self,
+        rays: &[&Ray],
+        t_max: f32,
+        out: &mut [Option<(u32, TriangleHit)>],
+    ) {
+        debug_assert!(self.triangles_only() && out.len() >= rays.len());
+        #[cfg(target_arch = "x86_64")]
+        if self.kernel == Kernel::Avx {
+            // SAFETY: the kernel is only set to Avx where the CPU has AVX.
+            return unsafe { self.closest_many_avx(rays, t_max, out) };
+        }
+        for (ray, o) in rays.iter().zip(out.iter_mut()) {
+            *o = only_triangle(self.closest_hit_triangles(ray, t_max, None, |_, _| false));
+        }
+    }
+
+    /// [`WideBvh::any_hit_triangles`] for each `(ray, t_max)` of `rays` into `out`, where
+    /// [`WideBvh::triangles_only`] (see [`WideBvh::closest_triangles_many`]).
+    pub fn any_triangles_many(&self, rays: &[(&Ray, f32)], out: &mut [bool]) {
+        debug_assert!(self.triangles_only() && out.len() >= rays.len());
+        #[cfg(target_arch = "x86_64")]
+        if self.kernel == Kernel::Avx {
+            // SAFETY: the kernel is only set to Avx where the CPU has AVX.
+            return unsafe { self.any_many_avx(rays, out) };
+        }
+        for (&(ray, t_max), o) in rays.iter().zip(out.iter_mut()) {
+            *o = self.any_hit_triangles(ray, t_max, None, |_, _| false);
+        }
+    }
+
+    /// The loop of [`WideBvh::closest_triangles_many`], compiled with AVX.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn closest_many_avx(
+        &self,
+        rays: &[&Ray],
+        t_max: f32,
+        out: &mut [Option<(u32, TriangleHit)>],
+    ) {
+        let mut stats = TraversalStats::default();
+        for (ray, o) in rays.iter().zip(out.iter_mut()) {
+            let mut leaf = TriangleLeaf {
+                ray: WatertightRay::new(ray.o, ray.d),
+                other: |_: u32, _: &mut f32| false,
+                best: None,
+                any: false,
+            };
+            self.traverse::<false, false, AvxTest, _>(ray, t_max, &mut stats, &mut leaf);
+            *o = only_triangle(leaf.best);
+        }
+    }
+
+    /// The loop of [`WideBvh::any_triangles_many`], compiled with AVX.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn any_many_avx(&self, rays: &[(&Ray, f32)], out: &mut [bool]) {
+        let mut stats = TraversalStats::default();
+        for (&(ray, t_max), o) in rays.iter().zip(out.iter_mut()) {
+            let mut leaf = TriangleLeaf {
+                ray: WatertightRay::new(ray.o, ray.d),
+                other: |_: u32, _: &mut f32| false,
+                best: None,
+                any: true,
+            };
+            *o = self.traverse::<true, false, AvxTest, _>(ray, t_max, &mut stats, &mut leaf);
+        }
+    }
+
     /// Picks the monomorphised loop for the kernel and for whether statistics are kept.
     #[inline(always)]
     fn dispatch<const ANY: bool, L: Leaf>(
@@ -327,12 +413,7 @@ impl WideBvh {
         // A non-finite origin or direction hits nothing (every test would see NaN); excluding
         // it here also means an empty child slot (min +∞, max −∞) can never pass the slab
         // test, since no slab distance can then be NaN for it.
-        if nodes.is_empty()
-            || t_max.is_nan()
-            || t_max <= 0.0
-            || !ray.o.is_finite()
-            || !ray.d.is_finite()
-        {
+        if nodes.is_empty() || t_max.is_nan() || t_max <= 0.0 || !is_finite_ray(ray) {
             return false;
         }
         let r = RayBoxes::new(ray);
@@ -477,6 +558,25 @@ impl WideBvh {
             }
         }
         found
+    }
+}
+
+/// Whether the ray's origin and direction are finite: the largest magnitude's bit pattern
+/// below infinity's (NaN's are above). One maximum over the six, where testing each
+/// component branched six times per ray.
+#[inline(always)]
+fn is_finite_ray(ray: &Ray) -> bool {
+    let (o, d) = (ray.o, ray.d);
+    let bits = [o.x, o.y, o.z, d.x, d.y, d.z].map(|v| v.to_bits() & 0x7fff_ffff);
+    bits.into_iter().fold(0, u32::max) < f32::INFINITY.to_bits()
+}
+
+/// A closest hit of a triangles-only tree: always a stored triangle's.
+#[inline(always)]
+fn only_triangle(best: Option<(u32, Option<TriangleHit>)>) -> Option<(u32, TriangleHit)> {
+    match best {
+        Some((prim, Some(h))) => Some((prim, h)),
+        _ => None,
     }
 }
 
