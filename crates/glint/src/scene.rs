@@ -506,47 +506,16 @@ impl Scene {
         out: &mut [Option<SurfaceInteraction>],
         mut stats: Option<&mut TraversalStats>,
     ) {
-        use crate::shape::mesh_x8::{self, MeshHit, LANES};
+        use crate::shape::mesh_x8;
         if !self.instances.is_empty() || !mesh_x8::available() {
             for (slot, ray) in rays {
                 out[slot] = self.intersect(ray, t_max, stats.as_deref_mut());
             }
             return;
         }
-        // Triangle hits waiting for their records, with their slots and primitives. The
-        // first fills every lane, so that a partial batch's idle lanes hold a valid hit.
-        type Batch<'a> = ([MeshHit<'a>; LANES], [(usize, Prim); LANES]);
-        let mut batch: Option<Batch> = None;
+        // Triangle hits waiting for their records (see `queue_hit`).
+        let mut batch: Option<HitBatch> = None;
         let mut n = 0;
-        let mut take = |slot: usize, ray: &'r Ray, best: Option<(u32, Hit)>, out: &mut [_]| {
-            let Some((prim, hit)) = best else {
-                out[slot] = None;
-                return;
-            };
-            let p = self.prims.get(prim);
-            let (AreaShape::Triangle { mesh, tri }, Hit::Triangle(h)) = (p.shape, hit) else {
-                out[slot] = prim_interaction(&self.shapes, p, hit, ray).map(|mut si| {
-                    self.finish_interaction(&mut si);
-                    si
-                });
-                return;
-            };
-            let q = MeshHit {
-                mesh: &self.shapes.meshes[mesh as usize],
-                tri,
-                ray,
-                hit: h,
-            };
-            // Lazily: the arrays are 512 bytes, built once per call, not once per hit.
-            #[allow(clippy::unnecessary_lazy_evaluations)]
-            let (qs, meta) = batch.get_or_insert_with(|| ([q; LANES], [(slot, p); LANES]));
-            (qs[n], meta[n]) = (q, (slot, p));
-            n += 1;
-            if n == LANES {
-                self.finish_triangle_hits(qs, meta, n, out);
-                n = 0;
-            }
-        };
         match (&self.accel, stats) {
             // Every primitive a stored triangle: the rays traced a group per call.
             (Accel::Wide(w), None) if w.triangles_only() => {
@@ -565,7 +534,8 @@ impl Scene {
                     if len == GROUP || (next.is_none() && len > 0) {
                         w.closest_triangles_many(&traced[..len], t_max, &mut hits);
                         for (&(slot, ray), best) in group[..len].iter().zip(hits) {
-                            take(slot, ray, best.map(|(p, h)| (p, Hit::Triangle(h))), out);
+                            let best = best.map(|(p, h)| (p, Hit::Triangle(h)));
+                            self.queue_hit(&mut batch, &mut n, slot, ray, best, out);
                         }
                         len = 0;
                     }
@@ -577,12 +547,57 @@ impl Scene {
             (_, mut stats) => {
                 for (slot, ray) in rays {
                     let best = self.closest_world(ray, t_max, stats.as_deref_mut());
-                    take(slot, ray, best, out);
+                    self.queue_hit(&mut batch, &mut n, slot, ray, best, out);
                 }
             }
         }
         if let (Some((qs, meta)), true) = (&batch, n > 0) {
             self.finish_triangle_hits(qs, meta, n, out);
+        }
+    }
+
+    /// One closest hit of [`Scene::intersect_many`] into `out[slot]`: a triangle hit queued
+    /// in `batch` (its first `n` lanes in use) for the eight-lane records, which are made
+    /// when it is full; any other hit's record made at once. The first hit fills every
+    /// lane, so that a partial batch's idle lanes hold a valid one.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn queue_hit<'a>(
+        &'a self,
+        batch: &mut Option<HitBatch<'a>>,
+        n: &mut usize,
+        slot: usize,
+        ray: &'a Ray,
+        best: Option<(u32, Hit)>,
+        out: &mut [Option<SurfaceInteraction>],
+    ) {
+        use crate::shape::mesh_x8::{MeshHit, LANES};
+        let Some((prim, hit)) = best else {
+            out[slot] = None;
+            return;
+        };
+        let p = self.prims.get(prim);
+        let (AreaShape::Triangle { mesh, tri }, Hit::Triangle(h)) = (p.shape, hit) else {
+            out[slot] = prim_interaction(&self.shapes, p, hit, ray).map(|mut si| {
+                self.finish_interaction(&mut si);
+                si
+            });
+            return;
+        };
+        let q = MeshHit {
+            mesh: &self.shapes.meshes[mesh as usize],
+            tri,
+            ray,
+            hit: h,
+        };
+        // Lazily: the arrays are 512 bytes, built once per call, not once per hit.
+        #[allow(clippy::unnecessary_lazy_evaluations)]
+        let (qs, meta) = batch.get_or_insert_with(|| ([q; LANES], [(slot, p); LANES]));
+        (qs[*n], meta[*n]) = (q, (slot, p));
+        *n += 1;
+        if *n == LANES {
+            self.finish_triangle_hits(qs, meta, *n, out);
+            *n = 0;
         }
     }
 
@@ -767,6 +782,13 @@ impl Scene {
         l
     }
 }
+
+/// Triangle hits waiting for their eight-lane records ([`Scene::queue_hit`]), with their
+/// slots and primitives.
+type HitBatch<'a> = (
+    [crate::shape::mesh_x8::MeshHit<'a>; crate::shape::mesh_x8::LANES],
+    [(usize, Prim); crate::shape::mesh_x8::LANES],
+);
 
 /// The accelerator over `prims`; triangles are handed over so the wide BVH can test them
 /// inline, everything else goes through [`intersect_prim`].
