@@ -91,6 +91,13 @@ pub struct PrimTable {
     runs: Vec<Run>,
     /// Total number of primitives (the end of the last run).
     len: u32,
+    /// For each bucket `b` of `2^bucket_shift` primitives from `b << bucket_shift`, the run
+    /// holding its first primitive: built by [`PrimTable::shrink_to_fit`] where there is
+    /// more than one run, so that `get` searches only the runs one bucket spans (usually
+    /// none) instead of all of them (three steps on a Cornell box: 2 % of its path
+    /// tracing's instructions). Empty: `get` searches every run.
+    bucket_run: Vec<u32>,
+    bucket_shift: u32,
 }
 
 impl PrimTable {
@@ -116,6 +123,8 @@ impl PrimTable {
         if count == 0 {
             return Ok(());
         }
+        // Buckets of a finished table would no longer cover it.
+        self.bucket_run.clear();
         let first = self.len;
         self.len = first
             .checked_add(count)
@@ -148,9 +157,27 @@ impl PrimTable {
         Ok(())
     }
 
-    /// Releases spare capacity once building is done.
+    /// Once building is done: releases spare capacity and builds the buckets `get` starts
+    /// from (four to eight per run).
     pub fn shrink_to_fit(&mut self) {
         self.runs.shrink_to_fit();
+        self.bucket_run = Vec::new();
+        if self.runs.len() < 2 {
+            return;
+        }
+        // At least four buckets per run, so that most buckets lie within one run.
+        let mut shift = 0;
+        while (self.len >> (shift + 1)) as usize >= 4 * self.runs.len() {
+            shift += 1;
+        }
+        let buckets = ((self.len - 1) >> shift) as usize + 1;
+        self.bucket_run = (0..buckets)
+            .map(|b| {
+                let first = (b as u32) << shift;
+                (self.runs.partition_point(|r| r.first <= first) - 1) as u32
+            })
+            .collect();
+        self.bucket_shift = shift;
     }
 
     /// Number of primitives.
@@ -172,16 +199,32 @@ impl PrimTable {
     /// Heap bytes held by the table.
     pub fn memory_bytes(&self) -> usize {
         self.runs.capacity() * std::mem::size_of::<Run>()
+            + self.bucket_run.capacity() * std::mem::size_of::<u32>()
     }
 
     /// Primitive `p` (< `len()`). O(1) when the table is one run (a scene of one mesh, or
-    /// any instanced object made of one mesh), otherwise a binary search over run starts;
-    /// never allocates.
+    /// any instanced object made of one mesh) and usually when its buckets are built,
+    /// otherwise a binary search over run starts; never allocates.
     #[inline]
     pub fn get(&self, p: u32) -> Prim {
         debug_assert!(p < self.len, "primitive {p} of {}", self.len);
         let run = if self.runs.len() == 1 {
             &self.runs[0]
+        } else if let Some(&lo) = self.bucket_run.get((p >> self.bucket_shift) as usize) {
+            // p's run is the last starting at or before p among those from the bucket's
+            // first run to the next bucket's.
+            let b = (p >> self.bucket_shift) as usize;
+            let lo = lo as usize;
+            let hi = self
+                .bucket_run
+                .get(b + 1)
+                .map_or(self.runs.len() - 1, |&h| h as usize);
+            let i = if lo == hi {
+                lo
+            } else {
+                lo + self.runs[lo + 1..=hi].partition_point(|r| r.first <= p)
+            };
+            &self.runs[i]
         } else {
             // The last run starting at or before p; runs[0].first == 0, so the count ≥ 1.
             let i = self.runs.partition_point(|r| r.first <= p);
@@ -277,15 +320,40 @@ mod tests {
         t
     }
 
+    /// The table of `specs` against the reference, while building (every run searched)
+    /// and finished (from its buckets).
     fn check(specs: &[Spec]) -> PrimTable {
         let want = reference(specs);
-        let t = table(specs);
-        assert_eq!(t.len(), want.len());
-        for (p, w) in want.iter().enumerate() {
-            assert_eq!(t.get(p as u32), *w, "primitive {p}");
+        let mut t = table(specs);
+        for finished in [false, true] {
+            if finished {
+                t.shrink_to_fit();
+            }
+            assert_eq!(t.len(), want.len());
+            for (p, w) in want.iter().enumerate() {
+                assert_eq!(t.get(p as u32), *w, "primitive {p}, finished {finished}");
+            }
+            assert!(t.iter().eq(want.iter().copied()));
         }
-        assert!(t.iter().eq(want.iter().copied()));
         t
+    }
+
+    #[test]
+    fn uneven_runs_are_found_from_their_buckets() {
+        use RunShape::*;
+        // A large mesh and many one-sphere runs (a bucket spanning many runs), meshes of
+        // every small size (runs starting anywhere in a bucket), and a mesh at the end.
+        let mut specs = vec![spec(Mesh(0), 1000, 0, NONE, false)];
+        specs.extend((0..40).map(|i| spec(Sphere(2 * i), 1, 0, NONE, false)));
+        specs.extend((1..30).map(|i| spec(Mesh(i), i, i % 3, NONE, i % 2 == 0)));
+        specs.push(spec(Mesh(30), 77, 1, NONE, true));
+        let mut t = check(&specs);
+        assert_eq!(t.run_count(), specs.len());
+        assert!(!t.bucket_run.is_empty());
+        // Adding after finishing falls back to searching every run.
+        t.push(Disk(0), 3, 0, NONE, NONE, NONE).unwrap();
+        assert!(t.bucket_run.is_empty());
+        assert_eq!(t.get(t.len() as u32 - 1).shape, AreaShape::Disk(2));
     }
 
     #[test]
