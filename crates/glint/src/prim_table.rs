@@ -94,8 +94,8 @@ pub struct PrimTable {
     /// For each bucket `b` of `2^bucket_shift` primitives from `b << bucket_shift`, the run
     /// holding its first primitive: built by [`PrimTable::shrink_to_fit`] where there is
     /// more than one run, so that `get` searches only the runs one bucket spans (usually
-    /// none) instead of all of them (three steps on a Cornell box: 2 % of its path
-    /// tracing's instructions). Empty: `get` searches every run.
+    /// none) instead of all of them (three steps for every hit on a Cornell box's eight
+    /// meshes). Empty: `get` searches every run.
     bucket_run: Vec<u32>,
     bucket_shift: u32,
 }

@@ -240,7 +240,8 @@ impl WideBvh {
     /// [`WideBvh::closest_hit_triangles`] for each of `rays` (extent `t_max`) into `out`,
     /// where [`WideBvh::triangles_only`]: the same traversals and hits, in one call. A
     /// small scene's ray costs a few hundred instructions, of which the call, the kernel's
-    /// dispatch and loading the tree's fields were a fifth; here they are paid once a batch.
+    /// dispatch, the closure layers and loading the tree's fields were about a tenth; here
+    /// they are paid once a batch.
     pub fn closest_triangles_many(
         &self,
         rays: &[&Ray],
