@@ -185,14 +185,24 @@ impl DiffuseAreaLight {
 
     /// Radiance leaving the surface point with normal `n` and surface coordinates `uv`
     /// towards `w`.
-    #[inline]
+    #[inline(always)]
     pub fn l(&self, n: Vec3, uv: Vec2, w: Vec3) -> Rgb {
         if !self.two_sided && n.dot(w) < 0.0 {
             return Rgb::BLACK;
         }
         match &self.image {
             None => self.l,
+            Some(_) => self.l_imaged(uv),
+        }
+    }
+
+    /// [`DiffuseAreaLight::l`] of a light with an emission image, out of line so that the
+    /// constant case inlines into every light sample.
+    #[inline(never)]
+    fn l_imaged(&self, uv: Vec2) -> Rgb {
+        match &self.image {
             Some(im) => self.l * im.lookup(uv),
+            None => self.l,
         }
     }
 
