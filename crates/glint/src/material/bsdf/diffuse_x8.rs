@@ -128,8 +128,10 @@ pub unsafe fn sample_batch<'a>(
     for chunk in slots.chunks(LANES) {
         // Written out rather than `array::from_fn`, whose closure stayed a call per lane.
         let mut lanes = [query(chunk[0].0, chunk[0].1); LANES];
-        for (lane, &(slot, u)) in lanes.iter_mut().zip(chunk).skip(1) {
-            *lane = query(slot, u);
+        // Indexed: a `skip(1)` adapter stayed a call per lane.
+        for k in 1..chunk.len() {
+            let (slot, u) = chunk[k];
+            lanes[k] = query(slot, u);
         }
         // SAFETY: AVX is available (this function's contract).
         unsafe { sample8(&lanes, chunk.len(), |k, s| out[chunk[k].0] = s) };
