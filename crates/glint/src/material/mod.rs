@@ -315,7 +315,22 @@ impl Material {
     /// Follows mix materials to the material that applies at this hit (pbrt-v4 chooses one
     /// constituent per hit with a hash of the position and direction, so the choice is
     /// deterministic and needs no sample dimension).
+    #[inline(always)]
     pub fn resolve<'a>(
+        m: &'a Material,
+        all: &'a [Material],
+        si: &SurfaceInteraction,
+    ) -> &'a Material {
+        match m {
+            Material::Mix(_) => Material::resolve_mix(m, all, si),
+            _ => m,
+        }
+    }
+
+    /// [`Material::resolve`] from a mix material, out of line so that the common case
+    /// (no mix) inlines into every hit.
+    #[inline(never)]
+    fn resolve_mix<'a>(
         mut m: &'a Material,
         all: &'a [Material],
         si: &SurfaceInteraction,
