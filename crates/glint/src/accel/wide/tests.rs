@@ -16,6 +16,20 @@ fn build_tris(tris: &[Tri]) -> WideBvh {
     WideBvh::build_with_triangles(&bounds, |i| Some(tris[i as usize]))
 }
 
+/// The shared-vertex layout over `tris`, each triangle naming its own three vertices.
+fn build_tris_shared(tris: &[Tri], bounds: &[Aabb]) -> WideBvh {
+    WideBvh::build_with_layout(
+        bounds,
+        |i| {
+            Some(TriangleRef {
+                v: tris[i as usize],
+                shared: Some((0, [3 * i, 3 * i + 1, 3 * i + 2])),
+            })
+        },
+        Layout::Shared,
+    )
+}
+
 /// Closest hit through the inline-triangle path: (prim, t, full hit).
 fn closest_inline(w: &WideBvh, ray: &Ray, t_max: f32) -> Option<(u32, TriangleHit)> {
     w.closest_hit_triangles(ray, t_max, None, |_, _| panic!("no other primitives"))
@@ -95,17 +109,7 @@ fn check_soup(seed: u64, n_tris: usize, n_rays: usize) {
     // `inline` has the best kernel (AVX where available); SSE is always there on x86_64.
     let mut sse = inline.clone();
     sse.set_kernel(Kernel::Sse);
-    // The shared-vertex layout, each triangle naming its own three vertices.
-    let shared = WideBvh::build_with_layout(
-        &bounds,
-        |i| {
-            Some(TriangleRef {
-                v: tris[i as usize],
-                shared: Some((0, [3 * i, 3 * i + 1, 3 * i + 2])),
-            })
-        },
-        Layout::Shared,
-    );
+    let shared = build_tris_shared(&tris, &bounds);
     validate(&shared, &bounds);
     let mut shared_scalar = shared.clone();
     assert!(shared_scalar.set_kernel(Kernel::Scalar));
@@ -182,16 +186,7 @@ fn batched_queries_match_one_ray_at_a_time() {
         rays.push((Ray::new(world.min, inward), t));
     }
     let copies = build_tris(&tris);
-    let shared = WideBvh::build_with_layout(
-        &bounds,
-        |i| {
-            Some(TriangleRef {
-                v: tris[i as usize],
-                shared: Some((0, [3 * i, 3 * i + 1, 3 * i + 2])),
-            })
-        },
-        Layout::Shared,
-    );
+    let shared = build_tris_shared(&tris, &bounds);
     let mut tested = 0;
     for layout in [copies, shared] {
         assert!(layout.triangles_only());
