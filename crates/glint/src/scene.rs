@@ -521,6 +521,7 @@ impl Scene {
             (Accel::Wide(w), None) if w.triangles_only() => {
                 const GROUP: usize = 16;
                 let mut group: [(usize, &Ray); GROUP] = [(0, &Ray::PLACEHOLDER); GROUP];
+                // The rays again as one slice, the form the BVH's batched query takes.
                 let mut traced: [&Ray; GROUP] = [&Ray::PLACEHOLDER; GROUP];
                 let mut hits = [None; GROUP];
                 let mut len = 0;

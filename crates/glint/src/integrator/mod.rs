@@ -71,18 +71,20 @@ impl<'a> Tracer<'a> {
         }
     }
 
+    /// Where the queries count nodes and primitives: the counters with `collect_stats`.
+    #[inline(always)]
+    fn traversal_stats(&mut self) -> Option<&mut crate::accel::TraversalStats> {
+        self.collect_stats.then_some(&mut self.counters.traversal)
+    }
+
     #[inline]
     pub fn intersect(
         &mut self,
         ray: &Ray,
         t_max: f32,
     ) -> Option<crate::geometry::SurfaceInteraction> {
-        let stats = if self.collect_stats {
-            Some(&mut self.counters.traversal)
-        } else {
-            None
-        };
-        self.scene.intersect(ray, t_max, stats)
+        let scene = self.scene;
+        scene.intersect(ray, t_max, self.traversal_stats())
     }
 
     /// [`Tracer::intersect`] for each `(slot, ray)`, the result in `out[slot]`
@@ -94,23 +96,15 @@ impl<'a> Tracer<'a> {
         t_max: f32,
         out: &mut [Option<crate::geometry::SurfaceInteraction>],
     ) {
-        let stats = if self.collect_stats {
-            Some(&mut self.counters.traversal)
-        } else {
-            None
-        };
-        self.scene.intersect_many(rays, t_max, out, stats)
+        let scene = self.scene;
+        scene.intersect_many(rays, t_max, out, self.traversal_stats())
     }
 
     #[inline]
     pub fn occluded(&mut self, ray: &Ray, t_max: f32) -> bool {
         self.counters.shadow_rays += 1;
-        let stats = if self.collect_stats {
-            Some(&mut self.counters.traversal)
-        } else {
-            None
-        };
-        self.scene.intersect_p(ray, t_max, stats)
+        let scene = self.scene;
+        scene.intersect_p(ray, t_max, self.traversal_stats())
     }
 
     /// [`Tracer::occluded`] for each `(ray, t_max)` of `rays` into `out`
@@ -118,12 +112,8 @@ impl<'a> Tracer<'a> {
     #[inline]
     pub fn occluded_many(&mut self, rays: &[(&Ray, f32)], out: &mut [bool]) {
         self.counters.shadow_rays += rays.len() as u64;
-        let stats = if self.collect_stats {
-            Some(&mut self.counters.traversal)
-        } else {
-            None
-        };
-        self.scene.intersect_p_many(rays, out, stats)
+        let scene = self.scene;
+        scene.intersect_p_many(rays, out, self.traversal_stats())
     }
 
     /// Whether the segment from a surface point to a light sample is unblocked.
