@@ -204,8 +204,10 @@ impl PrimTable {
 
     /// Primitive `p` (< `len()`). O(1) when the table is one run (a scene of one mesh, or
     /// any instanced object made of one mesh) and usually when its buckets are built,
-    /// otherwise a binary search over run starts; never allocates.
-    #[inline]
+    /// otherwise a binary search over run starts; never allocates. Always inlined: out of
+    /// line, its result came back through memory, written by narrow stores that the
+    /// callers' wider copies could not forward from (about 1 % of cornell-256's time).
+    #[inline(always)]
     pub fn get(&self, p: u32) -> Prim {
         debug_assert!(p < self.len, "primitive {p} of {}", self.len);
         let run = if self.runs.len() == 1 {

@@ -350,6 +350,22 @@ pub(crate) fn start_sample(
     pixel: IVec2,
     s: u32,
 ) -> (crate::geometry::Ray, f32) {
+    let mut ray = crate::geometry::Ray::PLACEHOLDER;
+    let weight = start_sample_into(scene, sampler, pixel, s, &mut ray);
+    (ray, weight)
+}
+
+/// [`start_sample`] with the camera ray written into `ray`, and the weight returned: the
+/// wavefront's paths take their rays in place, where a returned ray was copied by wider
+/// loads than the stores that wrote it, which cannot forward from them.
+#[inline]
+pub(crate) fn start_sample_into(
+    scene: &Scene,
+    sampler: &mut crate::sampler::Sampler,
+    pixel: IVec2,
+    s: u32,
+    ray: &mut crate::geometry::Ray,
+) -> f32 {
     sampler.start_pixel_sample(pixel, s, 0);
     let fs = scene.filter.sample(sampler.get_pixel_2d());
     let cs = CameraSample {
@@ -357,7 +373,8 @@ pub(crate) fn start_sample(
         time: sampler.get_1d(),
         p_lens: sampler.get_2d(),
     };
-    (scene.camera.generate_ray(&cs), fs.weight)
+    *ray = scene.camera.generate_ray(&cs);
+    fs.weight
 }
 
 /// Adds a pixel sample's radiance to the tile; false (and nothing added) when it is not

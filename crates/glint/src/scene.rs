@@ -535,8 +535,12 @@ impl Scene {
                     if len == GROUP || (next.is_none() && len > 0) {
                         w.closest_triangles_many(&traced[..len], t_max, &mut hits);
                         for (&(slot, ray), best) in group[..len].iter().zip(hits) {
-                            let best = best.map(|(p, h)| (p, Hit::Triangle(h)));
-                            self.queue_hit(&mut batch, &mut n, slot, ray, best, out);
+                            match best {
+                                Some((prim, h)) => self.queue_triangle_hit(
+                                    &mut batch, &mut n, slot, ray, prim, h, out,
+                                ),
+                                None => out[slot] = None,
+                            }
                         }
                         len = 0;
                     }
@@ -572,18 +576,51 @@ impl Scene {
         best: Option<(u32, Hit)>,
         out: &mut [Option<SurfaceInteraction>],
     ) {
-        use crate::shape::mesh_x8::{MeshHit, LANES};
-        let Some((prim, hit)) = best else {
-            out[slot] = None;
-            return;
-        };
-        let p = self.prims.get(prim);
-        let (AreaShape::Triangle { mesh, tri }, Hit::Triangle(h)) = (p.shape, hit) else {
-            out[slot] = prim_interaction(&self.shapes, p, hit, ray).map(|mut si| {
+        match best {
+            Some((prim, Hit::Triangle(h))) => {
+                self.queue_triangle_hit(batch, n, slot, ray, prim, h, out)
+            }
+            Some((prim, hit)) => self.record_hit(slot, ray, prim, hit, out),
+            None => out[slot] = None,
+        }
+    }
+
+    /// A hit's record made at once (see [`Scene::queue_hit`]).
+    #[inline(always)]
+    fn record_hit(
+        &self,
+        slot: usize,
+        ray: &Ray,
+        prim: u32,
+        hit: Hit,
+        out: &mut [Option<SurfaceInteraction>],
+    ) {
+        out[slot] =
+            prim_interaction(&self.shapes, self.prims.get(prim), hit, ray).map(|mut si| {
                 self.finish_interaction(&mut si);
                 si
             });
-            return;
+    }
+
+    /// [`Scene::queue_hit`] of a triangle's hit `h`, which the triangles-only path passes
+    /// as it is: wrapped in a [`Hit`] and unwrapped here, it waited in a stack slot
+    /// written by narrow stores, which the copy's wider loads could not forward from.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn queue_triangle_hit<'a>(
+        &'a self,
+        batch: &mut Option<HitBatch<'a>>,
+        n: &mut usize,
+        slot: usize,
+        ray: &'a Ray,
+        prim: u32,
+        h: crate::shape::triangle::TriangleHit,
+        out: &mut [Option<SurfaceInteraction>],
+    ) {
+        use crate::shape::mesh_x8::{MeshHit, LANES};
+        let p = self.prims.get(prim);
+        let AreaShape::Triangle { mesh, tri } = p.shape else {
+            return self.record_hit(slot, ray, prim, Hit::Triangle(h), out);
         };
         let q = MeshHit {
             mesh: &self.shapes.meshes[mesh as usize],

@@ -40,12 +40,14 @@ pub struct PathState {
 }
 
 impl PathState {
-    /// [`PathState::new`] in place, field by field: built on the stack and copied into a
-    /// wavefront slot, it was reloaded by wider loads than its stores (a stall per path).
+    /// [`PathState::new`] in place, field by field, its camera ray written by `camera`
+    /// (whose result is returned): built on the stack and copied into a wavefront slot, the
+    /// state, and then the ray, were reloaded by wider loads than their stores (a stall per
+    /// path).
     #[inline(always)]
-    pub fn restart(&mut self, camera_ray: &Ray) {
+    pub fn restart<T>(&mut self, camera: impl FnOnce(&mut Ray) -> T) -> T {
+        let out = camera(&mut self.ray);
         self.l = Rgb::BLACK;
-        self.ray = *camera_ray;
         self.beta = Rgb::WHITE;
         self.depth = 0;
         self.specular_bounce = false;
@@ -53,6 +55,7 @@ impl PathState {
         self.prev_ctx = None;
         self.prev_pdf = 0.0;
         self.any_non_specular = false;
+        out
     }
 
     /// The path's throughput.
@@ -374,10 +377,16 @@ pub fn light_numbers(
     si: &SurfaceInteraction,
     sampler: &mut Sampler,
 ) -> (LightSampleContext, f32, glam::Vec2) {
-    let ctx = LightSampleContext::from_interaction(si);
+    let (ul, u) = light_sample_numbers(sampler);
+    (LightSampleContext::from_interaction(si), ul, u)
+}
+
+/// The numbers of [`light_numbers`]: the one that chooses the light and the 2-D one of its
+/// sample.
+#[inline(always)]
+pub fn light_sample_numbers(sampler: &mut Sampler) -> (f32, glam::Vec2) {
     let ul = sampler.get_1d();
-    let u = sampler.get_2d();
-    (ctx, ul, u)
+    (ul, sampler.get_2d())
 }
 
 /// The second half of pbrt-v4 `SampleLd`, from a light's sample `ls` (`is_delta`: the
@@ -429,7 +438,9 @@ mod tests {
         p.prev_pdf = 3.0;
         p.any_non_specular = true;
         let ray = Ray::new(Vec3::new(1.0, 2.0, 3.0), Vec3::X);
-        p.restart(&ray);
+        assert_eq!(p.restart(|r| *r = ray), ());
         assert_eq!(format!("{p:?}"), format!("{:?}", PathState::new(&ray)));
+        // What the camera returns is passed on, and its ray is the one written.
+        assert_eq!(p.restart(|r| r.o.x), 1.0);
     }
 }

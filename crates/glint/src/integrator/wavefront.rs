@@ -18,17 +18,19 @@
 //! sample order once a chunk of pixel samples is done, as the one-path-at-a-time loop adds
 //! them, so the image is bit-identical to that loop's (tested).
 
-use super::path::{light_numbers, shadow_test, PathIntegrator, PathState, Shade, ShadowTest};
+use super::path::{
+    light_sample_numbers, shadow_test, PathIntegrator, PathState, Shade, ShadowTest,
+};
 use super::path_x8::{self, ShadowQuery};
 use super::Tracer;
 use crate::film::Tile;
 use crate::geometry::{Ray, SurfaceInteraction};
-use crate::light::{sample_li_mis_batch, LiRequest};
+use crate::light::{sample_li_mis_batch, LiRequest, LightSampleContext};
 use crate::material::bsdf::diffuse_x8::{self, DiffuseQuery};
 use crate::material::bsdf::{Bxdf, TransportMode};
 use crate::material::Bsdf;
 use crate::math::Rgb;
-use crate::render::{add_sample, start_sample};
+use crate::render::{add_sample, start_sample_into};
 use glam::IVec2;
 
 /// Paths in flight per thread: enough for batched stages to fill their SIMD lanes many
@@ -117,7 +119,16 @@ pub(crate) fn render_tile(
     let mut results = vec![(Rgb::BLACK, 0.0f32); CHUNK.min(total)];
     let mut bsdfs: Vec<Option<Bsdf>> = vec![None; PATHS_IN_FLIGHT];
     let (mut reqs, mut asked, mut samples) = (Vec::new(), Vec::new(), Vec::new());
-    let mut choices = Vec::with_capacity(PATHS_IN_FLIGHT);
+    // A fixed array, not a `Vec`, whose entries are written in place (see stage 2): the
+    // receivers waited in stack slots written by narrow stores, and the copies' wider loads
+    // could not forward from them (1 % of cornell-256's time in `perf`).
+    let no_receiver = LightSampleContext {
+        p: glam::Vec3::ZERO,
+        p_error: glam::Vec3::ZERO,
+        n: glam::Vec3::ZERO,
+    };
+    let mut choices = [(0, no_receiver, 0.0); PATHS_IN_FLIGHT];
+    let mut n_choices;
     let mut chosen = [None; PATHS_IN_FLIGHT];
     let mut light_u = [glam::Vec2::ZERO; PATHS_IN_FLIGHT];
     let mut bsdf_samples = [None; PATHS_IN_FLIGHT];
@@ -134,11 +145,12 @@ pub(crate) fn render_tile(
                     continue;
                 }
                 let (pixel, s) = job_at(next);
-                let (ray, weight) = start_sample(scene, &mut lane.sampler, pixel, s);
+                let sampler = &mut lane.sampler;
+                lane.weight = lane
+                    .path
+                    .restart(|ray| start_sample_into(scene, sampler, pixel, s, ray));
                 t.counters.camera_rays += 1;
-                lane.path.restart(&ray);
                 lane.job = next - chunk_start;
-                lane.weight = weight;
                 *on = true;
                 next += 1;
             }
@@ -151,7 +163,7 @@ pub(crate) fn render_tile(
             t.intersect_many(rays, f32::INFINITY, &mut hits);
             // Stage 2: shade it, drawing the numbers of its light sample.
             let mut done = [false; PATHS_IN_FLIGHT];
-            choices.clear();
+            n_choices = 0;
             for (i, lane) in lanes.iter_mut().enumerate() {
                 bsdfs[i] = None;
                 if !active[i] {
@@ -165,18 +177,27 @@ pub(crate) fn render_tile(
                         si, wants_light, ..
                     } => {
                         if wants_light {
-                            let (ctx, ul, u) = light_numbers(si, &mut lane.sampler);
-                            choices.push((i, ctx, ul));
+                            // `light_numbers`, the receiver copied straight from the hit into
+                            // its entry: built first, it waited in stack slots (narrow
+                            // stores) copied by wider loads, which cannot forward from them.
+                            let (ul, u) = light_sample_numbers(&mut lane.sampler);
+                            let entry = &mut choices[n_choices];
+                            entry.1.p = si.p;
+                            entry.1.p_error = si.p_error;
+                            entry.1.n = si.n;
+                            (entry.0, entry.2) = (i, ul);
+                            n_choices += 1;
                             light_u[i] = u;
                         }
                     }
                 }
             }
             // Stage 3: the lights chosen, eight receivers at a time in the light BVH.
-            scene.light_sampler.sample_many(&choices, &mut chosen);
+            let choices = &choices[..n_choices];
+            scene.light_sampler.sample_many(choices, &mut chosen);
             reqs.clear();
             asked.clear();
-            for (i, ctx, _) in &choices {
+            for (i, ctx, _) in choices {
                 if let Some((light, p_choose)) = chosen[*i] {
                     let u = light_u[*i];
                     reqs.push(LiRequest {

@@ -187,13 +187,20 @@ impl DiffuseAreaLight {
     /// towards `w`.
     #[inline(always)]
     pub fn l(&self, n: Vec3, uv: Vec2, w: Vec3) -> Rgb {
-        if !self.two_sided && n.dot(w) < 0.0 {
+        if self.seen_from_behind(n, w) {
             return Rgb::BLACK;
         }
         match &self.image {
             None => self.l,
             Some(_) => self.l_imaged(uv),
         }
+    }
+
+    /// Whether a one-sided surface with normal `n` is seen from behind along `w` (it emits
+    /// nothing that way).
+    #[inline(always)]
+    fn seen_from_behind(&self, n: Vec3, w: Vec3) -> bool {
+        !self.two_sided && n.dot(w) < 0.0
     }
 
     /// [`DiffuseAreaLight::l`] of a light with an emission image, out of line so that the
@@ -316,21 +323,65 @@ impl DiffuseAreaLight {
         ss: ShapeSample,
         shapes: &Shapes,
     ) -> Option<LightLiSample> {
+        let mut slot = None;
+        self.li_from_into(ctx, ss, shapes, &mut slot);
+        slot
+    }
+
+    /// [`DiffuseAreaLight::li_from`] written into `slot`. Each case stores there directly:
+    /// where the cases' values met (black from behind, the constant radiance, the image's,
+    /// no sample), they met in a stack slot written by narrow stores, which the wider loads
+    /// of its copy could not forward from (1.5 % of cornell-256's time in `perf`). So the
+    /// side is tested first, the radiance then read straight from the light, and an
+    /// emission image's case is apart.
+    #[inline(always)]
+    fn li_from_into(
+        &self,
+        ctx: &LightSampleContext,
+        ss: ShapeSample,
+        shapes: &Shapes,
+        slot: &mut Option<LightLiSample>,
+    ) {
+        *slot = None;
         let d = ss.p - ctx.p;
         let dist = d.length();
         if dist == 0.0 {
-            return None;
+            return;
         }
         let wi = d / dist;
-        let uv = match self.image {
-            None => Vec2::ZERO,
-            Some(_) => self.uv_seen_from(ctx.p, ss.p, shapes)?,
-        };
-        let l = self.l(ss.n, uv, -wi);
-        if l.is_black() {
-            return None;
+        if self.seen_from_behind(ss.n, -wi) {
+            return;
         }
-        Some(LightLiSample {
+        match self.image {
+            None => {
+                if super::is_usable(ss.pdf, self.l) {
+                    *slot = Some(Self::li_sample(self.l, wi, ss));
+                }
+            }
+            Some(_) => *slot = self.li_imaged(ctx, ss, wi, shapes),
+        }
+    }
+
+    /// [`DiffuseAreaLight::li_from`] of a light with an emission image, out of line.
+    #[inline(never)]
+    fn li_imaged(
+        &self,
+        ctx: &LightSampleContext,
+        ss: ShapeSample,
+        wi: Vec3,
+        shapes: &Shapes,
+    ) -> Option<LightLiSample> {
+        let uv = self.uv_seen_from(ctx.p, ss.p, shapes)?;
+        let l = self.l_imaged(uv);
+        super::is_usable(ss.pdf, l).then(|| Self::li_sample(l, wi, ss))
+    }
+
+    /// The radiance sample of radiance `l` from direction `wi` at the shape sample `ss`.
+    /// The callers leave out those that add nothing ([`super::is_usable`]), so that the
+    /// batched samples need no second test.
+    #[inline(always)]
+    fn li_sample(l: Rgb, wi: Vec3, ss: ShapeSample) -> LightLiSample {
+        LightLiSample {
             l,
             wi,
             pdf: ss.pdf,
@@ -338,7 +389,7 @@ impl DiffuseAreaLight {
             p_light_error: ss.p_error,
             n_light: ss.n,
             at_infinity: false,
-        })
+        }
     }
 
     /// How a batch of light samples ([`super::sample_li_mis_batch`]) takes this light's
@@ -371,9 +422,35 @@ impl DiffuseAreaLight {
     }
 
     /// [`DiffuseAreaLight::sample_li`] from the spherical sampler's result `lane` for the
-    /// query `q` that [`DiffuseAreaLight::batched`] made.
+    /// query `q` that [`DiffuseAreaLight::batched`] made, written into `slot` (see
+    /// [`DiffuseAreaLight::li_from_into`]); `None` where it adds nothing.
     #[inline]
     pub(crate) fn finish_triangle_sample(
+        &self,
+        ctx: &LightSampleContext,
+        q: &TriangleQuery,
+        lane: SphericalLane,
+        shapes: &Shapes,
+        slot: &mut Option<LightLiSample>,
+    ) {
+        match lane {
+            SphericalLane::Sampled { b, pdf } if pdf.is_finite() && pdf > 0.0 => {
+                let ss = self.spherical_shape_sample(q, b, pdf, shapes);
+                self.li_from_into(ctx, ss, shapes, slot)
+            }
+            SphericalLane::Sampled { .. } => *slot = None,
+            // Apart and out of line, so that its shape sample does not meet the spherical
+            // one (see `li_from_into`).
+            SphericalLane::ByArea | SphericalLane::Failed => {
+                *slot = self.li_unsampled(ctx, q, lane, shapes)
+            }
+        }
+    }
+
+    /// [`DiffuseAreaLight::finish_triangle_sample`] where the spherical sampler declined or
+    /// failed.
+    #[inline(never)]
+    fn li_unsampled(
         &self,
         ctx: &LightSampleContext,
         q: &TriangleQuery,
@@ -382,6 +459,31 @@ impl DiffuseAreaLight {
     ) -> Option<LightLiSample> {
         let ss = self.triangle_shape_sample(ctx, q, lane, shapes)?;
         self.li_from(ctx, ss, shapes)
+    }
+
+    /// The shape sample at barycentrics `b` of the triangle light `q.v`, whose density is
+    /// `pdf`.
+    #[inline(always)]
+    fn spherical_shape_sample(
+        &self,
+        q: &TriangleQuery,
+        b: [f32; 3],
+        pdf: f32,
+        shapes: &Shapes,
+    ) -> ShapeSample {
+        let AreaShape::Triangle { mesh, tri } = self.shape else {
+            unreachable!("spherical_shape_sample on a light that is not a triangle")
+        };
+        let (p, err) = crate::shape::triangle::barycentric_point(b, q.v);
+        ShapeSample {
+            p,
+            p_error: gamma(6) * err,
+            n: self.plane.map_or_else(
+                || shapes.meshes[mesh as usize].normal_at_with(tri, b, q.v),
+                |p| p.n,
+            ),
+            pdf,
+        }
     }
 
     /// The shape sample of a triangle light from the spherical sampler's result: its
@@ -397,27 +499,16 @@ impl DiffuseAreaLight {
         let AreaShape::Triangle { mesh, tri } = self.shape else {
             unreachable!("triangle_shape_sample on a light that is not a triangle")
         };
-        let m = &shapes.meshes[mesh as usize];
-        let (b, pdf) = match lane {
-            SphericalLane::Failed => return None,
-            SphericalLane::Sampled { b, pdf } => (b, pdf),
+        match lane {
+            SphericalLane::Failed => None,
+            SphericalLane::Sampled { b, pdf } => (pdf.is_finite() && pdf > 0.0)
+                .then(|| self.spherical_shape_sample(q, b, pdf, shapes)),
             SphericalLane::ByArea => {
-                let mut s = m.sample_area(tri, q.u);
+                let mut s = shapes.meshes[mesh as usize].sample_area(tri, q.u);
                 s.pdf = area_to_solid_angle_pdf(s.pdf, ctx.p, s.p, s.n);
-                return (s.pdf.is_finite() && s.pdf > 0.0).then_some(s);
+                (s.pdf.is_finite() && s.pdf > 0.0).then_some(s)
             }
-        };
-        let (p, err) = crate::shape::triangle::barycentric_point(b, q.v);
-        let p_error = gamma(6) * err;
-        let ok = pdf.is_finite() && pdf > 0.0;
-        ok.then(|| ShapeSample {
-            p,
-            p_error,
-            n: self
-                .plane
-                .map_or_else(|| m.normal_at_with(tri, b, q.v), |p| p.n),
-            pdf,
-        })
+        }
     }
 
     /// Solid-angle density that `sample_li` from `ctx` yields direction `wi`, whose ray

@@ -312,7 +312,13 @@ impl Light {
 /// A light sample's result as `sample_li` passes it on: `None` when it adds nothing.
 #[inline]
 fn usable(s: LightLiSample) -> Option<LightLiSample> {
-    (s.pdf > 0.0 && !s.l.is_black() && s.l.is_finite()).then_some(s)
+    is_usable(s.pdf, s.l).then_some(s)
+}
+
+/// Whether a light sample of density `pdf` and radiance `l` adds anything ([`usable`]).
+#[inline(always)]
+pub(crate) fn is_usable(pdf: f32, l: Rgb) -> bool {
+    pdf > 0.0 && !l.is_black() && l.is_finite()
 }
 
 /// A light sample that one path of a batch asks for: light `light` seen from `ctx`, with
@@ -356,9 +362,8 @@ pub fn sample_li_mis_batch(
             let Light::DiffuseArea(l) = &lights[r.light as usize] else {
                 unreachable!("only triangle lights are grouped")
             };
-            out[slots[k]] = l
-                .finish_triangle_sample(&r.ctx, &group[k], lanes[k], shapes)
-                .and_then(usable);
+            // Usable already, it needs no second test.
+            l.finish_triangle_sample(&r.ctx, &group[k], lanes[k], shapes, &mut out[slots[k]]);
         }
     };
     for (i, r) in reqs.iter().enumerate() {
