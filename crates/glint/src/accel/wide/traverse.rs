@@ -294,7 +294,10 @@ impl WideBvh {
                 any: false,
             };
             self.traverse::<false, false, AvxTest, _>(ray, t_max, &mut stats, &mut leaf);
-            *o = only_triangle(leaf.best);
+            *o = match &leaf.best {
+                Some((prim, Some(h))) => Some((*prim, fields_one_by_one(h))),
+                _ => None,
+            };
         }
     }
 
@@ -578,6 +581,23 @@ fn only_triangle(best: Option<(u32, Option<TriangleHit>)>) -> Option<(u32, Trian
     match best {
         Some((prim, Some(h))) => Some((prim, h)),
         _ => None,
+    }
+}
+
+/// A copy of `h` read a field at a time. The hit a traversal found was written by four
+/// scalar stores moments before; one 16-byte load of it cannot be forwarded from them and
+/// waits until they reach the cache (about 1 % of cornell-256's time in `perf`). The loads
+/// are volatile so that the compiler does not merge them back into one.
+#[inline(always)]
+fn fields_one_by_one(h: &TriangleHit) -> TriangleHit {
+    // SAFETY: each pointer is to a field of a live, aligned reference.
+    unsafe {
+        TriangleHit {
+            t: std::ptr::read_volatile(&h.t),
+            b0: std::ptr::read_volatile(&h.b0),
+            b1: std::ptr::read_volatile(&h.b1),
+            b2: std::ptr::read_volatile(&h.b2),
+        }
     }
 }
 
