@@ -269,7 +269,14 @@ impl LightBvh {
             return None;
         }
         let (p, n) = (ctx.p, ctx.n);
-        let mut u = ((u - p_inf) / (1.0 - p_inf)).min(ONE_MINUS_EPSILON);
+        // Without infinite lights the remapping is the identity (u − 0 and u / 1 are exact):
+        // skipped, it leaves one division fewer in the chain that ends in the choice.
+        let u = if p_inf > 0.0 {
+            (u - p_inf) / (1.0 - p_inf)
+        } else {
+            u
+        };
+        let mut u = u.min(ONE_MINUS_EPSILON);
         let mut pmf = 1.0f32;
         let mut index = 0usize;
         loop {
