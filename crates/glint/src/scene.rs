@@ -595,11 +595,10 @@ impl Scene {
         hit: Hit,
         out: &mut [Option<SurfaceInteraction>],
     ) {
-        out[slot] =
-            prim_interaction(&self.shapes, self.prims.get(prim), hit, ray).map(|mut si| {
-                self.finish_interaction(&mut si);
-                si
-            });
+        out[slot] = prim_interaction(&self.shapes, self.prims.get(prim), hit, ray).map(|mut si| {
+            self.finish_interaction(&mut si);
+            si
+        });
     }
 
     /// [`Scene::queue_hit`] of a triangle's hit `h`, which the triangles-only path passes
