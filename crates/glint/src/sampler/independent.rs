@@ -38,10 +38,14 @@ impl IndependentSampler {
         to_unit_f32(stream(self.base, d as u64 + 1))
     }
 
+    /// Both dimensions from one 64-bit mix: its top 24 bits and the 24 below them. Half the
+    /// mixes of two `get_1d`s, and still a pure function of (seed, pixel, index, dimension):
+    /// the pair's second dimension has no stream value of its own.
     #[inline]
     pub fn get_2d(&mut self) -> Vec2 {
-        let x = self.get_1d();
-        let y = self.get_1d();
-        Vec2::new(x, y)
+        let d = self.dim;
+        self.dim += 2;
+        let bits = stream(self.base, d as u64 + 1);
+        Vec2::new(to_unit_f32(bits), to_unit_f32(bits << 24))
     }
 }

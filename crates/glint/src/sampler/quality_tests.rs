@@ -363,3 +363,37 @@ fn strategies_resolve_as_pbrt() {
     let s = make(SamplerKind::Halton, 16, Randomization::Default, 0);
     assert!(matches!(s, Sampler::Halton(ref h) if h.randomize == RandomizeStrategy::PermuteDigits));
 }
+
+#[test]
+fn independent_pairs_are_jointly_uniform() {
+    // The independent sampler's get_2d takes both values from one 64-bit mix: the pairs,
+    // and each pair with the 1-D value drawn after it, must still fill a 16×16 grid evenly.
+    // χ² with 255 degrees of freedom: mean 255, σ = √510 ≈ 22.6; 5σ above the mean is a
+    // false alarm rate below 10⁻⁵ (with fixed seeds the test is deterministic anyway).
+    let mut s = make(SamplerKind::Independent, 64, Randomization::Default, 11);
+    let (n, bins) = (65_536u32, 16usize);
+    let mut pair = vec![0u32; bins * bins];
+    let mut next = vec![0u32; bins * bins];
+    for k in 0..n {
+        s.start_pixel_sample(
+            IVec2::new((k % 256) as i32, (k / 256 % 16) as i32),
+            k / 4096,
+            3,
+        );
+        let u = s.get_2d();
+        let w = s.get_1d();
+        let b = |x: f32| ((x * bins as f32) as usize).min(bins - 1);
+        pair[b(u.x) * bins + b(u.y)] += 1;
+        next[b(u.y) * bins + b(w)] += 1;
+    }
+    let expected = n as f64 / (bins * bins) as f64;
+    let chi2 = |h: &[u32]| -> f64 {
+        h.iter()
+            .map(|&c| (c as f64 - expected).powi(2) / expected)
+            .sum()
+    };
+    let limit = 255.0 + 5.0 * 510f64.sqrt();
+    let (a, b) = (chi2(&pair), chi2(&next));
+    assert!(a < limit, "χ² of (x, y) pairs {a} ≥ {limit}");
+    assert!(b < limit, "χ² of (y, next 1-D) {b} ≥ {limit}");
+}
