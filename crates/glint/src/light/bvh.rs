@@ -335,6 +335,32 @@ impl LightBvh {
     }
 }
 
+/// `(w[1], w[0])` if `second`, else `(w[0], +0.0)`, without a branch: as SSE2 bit masks,
+/// which the compiler keeps (a select on integer bits, or on floats, it turned back into a
+/// branch).
+#[inline(always)]
+fn select2(second: bool, w: [f32; 2]) -> (f32, f32) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of the x86_64 baseline; register-only operations.
+        unsafe {
+            let pick = _mm_castsi128_ps(_mm_set1_epi32(-(second as i32)));
+            let (w0, w1) = (_mm_set_ss(w[0]), _mm_set_ss(w[1]));
+            let wk = _mm_or_ps(_mm_andnot_ps(pick, w0), _mm_and_ps(pick, w1));
+            (_mm_cvtss_f32(wk), _mm_cvtss_f32(_mm_and_ps(pick, w0)))
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        if second {
+            (w[1], w[0])
+        } else {
+            (w[0], 0.0)
+        }
+    }
+}
+
 /// pbrt-v4 `SampleDiscrete` for two weights (not both zero): (index, its probability,
 /// `u` remapped to [0, 1) within the chosen interval).
 #[inline]
@@ -344,9 +370,12 @@ fn sample_discrete2(w: [f32; 2], u: f32) -> (usize, f32, f32) {
     if up == sum {
         up = next_float_down(up);
     }
-    let (k, before) = if up < w[0] { (0, 0.0) } else { (1, w[0]) };
-    let pmf = w[k] / sum;
-    let u_remapped = ((up - before) / w[k]).min(ONE_MINUS_EPSILON);
+    // The choice as data, not a branch: which of two lights a receiver samples is random,
+    // and the compiler's branch on it (for w[k]) was mispredicted about every other sample.
+    let k = (!(up < w[0])) as usize;
+    let (wk, before) = select2(k == 1, w);
+    let pmf = wk / sum;
+    let u_remapped = ((up - before) / wk).min(ONE_MINUS_EPSILON);
     (k, pmf, u_remapped.max(0.0))
 }
 
