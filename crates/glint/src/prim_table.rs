@@ -91,12 +91,12 @@ pub struct PrimTable {
     runs: Vec<Run>,
     /// Total number of primitives (the end of the last run).
     len: u32,
-    /// For each bucket `b` of `2^bucket_shift` primitives from `b << bucket_shift`, the run
-    /// holding its first primitive: built by [`PrimTable::shrink_to_fit`] where there is
-    /// more than one run, so that `get` searches only the runs one bucket spans (usually
-    /// none) instead of all of them (three steps for every hit on a Cornell box's eight
-    /// meshes). Empty: `get` searches every run.
-    bucket_run: Vec<u32>,
+    /// For each bucket `b` of `2^bucket_shift` primitives from `b << bucket_shift`, the runs
+    /// holding its first and its last primitive: built by [`PrimTable::shrink_to_fit`]
+    /// where there is more than one run, so that `get` searches only the runs one bucket
+    /// spans (usually none) instead of all of them (three steps for every hit on a Cornell
+    /// box's eight meshes). Empty: `get` searches every run.
+    bucket_run: Vec<[u32; 2]>,
     bucket_shift: u32,
 }
 
@@ -171,10 +171,15 @@ impl PrimTable {
             shift += 1;
         }
         let buckets = ((self.len - 1) >> shift) as usize + 1;
+        // The last primitive's run, not the next bucket's first's: a bucket ending where a
+        // run ends then spans one run, and `get` takes its branch-free case (with buckets
+        // of one primitive, as on a Cornell box, every time).
+        let run_of = |p: u32| (self.runs.partition_point(|r| r.first <= p) - 1) as u32;
         self.bucket_run = (0..buckets)
             .map(|b| {
                 let first = (b as u32) << shift;
-                (self.runs.partition_point(|r| r.first <= first) - 1) as u32
+                let last = first.saturating_add((1u32 << shift) - 1).min(self.len - 1);
+                [run_of(first), run_of(last)]
             })
             .collect();
         self.bucket_shift = shift;
@@ -199,7 +204,7 @@ impl PrimTable {
     /// Heap bytes held by the table.
     pub fn memory_bytes(&self) -> usize {
         self.runs.capacity() * std::mem::size_of::<Run>()
-            + self.bucket_run.capacity() * std::mem::size_of::<u32>()
+            + self.bucket_run.capacity() * std::mem::size_of::<[u32; 2]>()
     }
 
     /// Primitive `p` (< `len()`). O(1) when the table is one run (a scene of one mesh, or
@@ -212,15 +217,10 @@ impl PrimTable {
         debug_assert!(p < self.len, "primitive {p} of {}", self.len);
         let run = if self.runs.len() == 1 {
             &self.runs[0]
-        } else if let Some(&lo) = self.bucket_run.get((p >> self.bucket_shift) as usize) {
-            // p's run is the last starting at or before p among those from the bucket's
-            // first run to the next bucket's.
-            let b = (p >> self.bucket_shift) as usize;
-            let lo = lo as usize;
-            let hi = self
-                .bucket_run
-                .get(b + 1)
-                .map_or(self.runs.len() - 1, |&h| h as usize);
+        } else if let Some(&[lo, hi]) = self.bucket_run.get((p >> self.bucket_shift) as usize) {
+            // p's run is the last starting at or before p among those from the run of the
+            // bucket's first primitive to the run of its last.
+            let (lo, hi) = (lo as usize, hi as usize);
             let i = if lo == hi {
                 lo
             } else {
@@ -356,6 +356,21 @@ mod tests {
         t.push(Disk(0), 3, 0, NONE, NONE, NONE).unwrap();
         assert!(t.bucket_run.is_empty());
         assert_eq!(t.get(t.len() as u32 - 1).shape, AreaShape::Disk(2));
+    }
+
+    #[test]
+    fn buckets_ending_with_their_runs_span_one_run() {
+        use RunShape::*;
+        // A Cornell box's eight meshes (36 triangles): buckets of one primitive, each within
+        // one run, so no lookup searches; the last primitive of every run included.
+        let sizes = [2, 2, 2, 2, 2, 2, 12, 12];
+        let specs: Vec<_> = (0..8)
+            .map(|i| spec(Mesh(i), sizes[i as usize], 0, NONE, false))
+            .collect();
+        let t = check(&specs);
+        assert_eq!(t.bucket_shift, 0);
+        assert_eq!(t.bucket_run.len(), 36);
+        assert!(t.bucket_run.iter().all(|&[lo, hi]| lo == hi), "{:?}", t.bucket_run);
     }
 
     #[test]
