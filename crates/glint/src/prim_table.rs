@@ -370,7 +370,11 @@ mod tests {
         let t = check(&specs);
         assert_eq!(t.bucket_shift, 0);
         assert_eq!(t.bucket_run.len(), 36);
-        assert!(t.bucket_run.iter().all(|&[lo, hi]| lo == hi), "{:?}", t.bucket_run);
+        assert!(
+            t.bucket_run.iter().all(|&[lo, hi]| lo == hi),
+            "{:?}",
+            t.bucket_run
+        );
     }
 
     #[test]

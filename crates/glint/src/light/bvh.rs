@@ -372,7 +372,7 @@ fn sample_discrete2(w: [f32; 2], u: f32) -> (usize, f32, f32) {
     }
     // The choice as data, not a branch: which of two lights a receiver samples is random,
     // and the compiler's branch on it (for w[k]) was mispredicted about every other sample.
-    let k = (!(up < w[0])) as usize;
+    let k = (up >= w[0]) as usize;
     let (wk, before) = select2(k == 1, w);
     let pmf = wk / sum;
     let u_remapped = ((up - before) / wk).min(ONE_MINUS_EPSILON);
