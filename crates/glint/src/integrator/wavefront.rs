@@ -67,6 +67,21 @@ fn flush_shadows(
     let _ = (qs, slots, n, lanes);
 }
 
+/// The slots `i` (in order) where `pred(i)`, and how many: each slot's index is written and
+/// the count advanced by the predicate's value, so no branch depends on it.
+#[inline(always)]
+fn slots_where(pred: impl Fn(usize) -> bool) -> ([u8; PATHS_IN_FLIGHT], usize) {
+    const _: () = assert!(PATHS_IN_FLIGHT <= 256);
+    let mut list = [0u8; PATHS_IN_FLIGHT];
+    let mut n = 0;
+    for i in 0..PATHS_IN_FLIGHT {
+        // n ≤ i: the write stays within the list.
+        list[n.min(PATHS_IN_FLIGHT - 1)] = i as u8;
+        n += pred(i) as usize;
+    }
+    (list, n)
+}
+
 /// Whether the wavefront loop is faster than one path at a time on `scene`: where some of
 /// its light samples run in SIMD lanes (triangle lights without an emission image, on a
 /// CPU with AVX). Elsewhere its stages only add overhead: 6 % on `refs/spheres` (a
@@ -116,7 +131,10 @@ pub(crate) fn render_tile(
         .collect();
     let mut active = [false; PATHS_IN_FLIGHT];
     let mut hits: Vec<Option<SurfaceInteraction>> = vec![None; PATHS_IN_FLIGHT];
-    let mut results = vec![(Rgb::BLACK, 0.0f32); CHUNK.min(total)];
+    // One slot more than the chunk: stage 6 writes every slot's result, the unfinished
+    // ones' into the last (see there).
+    let mut results = vec![(Rgb::BLACK, 0.0f32); CHUNK.min(total) + 1];
+    let scratch = results.len() - 1;
     let mut bsdfs: Vec<Option<Bsdf>> = vec![None; PATHS_IN_FLIGHT];
     let (mut reqs, mut asked, mut samples) = (Vec::new(), Vec::new(), Vec::new());
     // A fixed array, not a `Vec`, whose entries are written in place (see stage 2): the
@@ -250,10 +268,14 @@ pub(crate) fn render_tile(
                 flush_shadows(qs, slots, n8, &mut lanes);
             }
             // Stage 5: the next rays, from BSDF samples taken with `next_ray`'s numbers;
-            // the diffuse surfaces' eight at a time in SIMD lanes.
+            // the diffuse surfaces' eight at a time in SIMD lanes. The slots with a surface
+            // are listed first, without branching on each: which slots have one is random,
+            // and the two loops' tests of every slot were mispredicted.
+            let (shaded, n_shaded) = slots_where(|i| hits[i].is_some() & bsdfs[i].is_some());
             let batch = diffuse_x8::available();
             diffuse.clear();
-            for (i, lane) in lanes.iter_mut().enumerate() {
+            for &i in &shaded[..n_shaded] {
+                let (i, lane) = (i as usize, &mut lanes[i as usize]);
                 if let (Some(si), Some(bsdf)) = (&hits[i], &bsdfs[i]) {
                     let uc = lane.sampler.get_1d();
                     let u = lane.sampler.get_2d();
@@ -274,36 +296,41 @@ pub(crate) fn render_tile(
                 // SAFETY: `batch` is only true where AVX is available.
                 unsafe { diffuse_x8::sample_batch(&diffuse, query, &mut bsdf_samples) };
             }
-            for (i, lane) in lanes.iter_mut().enumerate() {
+            for &i in &shaded[..n_shaded] {
+                let (i, lane) = (i as usize, &mut lanes[i as usize]);
                 if let (Some(si), Some(bsdf)) = (&hits[i], &bsdfs[i]) {
                     let bs = bsdf_samples[i].take();
                     done[i] = p.follow_sample(t, &mut lane.path, si, bsdf, bs, &mut lane.sampler);
                 }
             }
             // Stage 6: the shadow rays, traced together; the ended paths' results are kept.
+            // The slots with a shadow ray are listed first (as in stage 5).
+            let (shadowed, m) = slots_where(|i| lanes[i].shadow.is_some());
             let mut shadow_rays = [(&Ray::PLACEHOLDER, 0.0); PATHS_IN_FLIGHT];
-            let mut m = 0;
-            for lane in &lanes {
-                if let Some(s) = &lane.shadow {
-                    shadow_rays[m] = (&s.ray, s.t_max);
-                    m += 1;
+            for (ray, &i) in shadow_rays.iter_mut().zip(&shadowed[..m]) {
+                if let Some(s) = &lanes[i as usize].shadow {
+                    *ray = (&s.ray, s.t_max);
                 }
             }
             let mut blocked = [false; PATHS_IN_FLIGHT];
             t.occluded_many(&shadow_rays[..m], &mut blocked);
-            let mut blocked = blocked.iter();
-            for (i, lane) in lanes.iter_mut().enumerate() {
+            for (&i, &blocked) in shadowed[..m].iter().zip(&blocked) {
+                let lane = &mut lanes[i as usize];
                 // Read in place: a copy out of the slot is reloaded at once by wider loads.
                 if let Some(s) = &lane.shadow {
-                    if !blocked.next().expect("one answer per shadow ray") {
+                    if !blocked {
                         lane.path.l += s.l;
                     }
-                    lane.shadow = None;
                 }
-                if done[i] {
-                    results[lane.job] = (lane.path.l, lane.weight);
-                    active[i] = false;
-                }
+                lane.shadow = None;
+            }
+            // Every slot's result is written, an unfinished path's into the scratch slot
+            // (overwritten, never read), and `active` updated by a mask: which paths ended
+            // is random, and a branch on it was mispredicted.
+            for (i, lane) in lanes.iter().enumerate() {
+                let slot = if done[i] { lane.job } else { scratch };
+                results[slot] = (lane.path.l, lane.weight);
+                active[i] &= !done[i];
             }
         }
         for (k, &(l, weight)) in results[..chunk_end - chunk_start].iter().enumerate() {
