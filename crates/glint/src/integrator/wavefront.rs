@@ -88,7 +88,7 @@ fn slots_where(pred: impl Fn(usize) -> bool) -> ([u8; PATHS_IN_FLIGHT], usize) {
 /// sphere light and an infinite light).
 pub fn gains_on(scene: &crate::scene::Scene) -> bool {
     use crate::light::{area::AreaShape, Light};
-    crate::light::triangle_x4::available()
+    crate::light::triangle_lanes::available()
         && scene.lights.iter().any(|l| {
             matches!(l, Light::DiffuseArea(a)
                 if matches!(a.shape, AreaShape::Triangle { .. }) && a.image.is_none())

@@ -12,7 +12,7 @@
 //! a light sample finds the (u, v) of its point by tracing the shape from the receiver, so
 //! it sees the same texel a ray hitting that point does.
 
-use super::triangle_x4::{self, SphericalLane, TriangleQuery};
+use super::triangle_lanes::{self, SphericalLane, TriangleQuery};
 use super::{LightLeSample, LightLiSample, LightSampleContext};
 use crate::geometry::Ray;
 use crate::math::{gamma, sampling, Rgb, ONE_MINUS_EPSILON, PI};
@@ -286,7 +286,7 @@ impl DiffuseAreaLight {
                     n: ctx.n,
                     u,
                 };
-                return self.triangle_shape_sample(ctx, &q, triangle_x4::sample1(&q), shapes);
+                return self.triangle_shape_sample(ctx, &q, triangle_lanes::sample1(&q), shapes);
             }
             AreaShape::Disk(i) => shapes.disks[i as usize].sample_area(u),
             AreaShape::Cylinder(i) => shapes.cylinders[i as usize].sample_area(u),
@@ -395,7 +395,7 @@ impl DiffuseAreaLight {
     /// How a batch of light samples ([`super::sample_li_mis_batch`]) takes this light's
     /// sample from `ctx` with `u`; for [`Batched::Lane`], the query is written into `q`
     /// (built elsewhere and copied there, it was reloaded by wider loads than its stores).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn batched(
         &self,
         ctx: &LightSampleContext,
@@ -424,7 +424,7 @@ impl DiffuseAreaLight {
     /// [`DiffuseAreaLight::sample_li`] from the spherical sampler's result `lane` for the
     /// query `q` that [`DiffuseAreaLight::batched`] made, written into `slot` (see
     /// [`DiffuseAreaLight::li_from_into`]); `None` where it adds nothing.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn finish_triangle_sample(
         &self,
         ctx: &LightSampleContext,
@@ -609,7 +609,7 @@ pub(crate) enum Batched {
     Alone,
     /// The receiver is behind a one-sided light: no sample.
     Behind,
-    /// In a lane of [`triangle_x4`], with the query written out.
+    /// In a lane of [`triangle_lanes`], with the query written out.
     Lane,
 }
 

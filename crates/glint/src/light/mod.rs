@@ -13,7 +13,7 @@ pub mod sampler;
 pub mod spot;
 #[cfg(test)]
 mod tests;
-pub mod triangle_x4;
+pub mod triangle_lanes;
 
 pub use area::{AreaShape, DiffuseAreaLight, EmissionImage, LightPlane};
 pub use distant::DistantLight;
@@ -332,31 +332,52 @@ pub struct LiRequest {
 
 /// [`Light::sample_li_mis`] for every request, into `out` (the same results, bit for bit):
 /// where the CPU has AVX, the spherical sampling of triangle lights runs for four requests
-/// at a time ([`triangle_x4`]).
+/// at a time ([`triangle_lanes`]), where it has AVX-512F for eight.
 pub fn sample_li_mis_batch(
     lights: &[Light],
     shapes: &Shapes,
     reqs: &[LiRequest],
     out: &mut Vec<Option<LightLiSample>>,
 ) {
-    use triangle_x4::TriangleQuery;
     out.clear();
     out.resize(reqs.len(), None);
-    let simd = triangle_x4::available();
-    // Requests waiting for a full group of four: their indices and queries.
-    let mut slots = [0usize; 4];
-    let mut group = [TriangleQuery::default(); 4];
+    #[cfg(target_arch = "x86_64")]
+    if triangle_lanes::available8() {
+        // SAFETY: AVX-512F is available.
+        let sample8 = |q: &_| unsafe { triangle_lanes::sample8(q) };
+        return sample_in_groups(lights, shapes, reqs, out, true, sample8);
+    }
+    let simd = triangle_lanes::available();
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `simd` holds only where AVX is available, and only then is it called.
+    let sample4 = |q: &_| unsafe { triangle_lanes::sample4(q) };
+    #[cfg(not(target_arch = "x86_64"))]
+    let sample4 = triangle_lanes::sample4_scalar;
+    sample_in_groups(lights, shapes, reqs, out, simd, sample4)
+}
+
+/// [`sample_li_mis_batch`]'s loop: the triangle-light requests (where `simd`) gathered in
+/// groups of N for `sample_n`, the rest one at a time.
+#[inline(always)]
+fn sample_in_groups<const N: usize>(
+    lights: &[Light],
+    shapes: &Shapes,
+    reqs: &[LiRequest],
+    out: &mut [Option<LightLiSample>],
+    simd: bool,
+    sample_n: impl Fn(&[triangle_lanes::TriangleQuery; N]) -> [triangle_lanes::SphericalLane; N],
+) {
+    use triangle_lanes::TriangleQuery;
+    // Requests waiting for a full group: their indices and queries.
+    let mut slots = [0usize; N];
+    let mut group = [TriangleQuery::default(); N];
     let mut n = 0;
-    let flush = |slots: &[usize; 4], group: &mut [TriangleQuery; 4], n: usize, out: &mut [_]| {
+    let flush = |slots: &[usize; N], group: &mut [TriangleQuery; N], n: usize, out: &mut [_]| {
         // A partial group's idle lanes repeat its last query.
-        for k in n..4 {
+        for k in n..N {
             group[k] = group[n - 1];
         }
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: `simd` holds only where AVX is available.
-        let lanes = unsafe { triangle_x4::sample4(group) };
-        #[cfg(not(target_arch = "x86_64"))]
-        let lanes = triangle_x4::sample4_scalar(group);
+        let lanes = sample_n(group);
         for k in 0..n {
             let r = &reqs[slots[k]];
             let Light::DiffuseArea(l) = &lights[r.light as usize] else {
@@ -378,7 +399,7 @@ pub fn sample_li_mis_batch(
             area::Batched::Lane => {
                 slots[n] = i;
                 n += 1;
-                if n == 4 {
+                if n == N {
                     flush(&slots, &mut group, n, out);
                     n = 0;
                 }

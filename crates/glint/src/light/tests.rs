@@ -1197,57 +1197,102 @@ fn batched_light_samples_are_the_single_ones_bit_for_bit() {
     assert!(lit > 500, "{lit} lit samples");
 }
 
+/// N random spherical-sampler queries: triangles of four sizes, receivers on a vertex in
+/// 2 % of the lanes and without a normal in 20 %.
+fn spherical_queries<const N: usize>(
+    rng: &mut Rng,
+    case: usize,
+) -> [super::triangle_lanes::TriangleQuery; N] {
+    let centre = Vec3::new(rng.f(), rng.f(), rng.f()) * 4.0 - 2.0;
+    let size = [1e-3, 0.1, 1.0, 5.0][case % 4];
+    std::array::from_fn(|_| {
+        let v = [0, 1, 2].map(|_| centre + (Vec3::new(rng.f(), rng.f(), rng.f()) - 0.5) * size);
+        let p = Vec3::new(rng.f(), rng.f(), rng.f()) * 4.0 - 2.0;
+        super::triangle_lanes::TriangleQuery {
+            v,
+            p: if rng.f() < 0.02 { v[2] } else { p },
+            n: if rng.f() < 0.2 {
+                Vec3::ZERO
+            } else {
+                sampling::sample_uniform_sphere(rng.u2())
+            },
+            u: rng.u2(),
+        }
+    })
+}
+
+/// Each lane is the scalar sampler's result for its query, bit for bit; counts the
+/// outcomes (sampled, by area) into `counts`.
+fn assert_lanes_are_scalar(
+    case: usize,
+    q: &[super::triangle_lanes::TriangleQuery],
+    lanes: &[super::triangle_lanes::SphericalLane],
+    counts: &mut (usize, usize),
+) {
+    use super::triangle_lanes::{sample1, SphericalLane};
+    for (i, lane) in lanes.iter().enumerate() {
+        let one = sample1(&q[i]);
+        assert_eq!(
+            format!("{lane:?}"),
+            format!("{one:?}"),
+            "case {case} lane {i}: {:?}",
+            q[i]
+        );
+        match one {
+            SphericalLane::Sampled { .. } => counts.0 += 1,
+            SphericalLane::ByArea => counts.1 += 1,
+            SphericalLane::Failed => {}
+        }
+    }
+}
+
 /// The four-lane spherical sampler gives each lane's scalar result, bit for bit, and all
 /// of its outcomes occur: sampled by solid angle, declined for sampling by area.
 #[test]
 fn four_lane_spherical_sampler_is_the_scalar_one() {
-    use super::triangle_x4::{sample1, sample4_scalar, SphericalLane, TriangleQuery};
-    if !super::triangle_x4::available() {
+    use super::triangle_lanes::sample4_scalar;
+    if !super::triangle_lanes::available() {
         eprintln!("no AVX: only the scalar lanes run");
     }
     let mut rng = Rng(31);
-    let (mut sampled, mut by_area) = (0, 0);
+    let mut counts = (0, 0);
     for case in 0..20_000 {
-        let centre = Vec3::new(rng.f(), rng.f(), rng.f()) * 4.0 - 2.0;
-        let size = [1e-3, 0.1, 1.0, 5.0][case % 4];
-        let q: [TriangleQuery; 4] = std::array::from_fn(|_| {
-            let v = [0, 1, 2].map(|_| centre + (Vec3::new(rng.f(), rng.f(), rng.f()) - 0.5) * size);
-            let p = Vec3::new(rng.f(), rng.f(), rng.f()) * 4.0 - 2.0;
-            TriangleQuery {
-                v,
-                p: if rng.f() < 0.02 { v[2] } else { p },
-                n: if rng.f() < 0.2 {
-                    Vec3::ZERO
-                } else {
-                    sampling::sample_uniform_sphere(rng.u2())
-                },
-                u: rng.u2(),
-            }
-        });
+        let q = spherical_queries::<4>(&mut rng, case);
         #[cfg(target_arch = "x86_64")]
-        let lanes = if super::triangle_x4::available() {
+        let lanes = if super::triangle_lanes::available() {
             // SAFETY: AVX is available.
-            unsafe { super::triangle_x4::sample4(&q) }
+            unsafe { super::triangle_lanes::sample4(&q) }
         } else {
             sample4_scalar(&q)
         };
         #[cfg(not(target_arch = "x86_64"))]
         let lanes = sample4_scalar(&q);
-        for (i, lane) in lanes.iter().enumerate() {
-            let one = sample1(&q[i]);
-            assert_eq!(
-                format!("{lane:?}"),
-                format!("{one:?}"),
-                "case {case} lane {i}: {:?}",
-                q[i]
-            );
-            match one {
-                SphericalLane::Sampled { .. } => sampled += 1,
-                SphericalLane::ByArea => by_area += 1,
-                SphericalLane::Failed => {}
-            }
-        }
+        assert_lanes_are_scalar(case, &q, &lanes, &mut counts);
     }
+    let (sampled, by_area) = counts;
+    assert!(
+        sampled > 20_000 && by_area > 5_000,
+        "{sampled} sampled, {by_area} by area"
+    );
+}
+
+/// The same for the eight-lane (AVX-512) sampler, where the CPU has AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn eight_lane_spherical_sampler_is_the_scalar_one() {
+    if !super::triangle_lanes::available8() {
+        eprintln!("no AVX-512F: the eight-lane sampler is not used on this CPU");
+        return;
+    }
+    let mut rng = Rng(37);
+    let mut counts = (0, 0);
+    for case in 0..10_000 {
+        let q = spherical_queries::<8>(&mut rng, case);
+        // SAFETY: AVX-512F is available.
+        let lanes = unsafe { super::triangle_lanes::sample8(&q) };
+        assert_lanes_are_scalar(case, &q, &lanes, &mut counts);
+    }
+    let (sampled, by_area) = counts;
     assert!(
         sampled > 20_000 && by_area > 5_000,
         "{sampled} sampled, {by_area} by area"

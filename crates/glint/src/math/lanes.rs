@@ -14,6 +14,19 @@ pub fn avx_available() -> bool {
     }
 }
 
+/// Whether this CPU has AVX-512F, which the eight-lane f64 kernels
+/// (`math::f64_lanes::w8`) need.
+pub fn avx512_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// The AVX vector whose lane k is the expression `$e` with `$k` bound to k, for k in 0..8:
 /// `gather8!(|k| q[k].x)`. A macro rather than a function taking a closure, because the
 /// compiler does not always inline closures called from `#[target_feature]` functions,

@@ -3,6 +3,7 @@
 pub mod chi2;
 pub mod distrib;
 pub mod erf;
+pub(crate) mod f64_lanes;
 pub mod frame;
 pub mod lanes;
 pub mod rgb;

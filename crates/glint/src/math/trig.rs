@@ -1,5 +1,6 @@
 //! The sine and cosine of an f64 together, written out so that four of them run in the
-//! lanes of AVX registers ([`sin_cos4`]) with exactly the scalar function's operations.
+//! lanes of AVX registers ([`sin_cos4`]), or eight in AVX-512 ones, with exactly the scalar
+//! function's operations.
 //!
 //! The spherical-triangle light sampler takes the sine and cosine of an angle in [0, 2π]
 //! for every light sample. glibc's `sincos` spends about a third of its time saving and
@@ -69,8 +70,174 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     (s, c)
 }
 
-/// [`sin_cos`] of four values: the same IEEE operations lane by lane, so each result is
-/// bit-identical to the scalar one (tested).
+/// The lane kernels, written once over [`crate::math::f64_lanes`]' operations and expanded
+/// for four lanes (AVX) and eight (AVX-512F): every lane performs the scalar function's
+/// IEEE operations in its order, so each result is bit-identical to the scalar one
+/// (tested).
+macro_rules! lane_kernels {
+    ($feature:literal) => {
+        /// [`sin_cos`] lane by lane.
+        #[target_feature(enable = $feature)]
+        #[inline]
+        pub fn sin_cos(x: F64) -> (F64, F64) {
+            let abs_x = abs(x);
+            // `!(|x| <= limit)`, NaN included: such lanes take libm's values.
+            let out_of_range = bits(not_le(abs_x, splat(REDUCTION_LIMIT)));
+            let k = round_ties_even(mul(x, splat(FRAC_2_PI)));
+            let r = sub(sub(x, mul(k, splat(PIO2_HI))), mul(k, splat(PIO2_LO)));
+            let z = mul(r, r);
+            let poly_s = add(
+                splat(S1),
+                mul(
+                    z,
+                    add(
+                        splat(S2),
+                        mul(
+                            z,
+                            add(
+                                splat(S3),
+                                mul(z, add(splat(S4), mul(z, add(splat(S5), mul(z, splat(S6)))))),
+                            ),
+                        ),
+                    ),
+                ),
+            );
+            let s = add(r, mul(mul(z, r), poly_s));
+            let w = mul(z, z);
+            let cr = add(
+                mul(z, add(splat(C1), mul(z, add(splat(C2), mul(z, splat(C3)))))),
+                mul(
+                    mul(w, w),
+                    add(splat(C4), mul(z, add(splat(C5), mul(z, splat(C6))))),
+                ),
+            );
+            let hz = mul(splat(0.5), z);
+            let one_minus_hz = sub(splat(1.0), hz);
+            let c = add(
+                one_minus_hz,
+                add(sub(sub(splat(1.0), one_minus_hz), hz), mul(z, cr)),
+            );
+            let q = sub(k, mul(splat(4.0), floor(mul(k, splat(0.25)))));
+            let is = |v: f64| eq(q, splat(v));
+            let swap = or(is(1.0), is(3.0));
+            let (s, c) = (select(swap, c, s), select(swap, s, c));
+            let s = negate_where(ge(q, splat(2.0)), s);
+            let c = negate_where(or(is(1.0), is(2.0)), c);
+            let tiny = lt(abs_x, splat(TINY));
+            let (s, c) = (select(tiny, x, s), select(tiny, splat(1.0), c));
+            if out_of_range == 0 {
+                return (s, c);
+            }
+            let (mut sa, mut ca, xa) = (store(s), store(c), store(x));
+            for i in 0..N {
+                if out_of_range & (1 << i) != 0 {
+                    (sa[i], ca[i]) = xa[i].sin_cos();
+                }
+            }
+            (load(sa), load(ca))
+        }
+
+        /// [`atan2`] lane by lane (every reduction is computed and the lane's chosen).
+        #[target_feature(enable = $feature)]
+        #[inline]
+        pub fn atan2(y: F64, x: F64) -> F64 {
+            let below = |a, b: f64| lt(a, splat(b));
+            let r = abs(div(y, x));
+            let in_range = and(ge(r, splat(RATIO_MIN)), le(r, splat(RATIO_MAX)));
+            let (below_0, below_1, below_2, below_3) = (
+                below(r, 0.4375),
+                below(r, 0.6875),
+                below(r, 1.1875),
+                below(r, 2.4375),
+            );
+            // Numerator and denominator of each reduction, the lane's picked from the top down.
+            let num = select(below_3, sub(r, splat(1.5)), splat(-1.0));
+            let den = select(below_3, add(splat(1.0), mul(splat(1.5), r)), r);
+            let num = select(below_2, sub(r, splat(1.0)), num);
+            let den = select(below_2, add(r, splat(1.0)), den);
+            let num = select(below_1, sub(mul(splat(2.0), r), splat(1.0)), num);
+            let den = select(below_1, add(splat(2.0), r), den);
+            let t = select(below_0, r, div(num, den));
+            let pick = |v: [f64; 4]| {
+                let a = select(
+                    below_2,
+                    splat(v[1]),
+                    select(below_3, splat(v[2]), splat(v[3])),
+                );
+                select(below_1, splat(v[0]), a)
+            };
+            let (hi, lo) = (pick(ATAN_HI), pick(ATAN_LO));
+            let z = mul(t, t);
+            let w = mul(z, z);
+            let c = |i: usize| splat(AT[i]);
+            let s1 = mul(
+                z,
+                add(
+                    c(0),
+                    mul(
+                        w,
+                        add(
+                            c(2),
+                            mul(
+                                w,
+                                add(c(4), mul(w, add(c(6), mul(w, add(c(8), mul(w, c(10))))))),
+                            ),
+                        ),
+                    ),
+                ),
+            );
+            let s2 = mul(
+                w,
+                add(
+                    c(1),
+                    mul(
+                        w,
+                        add(c(3), mul(w, add(c(5), mul(w, add(c(7), mul(w, c(9))))))),
+                    ),
+                ),
+            );
+            let s = add(s1, s2);
+            let near_zero = sub(t, mul(t, s));
+            let reduced = sub(hi, sub(sub(mul(t, s), lo), t));
+            let a = select(below_0, near_zero, reduced);
+            let x_neg = lt(x, splat(0.0));
+            let y_neg = lt(y, splat(0.0));
+            let left_up = sub(splat(PI_HI), sub(a, splat(PI_LO)));
+            let left_down = sub(sub(a, splat(PI_LO)), splat(PI_HI));
+            let right = negate_where(y_neg, a);
+            let out = select(x_neg, select(y_neg, left_down, left_up), right);
+            let unusual = !bits(in_range) & ((1 << N) - 1);
+            if unusual == 0 {
+                return out;
+            }
+            let (mut o, ya, xa) = (store(out), store(y), store(x));
+            for i in 0..N {
+                if unusual & (1 << i) != 0 {
+                    o[i] = ya[i].atan2(xa[i]);
+                }
+            }
+            load(o)
+        }
+    };
+}
+
+/// Four lanes in AVX registers.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod lanes4 {
+    use super::*;
+    use crate::math::f64_lanes::w4::*;
+    lane_kernels!("avx");
+}
+
+/// Eight lanes in AVX-512 registers.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod lanes8 {
+    use super::*;
+    use crate::math::f64_lanes::w8::*;
+    lane_kernels!("avx512f");
+}
+
+/// [`sin_cos`] of four values (`lanes4::sin_cos`).
 ///
 /// # Safety
 /// The CPU must support AVX.
@@ -80,84 +247,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 pub unsafe fn sin_cos4(
     x: std::arch::x86_64::__m256d,
 ) -> (std::arch::x86_64::__m256d, std::arch::x86_64::__m256d) {
-    use std::arch::x86_64::*;
-    let splat = |v: f64| _mm256_set1_pd(v);
-    let (add, sub, mul) = (
-        |a, b| _mm256_add_pd(a, b),
-        |a, b| _mm256_sub_pd(a, b),
-        |a, b| _mm256_mul_pd(a, b),
-    );
-    let abs = _mm256_andnot_pd(splat(-0.0), x);
-    // `!(|x| <= limit)`, NaN included: such lanes take libm's values.
-    let out_of_range =
-        _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLE_UQ>(abs, splat(REDUCTION_LIMIT)));
-    let k = _mm256_round_pd::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(mul(
-        x,
-        splat(FRAC_2_PI),
-    ));
-    let r = sub(sub(x, mul(k, splat(PIO2_HI))), mul(k, splat(PIO2_LO)));
-    let z = mul(r, r);
-    let poly_s = add(
-        splat(S1),
-        mul(
-            z,
-            add(
-                splat(S2),
-                mul(
-                    z,
-                    add(
-                        splat(S3),
-                        mul(z, add(splat(S4), mul(z, add(splat(S5), mul(z, splat(S6)))))),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let s = add(r, mul(mul(z, r), poly_s));
-    let w = mul(z, z);
-    let cr = add(
-        mul(z, add(splat(C1), mul(z, add(splat(C2), mul(z, splat(C3)))))),
-        mul(
-            mul(w, w),
-            add(splat(C4), mul(z, add(splat(C5), mul(z, splat(C6))))),
-        ),
-    );
-    let hz = mul(splat(0.5), z);
-    let one_minus_hz = sub(splat(1.0), hz);
-    let c = add(
-        one_minus_hz,
-        add(sub(sub(splat(1.0), one_minus_hz), hz), mul(z, cr)),
-    );
-    let q = sub(k, mul(splat(4.0), _mm256_floor_pd(mul(k, splat(0.25)))));
-    let eq = |a, b: f64| _mm256_cmp_pd::<_CMP_EQ_OQ>(a, splat(b));
-    let swap = _mm256_or_pd(eq(q, 1.0), eq(q, 3.0));
-    let (s, c) = (_mm256_blendv_pd(s, c, swap), _mm256_blendv_pd(c, s, swap));
-    let neg_s = _mm256_cmp_pd::<_CMP_GE_OQ>(q, splat(2.0));
-    let neg_c = _mm256_or_pd(eq(q, 1.0), eq(q, 2.0));
-    let s = _mm256_xor_pd(s, _mm256_and_pd(neg_s, splat(-0.0)));
-    let c = _mm256_xor_pd(c, _mm256_and_pd(neg_c, splat(-0.0)));
-    let tiny = _mm256_cmp_pd::<_CMP_LT_OQ>(abs, splat(TINY));
-    let (s, c) = (
-        _mm256_blendv_pd(s, x, tiny),
-        _mm256_blendv_pd(c, splat(1.0), tiny),
-    );
-    if out_of_range == 0 {
-        return (s, c);
-    }
-    let (mut sa, mut ca, mut xa) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
-    // SAFETY: four f64 each.
-    unsafe {
-        _mm256_storeu_pd(sa.as_mut_ptr(), s);
-        _mm256_storeu_pd(ca.as_mut_ptr(), c);
-        _mm256_storeu_pd(xa.as_mut_ptr(), x);
-    }
-    for i in 0..4 {
-        if out_of_range & (1 << i) != 0 {
-            (sa[i], ca[i]) = xa[i].sin_cos();
-        }
-    }
-    // SAFETY: four f64 each.
-    unsafe { (_mm256_loadu_pd(sa.as_ptr()), _mm256_loadu_pd(ca.as_ptr())) }
+    lanes4::sin_cos(x)
 }
 
 /// `(sin x, cos x)` of an f32: [`sin_cos`] in f64, rounded to f32 (so nearly always the
@@ -265,9 +355,7 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     }
 }
 
-/// [`atan2`] of four pairs: the same IEEE operations lane by lane (every reduction is
-/// computed and the lane's chosen), so each result is bit-identical to the scalar one
-/// (tested).
+/// [`atan2`] of four pairs (`lanes4::atan2`).
 ///
 /// # Safety
 /// The CPU must support AVX.
@@ -278,98 +366,7 @@ pub unsafe fn atan2_4(
     y: std::arch::x86_64::__m256d,
     x: std::arch::x86_64::__m256d,
 ) -> std::arch::x86_64::__m256d {
-    use std::arch::x86_64::*;
-    let splat = |v: f64| _mm256_set1_pd(v);
-    let (add, sub, mul, div) = (
-        |a, b| _mm256_add_pd(a, b),
-        |a, b| _mm256_sub_pd(a, b),
-        |a, b| _mm256_mul_pd(a, b),
-        |a, b| _mm256_div_pd(a, b),
-    );
-    let lt = |a, b: f64| _mm256_cmp_pd::<_CMP_LT_OQ>(a, splat(b));
-    // `m ? a : b`
-    let select = |m, a, b| _mm256_blendv_pd(b, a, m);
-    let r = _mm256_andnot_pd(splat(-0.0), div(y, x));
-    let in_range = _mm256_and_pd(
-        _mm256_cmp_pd::<_CMP_GE_OQ>(r, splat(RATIO_MIN)),
-        _mm256_cmp_pd::<_CMP_LE_OQ>(r, splat(RATIO_MAX)),
-    );
-    let (below_0, below_1, below_2, below_3) =
-        (lt(r, 0.4375), lt(r, 0.6875), lt(r, 1.1875), lt(r, 2.4375));
-    // Numerator and denominator of each reduction, the lane's picked from the top down.
-    let num = select(below_3, sub(r, splat(1.5)), splat(-1.0));
-    let den = select(below_3, add(splat(1.0), mul(splat(1.5), r)), r);
-    let num = select(below_2, sub(r, splat(1.0)), num);
-    let den = select(below_2, add(r, splat(1.0)), den);
-    let num = select(below_1, sub(mul(splat(2.0), r), splat(1.0)), num);
-    let den = select(below_1, add(splat(2.0), r), den);
-    let t = select(below_0, r, div(num, den));
-    let pick = |v: [f64; 4]| {
-        let a = select(
-            below_2,
-            splat(v[1]),
-            select(below_3, splat(v[2]), splat(v[3])),
-        );
-        select(below_1, splat(v[0]), a)
-    };
-    let (hi, lo) = (pick(ATAN_HI), pick(ATAN_LO));
-    let z = mul(t, t);
-    let w = mul(z, z);
-    let c = |i: usize| splat(AT[i]);
-    let s1 = mul(
-        z,
-        add(
-            c(0),
-            mul(
-                w,
-                add(
-                    c(2),
-                    mul(
-                        w,
-                        add(c(4), mul(w, add(c(6), mul(w, add(c(8), mul(w, c(10))))))),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let s2 = mul(
-        w,
-        add(
-            c(1),
-            mul(
-                w,
-                add(c(3), mul(w, add(c(5), mul(w, add(c(7), mul(w, c(9))))))),
-            ),
-        ),
-    );
-    let s = add(s1, s2);
-    let near_zero = sub(t, mul(t, s));
-    let reduced = sub(hi, sub(sub(mul(t, s), lo), t));
-    let a = select(below_0, near_zero, reduced);
-    let x_neg = _mm256_cmp_pd::<_CMP_LT_OQ>(x, splat(0.0));
-    let y_neg = _mm256_cmp_pd::<_CMP_LT_OQ>(y, splat(0.0));
-    let left_up = sub(splat(PI_HI), sub(a, splat(PI_LO)));
-    let left_down = sub(sub(a, splat(PI_LO)), splat(PI_HI));
-    let right = _mm256_xor_pd(a, _mm256_and_pd(y_neg, splat(-0.0)));
-    let out = select(x_neg, select(y_neg, left_down, left_up), right);
-    let unusual = !_mm256_movemask_pd(in_range) & 0xf;
-    if unusual == 0 {
-        return out;
-    }
-    let (mut o, mut ya, mut xa) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
-    // SAFETY: four f64 each.
-    unsafe {
-        _mm256_storeu_pd(o.as_mut_ptr(), out);
-        _mm256_storeu_pd(ya.as_mut_ptr(), y);
-        _mm256_storeu_pd(xa.as_mut_ptr(), x);
-    }
-    for i in 0..4 {
-        if unusual & (1 << i) != 0 {
-            o[i] = ya[i].atan2(xa[i]);
-        }
-    }
-    // SAFETY: four f64.
-    unsafe { _mm256_loadu_pd(o.as_ptr()) }
+    lanes4::atan2(y, x)
 }
 
 #[cfg(test)]
@@ -620,6 +617,43 @@ mod tests {
                 let (es, ec) = sin_cos(x[i]);
                 assert_eq!(s[i].to_bits(), es.to_bits(), "sin {}", x[i]);
                 assert_eq!(c[i].to_bits(), ec.to_bits(), "cos {}", x[i]);
+            }
+        }
+    }
+
+    /// The eight-lane (AVX-512) kernels against the scalar functions, where the CPU has
+    /// AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn eight_lanes_are_the_scalar_ones_bit_for_bit() {
+        use crate::math::f64_lanes::w8;
+        if !crate::math::lanes::avx512_available() {
+            eprintln!("no AVX-512F: the eight-lane kernels are not used on this CPU");
+            return;
+        }
+        let group = |c: &[f64]| std::array::from_fn(|i| c[i.min(c.len() - 1)]);
+        for x in arguments().chunks(8).map(group) {
+            // SAFETY: AVX-512F is available.
+            let (s, c) = unsafe { lanes8::sin_cos(w8::load(x)) };
+            // SAFETY: as above.
+            let (s, c) = unsafe { (w8::store(s), w8::store(c)) };
+            for i in 0..8 {
+                let (es, ec) = sin_cos(x[i]);
+                assert_eq!(s[i].to_bits(), es.to_bits(), "sin {}", x[i]);
+                assert_eq!(c[i].to_bits(), ec.to_bits(), "cos {}", x[i]);
+            }
+        }
+        let pairs = atan2_arguments();
+        for p in pairs.chunks(8) {
+            let (y, x): ([f64; 8], [f64; 8]) = (
+                std::array::from_fn(|i| p[i.min(p.len() - 1)].0),
+                std::array::from_fn(|i| p[i.min(p.len() - 1)].1),
+            );
+            // SAFETY: AVX-512F is available.
+            let out = unsafe { w8::store(lanes8::atan2(w8::load(y), w8::load(x))) };
+            for i in 0..8 {
+                let e = atan2(y[i], x[i]);
+                assert_eq!(out[i].to_bits(), e.to_bits(), "atan2({}, {})", y[i], x[i]);
             }
         }
     }
