@@ -332,7 +332,8 @@ pub struct LiRequest {
 
 /// [`Light::sample_li_mis`] for every request, into `out` (the same results, bit for bit):
 /// where the CPU has AVX, the spherical sampling of triangle lights runs for four requests
-/// at a time ([`triangle_lanes`]), where it has AVX-512F for eight.
+/// at a time ([`triangle_lanes`]), where it has AVX-512F and IFMA for eight
+/// ([`crate::math::lanes::avx512_preferred`]).
 pub fn sample_li_mis_batch(
     lights: &[Light],
     shapes: &Shapes,
@@ -343,7 +344,7 @@ pub fn sample_li_mis_batch(
     out.resize(reqs.len(), None);
     #[cfg(target_arch = "x86_64")]
     if triangle_lanes::available8() {
-        // SAFETY: AVX-512F is available.
+        // SAFETY: AVX-512F is available (`available8` implies it).
         let sample8 = |q: &_| unsafe { triangle_lanes::sample8(q) };
         return sample_in_groups(lights, shapes, reqs, out, true, sample8);
     }

@@ -1280,7 +1280,7 @@ fn four_lane_spherical_sampler_is_the_scalar_one() {
 #[cfg(target_arch = "x86_64")]
 #[test]
 fn eight_lane_spherical_sampler_is_the_scalar_one() {
-    if !super::triangle_lanes::available8() {
+    if !crate::math::lanes::avx512_available() {
         eprintln!("no AVX-512F: the eight-lane sampler is not used on this CPU");
         return;
     }

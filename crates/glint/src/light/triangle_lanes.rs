@@ -237,15 +237,16 @@ pub unsafe fn sample4(q: &[TriangleQuery; 4]) -> [SphericalLane; 4] {
     lanes4::sample(q)
 }
 
-/// Whether [`sample8`] may be called on this CPU.
+/// Whether [`sample8`] may be called on this CPU and is worth it there
+/// ([`crate::math::lanes::avx512_preferred`]).
 pub fn available8() -> bool {
-    crate::math::lanes::avx512_available()
+    crate::math::lanes::avx512_preferred()
 }
 
 /// [`sample1`] for eight queries.
 ///
 /// # Safety
-/// The CPU must support AVX-512F ([`available8`]).
+/// The CPU must support AVX-512F ([`crate::math::lanes::avx512_available`]).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 pub unsafe fn sample8(q: &[TriangleQuery; 8]) -> [SphericalLane; 8] {

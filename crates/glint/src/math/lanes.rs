@@ -27,6 +27,23 @@ pub fn avx512_available() -> bool {
     }
 }
 
+/// Whether the eight-lane kernels should run: AVX-512F on a CPU that also has AVX-512 IFMA,
+/// which Intel's Skylake-SP and Cascade Lake lack. Those lower the core's clock for
+/// 512-bit floating-point work for milliseconds after it (the AVX-512 "license" levels),
+/// which a kernel called thousands of times a second would keep in force for the whole
+/// render; Ice Lake and later Intel cores, and AMD's Zen 4 and 5, have IFMA and little or
+/// no such penalty. (Measured on the AMD Zen 5 only.)
+pub fn avx512_preferred() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        avx512_available() && std::arch::is_x86_feature_detected!("avx512ifma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// The AVX vector whose lane k is the expression `$e` with `$k` bound to k, for k in 0..8:
 /// `gather8!(|k| q[k].x)`. A macro rather than a function taking a closure, because the
 /// compiler does not always inline closures called from `#[target_feature]` functions,
