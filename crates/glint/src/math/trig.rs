@@ -1,5 +1,5 @@
 //! The sine and cosine of an f64 together, written out so that four of them run in the
-//! lanes of AVX registers ([`sin_cos4`]), or eight in AVX-512 ones, with exactly the scalar
+//! lanes of AVX registers (`lanes4::sin_cos`), or eight in AVX-512 ones, with exactly the scalar
 //! function's operations.
 //!
 //! The spherical-triangle light sampler takes the sine and cosine of an angle in [0, 2π]
@@ -237,19 +237,6 @@ pub(crate) mod lanes8 {
     lane_kernels!("avx512f");
 }
 
-/// [`sin_cos`] of four values (`lanes4::sin_cos`).
-///
-/// # Safety
-/// The CPU must support AVX.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-#[inline]
-pub unsafe fn sin_cos4(
-    x: std::arch::x86_64::__m256d,
-) -> (std::arch::x86_64::__m256d, std::arch::x86_64::__m256d) {
-    lanes4::sin_cos(x)
-}
-
 /// `(sin x, cos x)` of an f32: [`sin_cos`] in f64, rounded to f32 (so nearly always the
 /// correctly rounded values), and eight at a time in [`sin_cos8_f32`]. The concentric disk
 /// mapping, under every cosine-weighted hemisphere sample, takes these.
@@ -272,8 +259,7 @@ pub unsafe fn sin_cos8_f32(
     use std::arch::x86_64::*;
     let lo = _mm256_cvtps_pd(_mm256_castps256_ps128(x));
     let hi = _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(x));
-    // SAFETY: AVX is available (this function's contract).
-    let ((s_lo, c_lo), (s_hi, c_hi)) = unsafe { (sin_cos4(lo), sin_cos4(hi)) };
+    let ((s_lo, c_lo), (s_hi, c_hi)) = (lanes4::sin_cos(lo), lanes4::sin_cos(hi));
     let join = |a: __m256d, b: __m256d| {
         _mm256_insertf128_ps::<1>(
             _mm256_castps128_ps256(_mm256_cvtpd_ps(a)),
@@ -320,7 +306,7 @@ const RATIO_MAX: f64 = 1.152_921_504_606_847e18;
 
 /// atan2(y, x), within an ulp of the exact value: fdlibm's `__ieee754_atan2` for the ratios
 /// it sends to its atan kernel, libm's elsewhere. The spherical triangle's solid angle
-/// takes it for every light sample; [`atan2_4`] takes four in AVX lanes.
+/// takes it for every light sample; `lanes4::atan2` takes four in AVX lanes, `lanes8::atan2` eight in AVX-512 ones.
 #[inline]
 pub fn atan2(y: f64, x: f64) -> f64 {
     let r = (y / x).abs();
@@ -353,20 +339,6 @@ pub fn atan2(y: f64, x: f64) -> f64 {
         (true, false) => PI_HI - (a - PI_LO),
         (true, true) => (a - PI_LO) - PI_HI,
     }
-}
-
-/// [`atan2`] of four pairs (`lanes4::atan2`).
-///
-/// # Safety
-/// The CPU must support AVX.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-#[inline]
-pub unsafe fn atan2_4(
-    y: std::arch::x86_64::__m256d,
-    x: std::arch::x86_64::__m256d,
-) -> std::arch::x86_64::__m256d {
-    lanes4::atan2(y, x)
 }
 
 #[cfg(test)]
@@ -583,7 +555,7 @@ mod tests {
             unsafe {
                 let y = _mm256_loadu_pd(p.map(|p| p.0).as_ptr());
                 let x = _mm256_loadu_pd(p.map(|p| p.1).as_ptr());
-                _mm256_storeu_pd(out.as_mut_ptr(), atan2_4(y, x));
+                _mm256_storeu_pd(out.as_mut_ptr(), lanes4::atan2(y, x));
             }
             for i in 0..4 {
                 let e = atan2(p[i].0, p[i].1);
@@ -609,7 +581,7 @@ mod tests {
             let (mut s, mut c) = ([0.0f64; 4], [0.0f64; 4]);
             // SAFETY: AVX is available; four f64 each.
             unsafe {
-                let (vs, vc) = sin_cos4(_mm256_loadu_pd(x.as_ptr()));
+                let (vs, vc) = lanes4::sin_cos(_mm256_loadu_pd(x.as_ptr()));
                 _mm256_storeu_pd(s.as_mut_ptr(), vs);
                 _mm256_storeu_pd(c.as_mut_ptr(), vc);
             }

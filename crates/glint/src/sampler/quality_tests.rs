@@ -386,11 +386,11 @@ fn independent_pairs_are_jointly_uniform() {
         pair[b(u.x) * bins + b(u.y)] += 1;
         next[b(u.y) * bins + b(w)] += 1;
     }
-    let expected = n as f64 / (bins * bins) as f64;
-    let chi2 = |h: &[u32]| -> f64 {
-        h.iter()
-            .map(|&c| (c as f64 - expected).powi(2) / expected)
-            .sum()
+    // Pearson's statistic from the shared test (no cell is pooled: each expects 256).
+    let expected = vec![n as f64 / (bins * bins) as f64; bins * bins];
+    let chi2 = |h: &[u32]| {
+        let observed: Vec<f64> = h.iter().map(|&c| c as f64).collect();
+        crate::math::chi2::chi2_test(&observed, &expected, 5.0).statistic
     };
     let limit = 255.0 + 5.0 * 510f64.sqrt();
     let (a, b) = (chi2(&pair), chi2(&next));
