@@ -30,6 +30,8 @@
 mod collapse;
 mod pack;
 pub mod simd;
+#[cfg(target_arch = "x86_64")]
+mod stream;
 mod traverse;
 pub(crate) mod tri4;
 

@@ -86,7 +86,7 @@ pub struct RayBoxes {
 
 /// The far-distance enlargement `1 + 2γ(4)` (constant-folded).
 #[inline(always)]
-fn scale() -> f32 {
+pub(super) fn scale() -> f32 {
     1.0 + 2.0 * gamma(4)
 }
 

@@ -630,3 +630,214 @@ fn room_walls_get_leaves_of_their_own() {
         assert_eq!(leaf, &vec![a, b], "wall {wall} shares its leaf");
     }
 }
+
+/// A Cornell box as 32 triangles: five walls of the unit room, a light quad under the
+/// ceiling and two boxes turned about y (the kind of tree [`WideBvh::streams`] traces).
+fn cornell_room() -> Vec<Tri> {
+    let quad = |a: Vec3, b: Vec3, c: Vec3, d: Vec3| [[a, b, c], [a, c, d]];
+    let mut tris = Vec::new();
+    let v = |x, y, z| Vec3::new(x, y, z);
+    tris.extend(quad(
+        v(-1., 0., -1.),
+        v(-1., 0., 1.),
+        v(1., 0., 1.),
+        v(1., 0., -1.),
+    ));
+    tris.extend(quad(
+        v(1., 2., 1.),
+        v(-1., 2., 1.),
+        v(-1., 2., -1.),
+        v(1., 2., -1.),
+    ));
+    tris.extend(quad(
+        v(-1., 0., -1.),
+        v(1., 0., -1.),
+        v(1., 2., -1.),
+        v(-1., 2., -1.),
+    ));
+    tris.extend(quad(
+        v(-1., 0., -1.),
+        v(-1., 2., -1.),
+        v(-1., 2., 1.),
+        v(-1., 0., 1.),
+    ));
+    tris.extend(quad(
+        v(1., 0., -1.),
+        v(1., 0., 1.),
+        v(1., 2., 1.),
+        v(1., 2., -1.),
+    ));
+    tris.extend(quad(
+        v(-0.24, 1.98, -0.22),
+        v(0.23, 1.98, -0.22),
+        v(0.23, 1.98, 0.16),
+        v(-0.24, 1.98, 0.16),
+    ));
+    for (centre, half, height, turn) in [
+        (v(0.33, 0.0, 0.37), 0.3, 0.6, 0.29f32),
+        (v(-0.34, 0.0, -0.29), 0.3, 1.2, -0.29),
+    ] {
+        let (s, c) = turn.sin_cos();
+        let at = |x: f32, y: f32, z: f32| centre + v(c * x - s * z, y, s * x + c * z);
+        let corner = |i: usize, y: f32| {
+            let (x, z) = [(-half, -half), (half, -half), (half, half), (-half, half)][i];
+            at(x, y, z)
+        };
+        for i in 0..4 {
+            let j = (i + 1) % 4;
+            tris.extend(quad(
+                corner(i, 0.0),
+                corner(j, 0.0),
+                corner(j, height),
+                corner(i, height),
+            ));
+        }
+        tris.extend(quad(
+            corner(0, height),
+            corner(1, height),
+            corner(2, height),
+            corner(3, height),
+        ));
+    }
+    assert_eq!(tris.len(), 32);
+    tris
+}
+
+/// Rays a path tracer makes in `tris`: from points on the triangles (barely off them, as
+/// bounce and shadow rays start) in random directions, towards other triangles' points,
+/// exactly at vertices and along shared edges (where hits tie), axis-parallel ones, and
+/// the kinds the per-ray traversal rejects up front.
+fn path_rays(rng: &mut Rng, tris: &[Tri], n: usize) -> Vec<(Ray, f32)> {
+    let point = |rng: &mut Rng, t: &Tri| {
+        let (u, v) = (rng.f32(), rng.f32());
+        let (u, v) = if u + v > 1.0 {
+            (1.0 - u, 1.0 - v)
+        } else {
+            (u, v)
+        };
+        t[0] + u * (t[1] - t[0]) + v * (t[2] - t[0])
+    };
+    let mut rays = Vec::new();
+    for i in 0..n {
+        let from = tris[rng.below(tris.len())];
+        let lift = (from[1] - from[0]).cross(from[2] - from[0]).normalize() * 1e-4;
+        let o = point(rng, &from) + if i % 2 == 0 { lift } else { -lift };
+        let to = tris[rng.below(tris.len())];
+        let d = match i % 8 {
+            0..=2 => rng.vec(Vec3::splat(-1.0), Vec3::splat(1.0)),
+            3 | 4 => point(rng, &to) - o,
+            5 => to[rng.below(3)] - o,
+            6 => 0.5 * (to[0] + to[1]) - o,
+            _ => {
+                let mut d = Vec3::ZERO;
+                d[rng.below(3)] = if rng.f32() < 0.5 { -1.0 } else { 1.0 };
+                d
+            }
+        };
+        let t_max = match i % 5 {
+            0 => 1.0 - 1e-4,
+            1 => rng.range(0.0, 3.0),
+            _ => f32::INFINITY,
+        };
+        rays.push((Ray::new(o, d), t_max));
+    }
+    let inward = Vec3::new(0.1, 0.5, 0.2);
+    for (o, d) in [
+        (Vec3::splat(f32::NAN), inward),
+        (Vec3::ZERO, Vec3::new(f32::NAN, 1.0, 1.0)),
+        (Vec3::new(f32::INFINITY, 0.0, 0.0), inward),
+        (Vec3::ONE, Vec3::ZERO),
+    ] {
+        rays.push((Ray::new(o, d), f32::INFINITY));
+    }
+    for t in [0.0, -1.0, f32::NAN] {
+        rays.push((Ray::new(Vec3::new(0.0, 1.0, 0.9), -inward), t));
+    }
+    rays
+}
+
+/// Where the CPU prefers AVX-512, small trees are traced sixteen rays at a time
+/// (`stream.rs`): every closest hit (primitive, distance, barycentrics) and every shadow
+/// verdict is the per-ray traversal's, bit for bit, for groups of every size, and the
+/// lanes handed back to the per-ray traversal (ties, exact edges, rejected rays) are few
+/// but do occur.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn streams_are_the_per_ray_traversal_bit_for_bit() {
+    if !crate::math::lanes::avx512_preferred() {
+        eprintln!("no AVX-512 (with IFMA): small trees are traced one ray at a time here");
+        return;
+    }
+    let bits = |h: Option<(u32, TriangleHit)>| {
+        h.map(|(p, h)| (p, [h.t, h.b0, h.b1, h.b2].map(f32::to_bits)))
+    };
+    let mut rng = Rng::new(29);
+    let (mut hits, mut blocked) = (0usize, 0usize);
+    // Lanes and lanes handed back, of ordinary rays (random directions and points) and of
+    // the others (aimed at vertices and edges, axis-parallel, rejected).
+    let (mut lanes, mut handed_back) = ([0usize; 2], [0usize; 2]);
+    let scenes = [cornell_room(), soup(&mut rng, 24), soup(&mut rng, 60)];
+    for tris in &scenes {
+        let w = build_tris(tris);
+        assert!(w.streams(), "{} nodes", w.nodes.len());
+        const N: usize = 6000;
+        let rays = path_rays(&mut rng, tris, N);
+        let ordinary = |i: usize| (i < N && i % 8 < 5) as usize;
+        let mut tally = |start: usize, n: usize, redo: u16| {
+            for l in 0..n {
+                let k = 1 - ordinary(start + l);
+                lanes[k] += 1;
+                handed_back[k] += (redo >> l & 1) as usize;
+            }
+        };
+        let mut start = 0;
+        while start < rays.len() {
+            let n = (1 + rng.below(super::stream::RAYS)).min(rays.len() - start);
+            let group = &rays[start..start + n];
+            let refs: Vec<&Ray> = group.iter().map(|(r, _)| r).collect();
+            let pairs: Vec<(&Ray, f32)> = group.iter().map(|(r, t)| (r, *t)).collect();
+            for t_max in [f32::INFINITY, group[0].1] {
+                let mut got = vec![None; n];
+                // SAFETY: `streams` checked the CPU.
+                let redo = unsafe { w.closest_stream(&refs, t_max, &mut got) };
+                let mut all = vec![None; n];
+                w.closest_triangles_many(&refs, t_max, &mut all);
+                for (l, r) in refs.iter().enumerate() {
+                    let want = bits(closest_inline(&w, r, t_max));
+                    assert_eq!(bits(all[l]), want, "{r:?} below {t_max}");
+                    if redo & (1 << l) == 0 {
+                        assert_eq!(bits(got[l]), want, "{r:?} below {t_max} (in lanes)");
+                    }
+                    hits += want.is_some() as usize;
+                }
+                tally(start, n, redo);
+            }
+            let mut got = vec![false; n];
+            // SAFETY: as above.
+            let redo = unsafe { w.any_stream(&pairs, &mut got) };
+            let mut all = vec![false; n];
+            w.any_triangles_many(&pairs, &mut all);
+            for (l, &(r, t)) in pairs.iter().enumerate() {
+                let want = w.any_hit_triangles(r, t, None, |_, _| false);
+                assert_eq!(all[l], want, "{r:?} below {t}");
+                if redo & (1 << l) == 0 {
+                    assert_eq!(got[l], want, "{r:?} below {t} (in lanes)");
+                }
+                blocked += want as usize;
+            }
+            tally(start, n, redo);
+            start += n;
+        }
+    }
+    // Both outcomes of both queries. Of the ordinary rays, fewer than one in 500 is
+    // handed back; of the others many are (they tie, or meet an edge function of exactly
+    // zero, as rays along an axis do at axis-aligned walls), so the per-ray fallback ran.
+    assert!(
+        hits > 20_000 && blocked > 5_000,
+        "{hits} hits, {blocked} blocked"
+    );
+    assert!(
+        handed_back[0] * 500 < lanes[0] && handed_back[1] > 1000,
+        "{handed_back:?} of {lanes:?} lanes handed back"
+    );
+}

@@ -250,6 +250,21 @@ impl WideBvh {
     ) {
         debug_assert!(self.triangles_only() && out.len() >= rays.len());
         #[cfg(target_arch = "x86_64")]
+        if self.streams() {
+            let groups = rays.chunks(super::stream::RAYS);
+            for (rays, out) in groups.zip(out.chunks_mut(super::stream::RAYS)) {
+                // SAFETY: `streams` holds only where the CPU has AVX-512F.
+                let mut redo = unsafe { self.closest_stream(rays, t_max, out) };
+                while redo != 0 {
+                    let l = redo.trailing_zeros() as usize;
+                    redo &= redo - 1;
+                    let best = self.closest_hit_triangles(rays[l], t_max, None, |_, _| false);
+                    out[l] = only_triangle(best);
+                }
+            }
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
         if self.kernel == Kernel::Avx {
             // SAFETY: the kernel is only set to Avx where the CPU has AVX.
             return unsafe { self.closest_many_avx(rays, t_max, out) };
@@ -263,6 +278,21 @@ impl WideBvh {
     /// [`WideBvh::triangles_only`] (see [`WideBvh::closest_triangles_many`]).
     pub fn any_triangles_many(&self, rays: &[(&Ray, f32)], out: &mut [bool]) {
         debug_assert!(self.triangles_only() && out.len() >= rays.len());
+        #[cfg(target_arch = "x86_64")]
+        if self.streams() {
+            let groups = rays.chunks(super::stream::RAYS);
+            for (rays, out) in groups.zip(out.chunks_mut(super::stream::RAYS)) {
+                // SAFETY: `streams` holds only where the CPU has AVX-512F.
+                let mut redo = unsafe { self.any_stream(rays, out) };
+                while redo != 0 {
+                    let l = redo.trailing_zeros() as usize;
+                    redo &= redo - 1;
+                    let (ray, t_max) = rays[l];
+                    out[l] = self.any_hit_triangles(ray, t_max, None, |_, _| false);
+                }
+            }
+            return;
+        }
         #[cfg(target_arch = "x86_64")]
         if self.kernel == Kernel::Avx {
             // SAFETY: the kernel is only set to Avx where the CPU has AVX.
@@ -569,7 +599,7 @@ impl WideBvh {
 /// below infinity's (NaN's are above). One maximum over the six, where testing each
 /// component branched six times per ray.
 #[inline(always)]
-fn is_finite_ray(ray: &Ray) -> bool {
+pub(super) fn is_finite_ray(ray: &Ray) -> bool {
     let (o, d) = (ray.o, ray.d);
     let bits = [o.x, o.y, o.z, d.x, d.y, d.z].map(|v| v.to_bits() & 0x7fff_ffff);
     bits.into_iter().fold(0, u32::max) < f32::INFINITY.to_bits()
