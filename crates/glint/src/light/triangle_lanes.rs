@@ -84,12 +84,23 @@ macro_rules! spherical_kernel {
         #[target_feature(enable = $feature)]
         pub fn sample(q: &[TriangleQuery; N]) -> [SphericalLane; N] {
             use crate::math::trig::$trig as trig;
-            // Lane i's vector x[i] in f64.
-            let vec = |x: [Vec3; N]| -> V3 { [0, 1, 2].map(|k| gather(|i| x[i][k] as f64)) };
+            // Lane i's vector f(i) in f64, built in registers (`gather`), without copying the
+            // queries' fields into arrays first.
+            let vec = |f: &dyn Fn(usize) -> Vec3| -> V3 {
+                [
+                    gather(|i| f(i).x as f64),
+                    gather(|i| f(i).y as f64),
+                    gather(|i| f(i).z as f64),
+                ]
+            };
 
             // SphericalTriangle::new.
-            let p = vec(q.map(|q| q.p));
-            let v = [0, 1, 2].map(|k| vec(q.map(|q| q.v[k])));
+            let p = vec(&|i| q[i].p);
+            let v = [
+                vec(&|i| q[i].v[0]),
+                vec(&|i| q[i].v[1]),
+                vec(&|i| q[i].v[2]),
+            ];
             let d = v.map(|vk| vsub(vk, p));
             let zero = splat(0.0);
             let on_vertex = or(
@@ -113,7 +124,7 @@ macro_rules! spherical_kernel {
 
             // The cos θ warp ([`warp`]) in f32 lanes: `cos_warp`, `sample_bilinear`,
             // `bilinear_pdf`.
-            let n = vec(q.map(|q| q.n));
+            let n = vec(&|i| q[i].n);
             // f32::max(x, 0.01) and f32::min(x, 1 − ε/2) as maxps/minps: the second operand
             // when x is NaN, as Rust's `max`/`min` return the non-NaN one.
             let corner = |nd: F64| fmax(to_f32(abs(nd)), fs(0.01));

@@ -82,18 +82,6 @@ macro_rules! derived_ops {
                 zero_unless(n[2], ok),
             ]
         }
-        /// Lane i of the result is `f(i)`.
-        #[inline]
-        #[target_feature(enable = $feature)]
-        pub fn gather(f: impl Fn(usize) -> f64) -> F64 {
-            load(std::array::from_fn(f))
-        }
-        /// Lane i of the result is `f(i)`, in f32.
-        #[inline]
-        #[target_feature(enable = $feature)]
-        pub fn fgather(f: impl Fn(usize) -> f32) -> F32 {
-            fload(std::array::from_fn(f))
-        }
     };
 }
 
@@ -110,6 +98,19 @@ pub(crate) mod w4 {
     /// x, y and z of N vectors.
     pub type V3 = [F64; 3];
 
+    /// Lane i of the result is `f(i)`: built in registers, not stored lane by lane and
+    /// loaded back (a wide load of narrow stores waits for them to reach the cache).
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn gather(f: impl Fn(usize) -> f64) -> F64 {
+        _mm256_set_pd(f(3), f(2), f(1), f(0))
+    }
+    /// Lane i of the result is `f(i)`, in f32 (as [`gather`]).
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fgather(f: impl Fn(usize) -> f32) -> F32 {
+        _mm_set_ps(f(3), f(2), f(1), f(0))
+    }
     #[inline]
     #[target_feature(enable = "avx")]
     pub fn load(x: [f64; N]) -> F64 {
@@ -263,12 +264,6 @@ pub(crate) mod w4 {
 
     #[inline]
     #[target_feature(enable = "avx")]
-    pub fn fload(x: [f32; N]) -> F32 {
-        // SAFETY: N f32 are read.
-        unsafe { _mm_loadu_ps(x.as_ptr()) }
-    }
-    #[inline]
-    #[target_feature(enable = "avx")]
     pub fn fstore(a: F32) -> [f32; N] {
         let mut out = [0.0; N];
         // SAFETY: `out` holds N f32.
@@ -361,6 +356,19 @@ pub(crate) mod w8 {
     /// x, y and z of N vectors.
     pub type V3 = [F64; 3];
 
+    /// Lane i of the result is `f(i)`: built in registers, not stored lane by lane and
+    /// loaded back (a wide load of narrow stores waits for them to reach the cache).
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub fn gather(f: impl Fn(usize) -> f64) -> F64 {
+        _mm512_set_pd(f(7), f(6), f(5), f(4), f(3), f(2), f(1), f(0))
+    }
+    /// Lane i of the result is `f(i)`, in f32 (as [`gather`]).
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub fn fgather(f: impl Fn(usize) -> f32) -> F32 {
+        _mm256_set_ps(f(7), f(6), f(5), f(4), f(3), f(2), f(1), f(0))
+    }
     #[inline]
     #[target_feature(enable = "avx512f")]
     pub fn load(x: [f64; N]) -> F64 {
@@ -514,12 +522,6 @@ pub(crate) mod w8 {
         _mm512_cvtps_pd(a)
     }
 
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fload(x: [f32; N]) -> F32 {
-        // SAFETY: N f32 are read.
-        unsafe { _mm256_loadu_ps(x.as_ptr()) }
-    }
     #[inline]
     #[target_feature(enable = "avx512f")]
     pub fn fstore(a: F32) -> [f32; N] {
