@@ -32,6 +32,7 @@ use crate::shape::triangle::TriangleHit;
 #[cfg(doc)]
 use crate::shape::triangle::WatertightRay;
 use std::arch::x86_64::*;
+use std::mem::MaybeUninit;
 
 /// Rays per stream (the lanes of an AVX-512 register).
 pub const RAYS: usize = 16;
@@ -363,7 +364,7 @@ unsafe fn visit_children(
     node: &super::WideNode,
     t1: __m512,
     m: __mmask16,
-    stack: &mut [Pending],
+    stack: &mut [MaybeUninit<Pending>],
     sp: &mut usize,
     mut leaf: impl FnMut(usize, usize, __mmask16),
 ) {
@@ -379,10 +380,10 @@ unsafe fn visit_children(
         if count > 0 {
             leaf(node.child[i] as usize, count, hit);
         } else {
-            stack[*sp] = Pending {
+            stack[*sp].write(Pending {
                 node: node.child[i],
                 lanes: hit,
-            };
+            });
             *sp += 1;
         }
     }
@@ -430,15 +431,18 @@ impl WideBvh {
         let mut best_prim = _mm512_set1_epi32(-1);
         let mut found: __mmask16 = 0;
         let margin = _mm512_set1_ps(1.0 + 2.0 * NEAR);
-        let mut stack = [Pending { node: 0, lanes: 0 }; STACK + WIDTH];
-        stack[0] = Pending {
+        // Not zeroed (3.6 KiB, a fifth of the time of a group's traversal): only entries below
+        // `sp` are read, and each was written first.
+        let mut stack = [const { MaybeUninit::<Pending>::uninit() }; STACK + WIDTH];
+        stack[0].write(Pending {
             node: 0,
             lanes: lanes & r.ok,
-        };
+        });
         let mut sp = 1;
         while sp > 0 {
             sp -= 1;
-            let Pending { node, lanes } = stack[sp];
+            // SAFETY: every slot below `sp` was written before `sp` passed it.
+            let Pending { node, lanes } = unsafe { stack[sp].assume_init() };
             let m = lanes & !redo;
             if m == 0 {
                 continue;
@@ -532,15 +536,18 @@ impl WideBvh {
         let positive = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(lanes, t_max, _mm512_setzero_ps());
         let mut redo = lanes & !(r.ok & positive);
         let mut hit: __mmask16 = 0;
-        let mut stack = [Pending { node: 0, lanes: 0 }; STACK + WIDTH];
-        stack[0] = Pending {
+        // Not zeroed (3.6 KiB, a fifth of the time of a group's traversal): only entries below
+        // `sp` are read, and each was written first.
+        let mut stack = [const { MaybeUninit::<Pending>::uninit() }; STACK + WIDTH];
+        stack[0].write(Pending {
             node: 0,
             lanes: lanes & !redo,
-        };
+        });
         let mut sp = 1;
         while sp > 0 {
             sp -= 1;
-            let Pending { node, lanes } = stack[sp];
+            // SAFETY: every slot below `sp` was written before `sp` passed it.
+            let Pending { node, lanes } = unsafe { stack[sp].assume_init() };
             let m = lanes & !(redo | hit);
             if m == 0 {
                 continue;
