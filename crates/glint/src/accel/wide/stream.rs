@@ -40,7 +40,7 @@ pub const RAYS: usize = 16;
 /// Trees of at most this many nodes are traced as streams (where the CPU prefers AVX-512).
 /// Beyond, a group's rays part ways and the lanes of each test are mostly idle: measured on
 /// cornell-256 with an icosphere added (benches/README.md), streams were 8–10 % faster per
-/// sample with trees of 7, 22, 67 and 73 nodes, 3 % slower with 290 and 11 % with 1100.
+/// sample with trees of 7, 22, 67 and 73 nodes, 2–3 % slower with 290 and 4–11 % with 1100.
 pub const STREAM_MAX_NODES: usize = 128;
 
 /// Candidates closer than this (relative) to a lane's closest hit so far make the lane's
