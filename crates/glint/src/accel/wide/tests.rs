@@ -633,6 +633,7 @@ fn room_walls_get_leaves_of_their_own() {
 
 /// A Cornell box as 32 triangles: five walls of the unit room, a light quad under the
 /// ceiling and two boxes turned about y (the kind of tree [`WideBvh::streams`] traces).
+#[cfg(target_arch = "x86_64")]
 fn cornell_room() -> Vec<Tri> {
     let quad = |a: Vec3, b: Vec3, c: Vec3, d: Vec3| [[a, b, c], [a, c, d]];
     let mut tris = Vec::new();
@@ -707,6 +708,7 @@ fn cornell_room() -> Vec<Tri> {
 /// bounce and shadow rays start) in random directions, towards other triangles' points,
 /// exactly at vertices and along shared edges (where hits tie), axis-parallel ones, and
 /// the kinds the per-ray traversal rejects up front.
+#[cfg(target_arch = "x86_64")]
 fn path_rays(rng: &mut Rng, tris: &[Tri], n: usize) -> Vec<(Ray, f32)> {
     let point = |rng: &mut Rng, t: &Tri| {
         let (u, v) = (rng.f32(), rng.f32());

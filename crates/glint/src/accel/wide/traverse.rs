@@ -599,7 +599,7 @@ impl WideBvh {
 /// below infinity's (NaN's are above). One maximum over the six, where testing each
 /// component branched six times per ray.
 #[inline(always)]
-pub(super) fn is_finite_ray(ray: &Ray) -> bool {
+fn is_finite_ray(ray: &Ray) -> bool {
     let (o, d) = (ray.o, ray.d);
     let bits = [o.x, o.y, o.z, d.x, d.y, d.z].map(|v| v.to_bits() & 0x7fff_ffff);
     bits.into_iter().fold(0, u32::max) < f32::INFINITY.to_bits()
