@@ -402,12 +402,12 @@ impl WideBvh {
             && crate::math::lanes::avx512_preferred()
     }
 
-    /// The closest hits of the first `n` ≤ 16 of `rays` below `t_max` into `out`, as
+    /// The closest hits of `rays` (1 to 16 of them) below `t_max` into `out`, as
     /// [`WideBvh::closest_hit_triangles`] finds them; returns the lanes (bit per ray) it
     /// leaves to the caller (see the module comment), whose `out` entries are unspecified.
     ///
     /// # Safety
-    /// The CPU must support AVX-512F, and the tree must be one that [`WideBvh::streams`].
+    /// The CPU must support AVX-512F, and [`WideBvh::streams`] must accept the tree.
     #[target_feature(enable = "avx512f")]
     pub(crate) unsafe fn closest_stream(
         &self,
@@ -518,7 +518,7 @@ impl WideBvh {
         redo
     }
 
-    /// Whether each of the first `n` ≤ 16 `(ray, t_max)` of `rays` hits a triangle below its
+    /// Whether each `(ray, t_max)` of `rays` (1 to 16 of them) hits a triangle below its
     /// `t_max`, into `out`, as [`WideBvh::any_hit_triangles`] decides; returns the lanes it
     /// leaves to the caller, whose `out` entries are unspecified.
     ///
