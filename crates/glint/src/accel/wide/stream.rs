@@ -132,11 +132,12 @@ impl Rays16 {
         }
     }
 
-    /// The first `n` (≥ 1) of `rays`.
+    /// `rays` (1 to 16 of them).
     #[target_feature(enable = "avx512f")]
     #[inline]
-    unsafe fn new(rays: &[&Ray], n: usize) -> Rays16 {
-        debug_assert!((1..=RAYS).contains(&n) && rays.len() >= n);
+    unsafe fn new(rays: &[&Ray]) -> Rays16 {
+        let n = rays.len();
+        debug_assert!((1..=RAYS).contains(&n));
         let active = ((1u32 << n) - 1) as u16;
         let first = _mm512_set1_epi64(rays[0] as *const Ray as i64);
         let p = rays.as_ptr().cast::<i64>();
@@ -150,11 +151,12 @@ impl Rays16 {
         unsafe { Rays16::gather(ptrs, active) }
     }
 
-    /// The first `n` (≥ 1) of `rays`, and their extents (lanes past `n`: 0).
+    /// `rays` (1 to 16 of them), and their extents (lanes past them: 0).
     #[target_feature(enable = "avx512f")]
     #[inline]
-    unsafe fn with_extents(rays: &[(&Ray, f32)], n: usize) -> (Rays16, __m512) {
-        debug_assert!((1..=RAYS).contains(&n) && rays.len() >= n);
+    unsafe fn with_extents(rays: &[(&Ray, f32)]) -> (Rays16, __m512) {
+        let n = rays.len();
+        debug_assert!((1..=RAYS).contains(&n));
         const _: () = assert!(std::mem::size_of::<(&Ray, f32)>() == 16);
         let active = ((1u32 << n) - 1) as u16;
         let first = _mm512_set1_epi64(rays[0].0 as *const Ray as i64);
@@ -419,7 +421,7 @@ impl WideBvh {
             unreachable!("streams need copied packets")
         };
         let n = rays.len();
-        let r = Rays16::new(rays, n);
+        let r = Rays16::new(rays);
         let lanes = ((1u32 << n) - 1) as u16;
         if t_max.is_nan() || t_max <= 0.0 {
             return lanes;
@@ -530,7 +532,7 @@ impl WideBvh {
             unreachable!("streams need copied packets")
         };
         let n = rays.len();
-        let (r, t_max) = Rays16::with_extents(rays, n);
+        let (r, t_max) = Rays16::with_extents(rays);
         let lanes = ((1u32 << n) - 1) as u16;
         // NaN or non-positive extents: the per-ray traversal returns at once; left to it.
         let positive = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(lanes, t_max, _mm512_setzero_ps());
