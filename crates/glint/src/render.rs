@@ -366,6 +366,22 @@ pub(crate) fn start_sample_into(
     s: u32,
     ray: &mut crate::geometry::Ray,
 ) -> f32 {
+    let (cs, weight) = camera_sample(scene, sampler, pixel, s);
+    *ray = scene.camera.generate_ray(&cs);
+    weight
+}
+
+/// The first part of [`start_sample_into`]: the sampler set to pixel sample `s` of `pixel`,
+/// and the camera sample it draws, with the filter weight of its film point. The wavefront
+/// loop makes the rays of its pinhole cameras eight at a time from these
+/// ([`crate::camera::perspective_x8`]).
+#[inline(always)]
+pub(crate) fn camera_sample(
+    scene: &Scene,
+    sampler: &mut crate::sampler::Sampler,
+    pixel: IVec2,
+    s: u32,
+) -> (CameraSample, f32) {
     sampler.start_pixel_sample(pixel, s, 0);
     let fs = scene.filter.sample(sampler.get_pixel_2d());
     let cs = CameraSample {
@@ -373,8 +389,7 @@ pub(crate) fn start_sample_into(
         time: sampler.get_1d(),
         p_lens: sampler.get_2d(),
     };
-    *ray = scene.camera.generate_ray(&cs);
-    fs.weight
+    (cs, fs.weight)
 }
 
 /// Adds a pixel sample's radiance to the tile; false (and nothing added) when it is not

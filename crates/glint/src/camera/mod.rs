@@ -3,6 +3,7 @@
 
 pub mod orthographic;
 pub mod perspective;
+pub mod perspective_x8;
 pub mod spherical;
 
 pub use orthographic::OrthographicCamera;
@@ -14,7 +15,7 @@ use crate::geometry::Ray;
 use crate::math::Transform;
 use glam::Vec2;
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct CameraSample {
     /// Film position in raster coordinates (x right, y down, pixel (x, y) covers [x, x+1)).
     pub p_film: Vec2,

@@ -23,6 +23,7 @@ use super::path::{
 };
 use super::path_x8::{self, ShadowQuery};
 use super::Tracer;
+use crate::camera::CameraSample;
 use crate::film::Tile;
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::light::{sample_li_mis_batch, LiRequest, LightSampleContext};
@@ -30,7 +31,7 @@ use crate::material::bsdf::diffuse_x8::{self, DiffuseQuery};
 use crate::material::bsdf::{Bxdf, TransportMode};
 use crate::material::Bsdf;
 use crate::math::Rgb;
-use crate::render::{add_sample, start_sample_into};
+use crate::render::{add_sample, camera_sample};
 use glam::IVec2;
 
 /// Paths in flight per thread: enough for batched stages to fill their SIMD lanes many
@@ -151,26 +152,50 @@ pub(crate) fn render_tile(
     let mut light_u = [glam::Vec2::ZERO; PATHS_IN_FLIGHT];
     let mut bsdf_samples = [None; PATHS_IN_FLIGHT];
     let mut diffuse = Vec::with_capacity(PATHS_IN_FLIGHT);
+    let pinhole = crate::camera::perspective_x8::takes(&scene.camera);
+    let mut starting = [(0, CameraSample::default()); PATHS_IN_FLIGHT];
     let mut bad = 0;
     let mut chunk_start = 0;
     while chunk_start < total {
         let chunk_end = (chunk_start + CHUNK).min(total);
         let mut next = chunk_start;
         loop {
-            // Start the chunk's next pixel samples in the idle slots.
-            for (lane, on) in lanes.iter_mut().zip(active.iter_mut()) {
+            // Start the chunk's next pixel samples in the idle slots; a pinhole camera's
+            // rays are made after, eight at a time.
+            let mut n_starting = 0;
+            for (i, (lane, on)) in lanes.iter_mut().zip(active.iter_mut()).enumerate() {
                 if *on || next == chunk_end {
                     continue;
                 }
                 let (pixel, s) = job_at(next);
-                let sampler = &mut lane.sampler;
-                lane.weight = lane
-                    .path
-                    .restart(|ray| start_sample_into(scene, sampler, pixel, s, ray));
+                let (cs, weight) = camera_sample(scene, &mut lane.sampler, pixel, s);
+                lane.weight = weight;
+                if pinhole.is_some() {
+                    lane.path.restart(|_| ());
+                    starting[n_starting] = (i, cs);
+                    n_starting += 1;
+                } else {
+                    lane.path
+                        .restart(|ray| *ray = scene.camera.generate_ray(&cs));
+                }
                 t.counters.camera_rays += 1;
                 lane.job = next - chunk_start;
                 *on = true;
                 next += 1;
+            }
+            #[cfg(target_arch = "x86_64")]
+            if let Some(c) = pinhole {
+                use crate::camera::perspective_x8::{rays8, LANES};
+                for group in starting[..n_starting].chunks(LANES) {
+                    // A partial group's idle lanes repeat its first sample.
+                    let samples = std::array::from_fn(|k| group[k.min(group.len() - 1)].1);
+                    // SAFETY: `takes` accepted the camera, so AVX is available.
+                    unsafe {
+                        rays8(c, &samples, group.len(), |k, ray| {
+                            lanes[group[k].0].path.ray = ray
+                        })
+                    };
+                }
             }
             if !active.contains(&true) {
                 break;
