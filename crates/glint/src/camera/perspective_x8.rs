@@ -21,13 +21,14 @@ pub const LANES: usize = 8;
 /// code's thin-lens branch is taken where `lens_radius > 0`), on a CPU with AVX.
 pub fn takes(camera: &Camera) -> Option<&PerspectiveCamera> {
     match camera {
-        Camera::Perspective(c)
-            if !(c.proj.lens_radius > 0.0) && crate::math::lanes::avx_available() =>
-        {
-            Some(c)
-        }
+        Camera::Perspective(c) if !thin_lens(c) && crate::math::lanes::avx_available() => Some(c),
         _ => None,
     }
+}
+
+/// Whether `generate_ray` takes its thin-lens branch for `c`.
+fn thin_lens(c: &PerspectiveCamera) -> bool {
+    c.proj.lens_radius > 0.0
 }
 
 /// [`PerspectiveCamera::generate_ray`] for the eight samples `s`, handing lane k's ray to
@@ -46,7 +47,7 @@ pub unsafe fn rays8(
 ) {
     use crate::math::lanes::f32x8::*;
     use crate::math::lanes::gather8;
-    debug_assert!(!(c.proj.lens_radius > 0.0));
+    debug_assert!(!thin_lens(c));
     let (zero, one) = (splat(0.0), splat(1.0));
     let m = &c.proj.camera_from_raster.m;
     let (px, py) = (gather8!(|k| s[k].p_film.x), gather8!(|k| s[k].p_film.y));
