@@ -391,6 +391,70 @@ unsafe fn visit_children(
     }
 }
 
+/// The traversal both queries share: the tree's nodes from the root, each visited by the
+/// lanes that entered it and that `live(state)` still traces, each child's box tested
+/// against `t1(state)`, and each triangle of a leaf handed to `triangle(state, packet,
+/// lane, lanes)` with the lanes that reached it and are still live. The steps are closures
+/// over one `state`, not methods of a trait, so that they inline here with their AVX-512
+/// intrinsics (closures take this function's target features; trait methods would not).
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn traverse<S>(
+    nodes: &[super::WideNode],
+    packets: &[Tri4],
+    r: &Rays16,
+    root: __mmask16,
+    state: &mut S,
+    live: impl Fn(&S) -> __mmask16,
+    t1: impl Fn(&S) -> __m512,
+    mut triangle: impl FnMut(&mut S, &Tri4, usize, __mmask16),
+) {
+    // Not zeroed (3.6 KiB, a fifth of the time of a group's traversal): only entries below
+    // `sp` are read, and each was written first.
+    let mut stack = [const { MaybeUninit::<Pending>::uninit() }; STACK + WIDTH];
+    stack[0].write(Pending {
+        node: 0,
+        lanes: root,
+    });
+    let mut sp = 1;
+    while sp > 0 {
+        sp -= 1;
+        // SAFETY: every slot below `sp` was written before `sp` passed it.
+        let Pending { node, lanes } = unsafe { stack[sp].assume_init() };
+        let m = lanes & live(state);
+        if m == 0 {
+            continue;
+        }
+        let node = &nodes[node as usize];
+        let t1 = t1(state);
+        visit_children(r, node, t1, m, &mut stack, &mut sp, |first, count, hit| {
+            for (k, p) in packets[first..first + count.div_ceil(LANES)]
+                .iter()
+                .enumerate()
+            {
+                for lane in 0..LANES.min(count - LANES * k) {
+                    let m = hit & live(state);
+                    if m == 0 || p.prim[lane] == PAD {
+                        continue;
+                    }
+                    triangle(state, p, lane, m);
+                }
+            }
+        });
+    }
+}
+
+/// A closest-hit stream's state: each lane's closest hit so far (distance, edge functions,
+/// reciprocal determinant, primitive), the lanes that found one, and the lanes handed back.
+struct Closest {
+    best: __m512,
+    best_e: [__m512; 3],
+    best_inv: __m512,
+    best_prim: __m512i,
+    found: __mmask16,
+    redo: __mmask16,
+}
+
 impl WideBvh {
     /// Whether [`WideBvh::closest_triangles_many`] and [`WideBvh::any_triangles_many`] trace
     /// this tree as streams: triangles only, copied packets, at most [`STREAM_MAX_NODES`]
@@ -426,74 +490,57 @@ impl WideBvh {
         if t_max.is_nan() || t_max <= 0.0 {
             return lanes;
         }
-        let mut redo = lanes & !r.ok;
-        let mut best = _mm512_set1_ps(t_max);
-        let mut best_e = [_mm512_setzero_ps(); 3];
-        let mut best_inv = _mm512_setzero_ps();
-        let mut best_prim = _mm512_set1_epi32(-1);
-        let mut found: __mmask16 = 0;
+        let mut c = Closest {
+            best: _mm512_set1_ps(t_max),
+            best_e: [_mm512_setzero_ps(); 3],
+            best_inv: _mm512_setzero_ps(),
+            best_prim: _mm512_set1_epi32(-1),
+            found: 0,
+            redo: lanes & !r.ok,
+        };
         let margin = _mm512_set1_ps(1.0 + 2.0 * NEAR);
-        // Not zeroed (3.6 KiB, a fifth of the time of a group's traversal): only entries below
-        // `sp` are read, and each was written first.
-        let mut stack = [const { MaybeUninit::<Pending>::uninit() }; STACK + WIDTH];
-        stack[0].write(Pending {
-            node: 0,
-            lanes: lanes & r.ok,
-        });
-        let mut sp = 1;
-        while sp > 0 {
-            sp -= 1;
-            // SAFETY: every slot below `sp` was written before `sp` passed it.
-            let Pending { node, lanes } = unsafe { stack[sp].assume_init() };
-            let m = lanes & !redo;
-            if m == 0 {
-                continue;
-            }
-            let node = &self.nodes[node as usize];
+        let inf = _mm512_set1_ps(f32::INFINITY);
+        traverse(
+            &self.nodes,
+            packets,
+            &r,
+            lanes & r.ok,
+            &mut c,
+            |c| !c.redo,
             // Boxes entered beyond a lane's closest hit by more than the margin hold no
             // candidate near it.
-            let t1 = _mm512_mul_ps(best, margin);
-            visit_children(&r, node, t1, m, &mut stack, &mut sp, |first, count, hit| {
-                for (k, p) in packets[first..first + count.div_ceil(LANES)]
-                    .iter()
-                    .enumerate()
-                {
-                    for lane in 0..LANES.min(count - LANES * k) {
-                        let m = hit & !redo;
-                        if m == 0 || p.prim[lane] == PAD {
-                            continue;
-                        }
-                        let h = triangle_lanes(&r, p, lane, best, m);
-                        let finite = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(
-                            m,
-                            best,
-                            _mm512_set1_ps(f32::INFINITY),
-                        );
-                        let gap = _mm512_abs_ps(_mm512_sub_ps(h.t, best));
-                        let near = h.candidate
-                            & finite
-                            & _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(
-                                m,
-                                gap,
-                                _mm512_mul_ps(best, _mm512_set1_ps(NEAR)),
-                            );
-                        redo |= h.on_edge | near;
-                        let a = h.accept;
-                        best = _mm512_mask_blend_ps(a, best, h.t);
-                        for (b, e) in best_e.iter_mut().zip(h.e) {
-                            *b = _mm512_mask_blend_ps(a, *b, e);
-                        }
-                        best_inv = _mm512_mask_blend_ps(a, best_inv, h.inv_det);
-                        best_prim = _mm512_mask_blend_epi32(
-                            a,
-                            best_prim,
-                            _mm512_set1_epi32(p.prim[lane] as i32),
-                        );
-                        found |= a;
-                    }
+            |c| _mm512_mul_ps(c.best, margin),
+            |c, p, lane, m| {
+                let h = triangle_lanes(&r, p, lane, c.best, m);
+                let finite = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(m, c.best, inf);
+                let gap = _mm512_abs_ps(_mm512_sub_ps(h.t, c.best));
+                let near = h.candidate
+                    & finite
+                    & _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(
+                        m,
+                        gap,
+                        _mm512_mul_ps(c.best, _mm512_set1_ps(NEAR)),
+                    );
+                c.redo |= h.on_edge | near;
+                let a = h.accept;
+                c.best = _mm512_mask_blend_ps(a, c.best, h.t);
+                for (b, e) in c.best_e.iter_mut().zip(h.e) {
+                    *b = _mm512_mask_blend_ps(a, *b, e);
                 }
-            });
-        }
+                c.best_inv = _mm512_mask_blend_ps(a, c.best_inv, h.inv_det);
+                c.best_prim =
+                    _mm512_mask_blend_epi32(a, c.best_prim, _mm512_set1_epi32(p.prim[lane] as i32));
+                c.found |= a;
+            },
+        );
+        let Closest {
+            best,
+            best_e,
+            best_inv,
+            best_prim,
+            found,
+            redo,
+        } = c;
         let store = |v: __m512| {
             let mut a = [0.0f32; RAYS];
             // SAFETY: 16 floats into a 16-float array.
@@ -536,50 +583,23 @@ impl WideBvh {
         let lanes = ((1u32 << n) - 1) as u16;
         // NaN or non-positive extents: the per-ray traversal returns at once; left to it.
         let positive = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(lanes, t_max, _mm512_setzero_ps());
-        let mut redo = lanes & !(r.ok & positive);
-        let mut hit: __mmask16 = 0;
-        // Not zeroed (3.6 KiB, a fifth of the time of a group's traversal): only entries below
-        // `sp` are read, and each was written first.
-        let mut stack = [const { MaybeUninit::<Pending>::uninit() }; STACK + WIDTH];
-        stack[0].write(Pending {
-            node: 0,
-            lanes: lanes & !redo,
-        });
-        let mut sp = 1;
-        while sp > 0 {
-            sp -= 1;
-            // SAFETY: every slot below `sp` was written before `sp` passed it.
-            let Pending { node, lanes } = unsafe { stack[sp].assume_init() };
-            let m = lanes & !(redo | hit);
-            if m == 0 {
-                continue;
-            }
-            let node = &self.nodes[node as usize];
-            visit_children(
-                &r,
-                node,
-                t_max,
-                m,
-                &mut stack,
-                &mut sp,
-                |first, count, lanes| {
-                    for (k, p) in packets[first..first + count.div_ceil(LANES)]
-                        .iter()
-                        .enumerate()
-                    {
-                        for lane in 0..LANES.min(count - LANES * k) {
-                            let m = lanes & !(redo | hit);
-                            if m == 0 || p.prim[lane] == PAD {
-                                continue;
-                            }
-                            let h = triangle_lanes(&r, p, lane, t_max, m);
-                            redo |= h.on_edge;
-                            hit |= h.accept & !h.on_edge;
-                        }
-                    }
-                },
-            );
-        }
+        // (lanes handed back, lanes that hit)
+        let mut state: (__mmask16, __mmask16) = (lanes & !(r.ok & positive), 0);
+        traverse(
+            &self.nodes,
+            packets,
+            &r,
+            lanes & !state.0,
+            &mut state,
+            |&(redo, hit)| !(redo | hit),
+            |_| t_max,
+            |(redo, hit), p, lane, m| {
+                let h = triangle_lanes(&r, p, lane, t_max, m);
+                *redo |= h.on_edge;
+                *hit |= h.accept & !h.on_edge;
+            },
+        );
+        let (redo, hit) = state;
         for (l, o) in out.iter_mut().enumerate().take(n) {
             *o = hit & (1 << l) != 0;
         }
