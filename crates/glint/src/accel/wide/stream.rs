@@ -400,8 +400,7 @@ unsafe fn visit_children(
 #[target_feature(enable = "avx512f")]
 #[inline]
 unsafe fn traverse<S>(
-    nodes: &[super::WideNode],
-    packets: &[Tri4],
+    bvh: &WideBvh,
     r: &Rays16,
     root: __mmask16,
     state: &mut S,
@@ -409,6 +408,9 @@ unsafe fn traverse<S>(
     t1: impl Fn(&S) -> __m512,
     mut triangle: impl FnMut(&mut S, &Tri4, usize, __mmask16),
 ) {
+    let Packets::Copies(packets) = &bvh.prims else {
+        unreachable!("streams need copied packets")
+    };
     // Not zeroed (3.6 KiB, a fifth of the time of a group's traversal): only entries below
     // `sp` are read, and each was written first.
     let mut stack = [const { MaybeUninit::<Pending>::uninit() }; STACK + WIDTH];
@@ -425,7 +427,7 @@ unsafe fn traverse<S>(
         if m == 0 {
             continue;
         }
-        let node = &nodes[node as usize];
+        let node = &bvh.nodes[node as usize];
         let t1 = t1(state);
         visit_children(r, node, t1, m, &mut stack, &mut sp, |first, count, hit| {
             for (k, p) in packets[first..first + count.div_ceil(LANES)]
@@ -481,9 +483,6 @@ impl WideBvh {
         t_max: f32,
         out: &mut [Option<(u32, TriangleHit)>],
     ) -> u16 {
-        let Packets::Copies(packets) = &self.prims else {
-            unreachable!("streams need copied packets")
-        };
         let n = rays.len();
         let r = Rays16::new(rays);
         let lanes = ((1u32 << n) - 1) as u16;
@@ -501,8 +500,7 @@ impl WideBvh {
         let margin = _mm512_set1_ps(1.0 + 2.0 * NEAR);
         let inf = _mm512_set1_ps(f32::INFINITY);
         traverse(
-            &self.nodes,
-            packets,
+            self,
             &r,
             lanes & r.ok,
             &mut c,
@@ -575,9 +573,6 @@ impl WideBvh {
     /// As for [`WideBvh::closest_stream`].
     #[target_feature(enable = "avx512f")]
     pub(crate) unsafe fn any_stream(&self, rays: &[(&Ray, f32)], out: &mut [bool]) -> u16 {
-        let Packets::Copies(packets) = &self.prims else {
-            unreachable!("streams need copied packets")
-        };
         let n = rays.len();
         let (r, t_max) = Rays16::with_extents(rays);
         let lanes = ((1u32 << n) - 1) as u16;
@@ -586,8 +581,7 @@ impl WideBvh {
         // (lanes handed back, lanes that hit)
         let mut state: (__mmask16, __mmask16) = (lanes & !(r.ok & positive), 0);
         traverse(
-            &self.nodes,
-            packets,
+            self,
             &r,
             lanes & !state.0,
             &mut state,
