@@ -15,7 +15,7 @@
 use super::triangle_lanes::{self, SphericalLane, TriangleQuery};
 use super::{LightLeSample, LightLiSample, LightSampleContext};
 use crate::geometry::Ray;
-use crate::math::{gamma, sampling, Rgb, ONE_MINUS_EPSILON, PI};
+use crate::math::{sampling, Rgb, ONE_MINUS_EPSILON, PI};
 use crate::scene::Shapes;
 use crate::shape::{area_to_solid_angle_pdf, ShapeSample};
 use crate::texture::mipmap::{Level, WrapMode};
@@ -342,13 +342,28 @@ impl DiffuseAreaLight {
         shapes: &Shapes,
         slot: &mut Option<LightLiSample>,
     ) {
-        *slot = None;
         let d = ss.p - ctx.p;
         let dist = d.length();
+        self.li_along_into(ctx, ss, d / dist, dist, shapes, slot)
+    }
+
+    /// [`DiffuseAreaLight::li_from_into`] given the direction `wi` and distance `dist` from
+    /// the receiver to the sample (`d / |d|` and `|d|`, which the spherical sampler's lanes
+    /// compute).
+    #[inline(always)]
+    fn li_along_into(
+        &self,
+        ctx: &LightSampleContext,
+        ss: ShapeSample,
+        wi: Vec3,
+        dist: f32,
+        shapes: &Shapes,
+        slot: &mut Option<LightLiSample>,
+    ) {
+        *slot = None;
         if dist == 0.0 {
             return;
         }
-        let wi = d / dist;
         if self.seen_from_behind(ss.n, -wi) {
             return;
         }
@@ -434,11 +449,11 @@ impl DiffuseAreaLight {
         slot: &mut Option<LightLiSample>,
     ) {
         match lane {
-            SphericalLane::Sampled { b, pdf } if pdf.is_finite() && pdf > 0.0 => {
-                let ss = self.spherical_shape_sample(q, b, pdf, shapes);
-                self.li_from_into(ctx, ss, shapes, slot)
+            SphericalLane::Sampled(s) if s.pdf.is_finite() && s.pdf > 0.0 => {
+                let ss = self.spherical_shape_sample(q, &s, shapes);
+                self.li_along_into(ctx, ss, s.wi, s.dist, shapes, slot)
             }
-            SphericalLane::Sampled { .. } => *slot = None,
+            SphericalLane::Sampled(_) => *slot = None,
             // Apart and out of line, so that its shape sample does not meet the spherical
             // one (see `li_from_into`).
             SphericalLane::ByArea | SphericalLane::Failed => {
@@ -461,28 +476,25 @@ impl DiffuseAreaLight {
         self.li_from(ctx, ss, shapes)
     }
 
-    /// The shape sample at barycentrics `b` of the triangle light `q.v`, whose density is
-    /// `pdf`.
+    /// The shape sample of the spherical sample `s` on the triangle light `q.v`.
     #[inline(always)]
     fn spherical_shape_sample(
         &self,
         q: &TriangleQuery,
-        b: [f32; 3],
-        pdf: f32,
+        s: &triangle_lanes::Sampled,
         shapes: &Shapes,
     ) -> ShapeSample {
         let AreaShape::Triangle { mesh, tri } = self.shape else {
             unreachable!("spherical_shape_sample on a light that is not a triangle")
         };
-        let (p, err) = crate::shape::triangle::barycentric_point(b, q.v);
         ShapeSample {
-            p,
-            p_error: gamma(6) * err,
+            p: s.p,
+            p_error: s.p_error,
             n: self.plane.map_or_else(
-                || shapes.meshes[mesh as usize].normal_at_with(tri, b, q.v),
+                || shapes.meshes[mesh as usize].normal_at_with(tri, s.b, q.v),
                 |p| p.n,
             ),
-            pdf,
+            pdf: s.pdf,
         }
     }
 
@@ -501,8 +513,8 @@ impl DiffuseAreaLight {
         };
         match lane {
             SphericalLane::Failed => None,
-            SphericalLane::Sampled { b, pdf } => (pdf.is_finite() && pdf > 0.0)
-                .then(|| self.spherical_shape_sample(q, b, pdf, shapes)),
+            SphericalLane::Sampled(s) => (s.pdf.is_finite() && s.pdf > 0.0)
+                .then(|| self.spherical_shape_sample(q, &s, shapes)),
             SphericalLane::ByArea => {
                 let mut s = shapes.meshes[mesh as usize].sample_area(tri, q.u);
                 s.pdf = area_to_solid_angle_pdf(s.pdf, ctx.p, s.p, s.n);

@@ -2,7 +2,8 @@
 //! (Arvo 1995, `SampleSphericalTriangle`, with its bilinear cos θ warp) for four receivers,
 //! the f64 arithmetic in the four lanes of AVX registers and the warp's f32 arithmetic in
 //! SSE ones ([`sample4`]), or for eight in AVX-512 and AVX registers ([`sample8`]; the
-//! kernel is written once, over `math::f64_lanes`).
+//! kernel is written once, over `math::f64_lanes`). The lanes go on to the sampled point, its
+//! error bound and the direction and distance to it ([`Sampled`]), in f32 as the scalar code.
 //!
 //! Each lane performs exactly the IEEE operations of the scalar code
 //! ([`crate::math::sampling::SphericalTriangle::new`] and `::sample`) in the same order,
@@ -36,8 +37,43 @@ pub enum SphericalLane {
     ByArea,
     /// Spherical sampling failed for this sample.
     Failed,
-    /// Barycentrics of the sampled point, and its pdf (the warp's times 1/Ω).
-    Sampled { b: [f32; 3], pdf: f32 },
+    /// Barycentrics of the sampled point and its pdf (the warp's times 1/Ω), and what the
+    /// light sample goes on to compute from them ([`Sampled::new`]), here in lanes as well.
+    Sampled(Sampled),
+}
+
+/// A spherical sample's point on the triangle: its barycentrics `b` and density `pdf`,
+/// the point `p` with its error bound `p_error` (pbrt-v4's `Triangle::Sample`: Σ bᵢvᵢ and
+/// γ₆ Σ |bᵢvᵢ|), and the unit direction `wi` and distance `dist` from the receiver to it
+/// (`d / |d|` and `|d|` for d = p − receiver). The last two are a square root and three
+/// divisions in a row per sample, the longest chain of the light sample's epilogue.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sampled {
+    pub b: [f32; 3],
+    pub pdf: f32,
+    pub p: Vec3,
+    pub p_error: Vec3,
+    pub wi: Vec3,
+    pub dist: f32,
+}
+
+impl Sampled {
+    /// The sample at barycentrics `b` of the triangle `v`, seen from `receiver`, as the
+    /// scalar code computes it (the lanes repeat these operations in this order).
+    #[inline(always)]
+    pub fn new(b: [f32; 3], pdf: f32, v: [Vec3; 3], receiver: Vec3) -> Sampled {
+        let (p, err) = crate::shape::triangle::barycentric_point(b, v);
+        let d = p - receiver;
+        let dist = d.length();
+        Sampled {
+            b,
+            pdf,
+            p,
+            p_error: crate::math::gamma(6) * err,
+            wi: d / dist,
+            dist,
+        }
+    }
 }
 
 /// Whether [`sample4`] may be called on this CPU.
@@ -57,10 +93,7 @@ pub fn sample1(q: &TriangleQuery) -> SphericalLane {
     }
     let (u, pdf) = warp(q, st.dirs.map(|d| q.n.as_dvec3().dot(d)));
     match st.sample(q.v, q.p, u) {
-        Some((b, tri_pdf)) => SphericalLane::Sampled {
-            b,
-            pdf: pdf * tri_pdf,
-        },
+        Some((b, tri_pdf)) => SphericalLane::Sampled(Sampled::new(b, pdf * tri_pdf, q.v, q.p)),
         None => SphericalLane::Failed,
     }
 }
@@ -200,22 +233,47 @@ macro_rules! spherical_kernel {
             let b1 = select(over, div(b1, sum), b1);
             let b2 = select(over, div(b2, sum), b2);
             let b0 = sub(sub(splat(1.0), b1), b2);
-            let [b0, b1, b2] = [b0, b1, b2].map(|x| fstore(to_f32(x)));
+            // A triangle seen edge-on (Möller–Trumbore's divisor 0): its centre.
+            let flat = eq(divisor, zero);
+            let third = splat((1.0f32 / 3.0) as f64);
+            let b = [b0, b1, b2].map(|x| to_f32(select(flat, third, x)));
             let pdf = fstore(fmul(warp_pdf, to_f32(pdf)));
             let failed = bits(or(or(le(area, zero), eq(len, zero)), cos_bp_nan));
-            let flat = bits(eq(divisor, zero));
+            // Sampled::new in f32 lanes (the vertices and receiver are f32 values, exact
+            // in f64 and back): the point, its error bound, the direction and distance.
+            let v32 = v.map(|vk| vk.map(|x| to_f32(x)));
+            let bv = [0, 1, 2].map(|k| [0, 1, 2].map(|c| fmul(b[k], v32[k][c])));
+            let pl = [0, 1, 2].map(|c| fadd(fadd(bv[0][c], bv[1][c]), bv[2][c]));
+            let g6 = fs(crate::math::gamma(6));
+            let p_error = [0, 1, 2].map(|c| {
+                let sum = fadd(fadd(fabs(bv[0][c]), fabs(bv[1][c])), fabs(bv[2][c]));
+                fmul(g6, sum)
+            });
+            let d = [0, 1, 2].map(|c| fsub(pl[c], to_f32(p[c])));
+            let dist = fsqrt(fadd(
+                fadd(fmul(d[0], d[0]), fmul(d[1], d[1])),
+                fmul(d[2], d[2]),
+            ));
+            let wi = d.map(|x| fstore(fdiv(x, dist)));
+            let b = b.map(|x| fstore(x));
+            let pl = pl.map(|x| fstore(x));
+            let p_error = p_error.map(|x| fstore(x));
+            let dist = fstore(dist);
+            let v3 = |a: &[[f32; N]; 3], i: usize| Vec3::new(a[0][i], a[1][i], a[2][i]);
             std::array::from_fn(|i| {
                 if by_area[i] {
                     SphericalLane::ByArea
                 } else if failed & (1 << i) != 0 {
                     SphericalLane::Failed
                 } else {
-                    let b = if flat & (1 << i) != 0 {
-                        [1.0 / 3.0; 3]
-                    } else {
-                        [b0[i], b1[i], b2[i]]
-                    };
-                    SphericalLane::Sampled { b, pdf: pdf[i] }
+                    SphericalLane::Sampled(Sampled {
+                        b: [b[0][i], b[1][i], b[2][i]],
+                        pdf: pdf[i],
+                        p: v3(&pl, i),
+                        p_error: v3(&p_error, i),
+                        wi: v3(&wi, i),
+                        dist: dist[i],
+                    })
                 }
             })
         }

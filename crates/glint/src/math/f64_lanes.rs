@@ -339,6 +339,12 @@ pub(crate) mod w4 {
     pub fn fzero_unless(a: F32, m: M32) -> F32 {
         _mm_and_ps(a, m)
     }
+    /// |a|: the sign bit cleared.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fabs(a: F32) -> F32 {
+        _mm_andnot_ps(_mm_set1_ps(-0.0), a)
+    }
 
     derived_ops!("avx");
 }
@@ -598,6 +604,12 @@ pub(crate) mod w8 {
     #[target_feature(enable = "avx512f")]
     pub fn fzero_unless(a: F32, m: M32) -> F32 {
         _mm256_and_ps(a, m)
+    }
+    /// |a|: the sign bit cleared.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub fn fabs(a: F32) -> F32 {
+        _mm256_andnot_ps(_mm256_set1_ps(-0.0), a)
     }
 
     derived_ops!("avx512f");
