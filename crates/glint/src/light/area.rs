@@ -278,16 +278,7 @@ impl DiffuseAreaLight {
     ) -> Option<ShapeSample> {
         let mut s = match self.shape {
             AreaShape::Sphere(i) => return shapes.spheres[i as usize].sample_from(ctx.p, u),
-            AreaShape::Triangle { mesh, tri } => {
-                let m = &shapes.meshes[mesh as usize];
-                let q = TriangleQuery {
-                    v: m.vertices(tri),
-                    p: ctx.p,
-                    n: ctx.n,
-                    u,
-                };
-                return self.triangle_shape_sample(ctx, &q, triangle_lanes::sample1(&q), shapes);
-            }
+            AreaShape::Triangle { .. } => unreachable!("sample_li finishes triangle lights itself"),
             AreaShape::Disk(i) => shapes.disks[i as usize].sample_area(u),
             AreaShape::Cylinder(i) => shapes.cylinders[i as usize].sample_area(u),
             // By area (pbrt-v4 samples rectangles by solid angle when it can; area sampling
@@ -310,6 +301,19 @@ impl DiffuseAreaLight {
             if plane.is_behind(ctx.p) {
                 return None;
             }
+        }
+        // A triangle's sample as the batched one is finished (`finish_triangle_sample`),
+        // which takes the direction and distance to the point from the spherical sampler.
+        if let AreaShape::Triangle { mesh, tri } = self.shape {
+            let q = TriangleQuery {
+                v: shapes.meshes[mesh as usize].vertices(tri),
+                p: ctx.p,
+                n: ctx.n,
+                u,
+            };
+            let mut slot = None;
+            self.finish_triangle_sample(ctx, &q, triangle_lanes::sample1(&q), shapes, &mut slot);
+            return slot;
         }
         let ss = self.sample_shape(ctx, u, shapes)?;
         self.li_from(ctx, ss, shapes)
@@ -498,8 +502,8 @@ impl DiffuseAreaLight {
         }
     }
 
-    /// The shape sample of a triangle light from the spherical sampler's result: its
-    /// point and normal when it sampled by solid angle, an area sample when it declined.
+    /// The shape sample of a triangle light where the spherical sampler declined (an area
+    /// sample) or failed (none); its samples are finished by `finish_triangle_sample`.
     #[inline(always)]
     fn triangle_shape_sample(
         &self,
@@ -513,8 +517,9 @@ impl DiffuseAreaLight {
         };
         match lane {
             SphericalLane::Failed => None,
-            SphericalLane::Sampled(s) => (s.pdf.is_finite() && s.pdf > 0.0)
-                .then(|| self.spherical_shape_sample(q, &s, shapes)),
+            SphericalLane::Sampled(_) => {
+                unreachable!("finish_triangle_sample takes the spherical samples")
+            }
             SphericalLane::ByArea => {
                 let mut s = shapes.meshes[mesh as usize].sample_area(tri, q.u);
                 s.pdf = area_to_solid_angle_pdf(s.pdf, ctx.p, s.p, s.n);
