@@ -109,6 +109,29 @@ fn warp(q: &TriangleQuery, n_dot: [f64; 3]) -> (Vec2, f32) {
     (u, crate::math::sampling::bilinear_pdf(u, w))
 }
 
+/// `[body(0), body(1), body(2)]` for `|k| body`, written out in place: `array::map` is generic code compiled
+/// without the kernels' target features, so the closures it calls (the kernels' lane
+/// operations) could not be inlined into it and ran as calls passing vectors through
+/// memory (a third of the sampler's time on AMD Zen 2).
+macro_rules! each3 {
+    (|$k:ident| $body:expr) => {{
+        [
+            {
+                let $k: usize = 0;
+                $body
+            },
+            {
+                let $k: usize = 1;
+                $body
+            },
+            {
+                let $k: usize = 2;
+                $body
+            },
+        ]
+    }};
+}
+
 /// The sampler's lanes, written once over [`crate::math::f64_lanes`]' operations and
 /// expanded for four lanes (AVX) and eight (AVX-512F).
 macro_rules! spherical_kernel {
@@ -118,29 +141,28 @@ macro_rules! spherical_kernel {
         pub fn sample(q: &[TriangleQuery; N]) -> [SphericalLane; N] {
             use crate::math::trig::$trig as trig;
             // Lane i's vector f(i) in f64, built in registers (`gather`), without copying the
-            // queries' fields into arrays first.
-            let vec = |f: &dyn Fn(usize) -> Vec3| -> V3 {
+            // queries' fields into arrays first. A generic function, not a closure over
+            // `&dyn Fn`: the fields were read through indirect calls.
+            #[inline]
+            #[target_feature(enable = $feature)]
+            fn vec(f: impl Fn(usize) -> Vec3) -> V3 {
                 [
                     gather(|i| f(i).x as f64),
                     gather(|i| f(i).y as f64),
                     gather(|i| f(i).z as f64),
                 ]
-            };
+            }
 
             // SphericalTriangle::new.
-            let p = vec(&|i| q[i].p);
-            let v = [
-                vec(&|i| q[i].v[0]),
-                vec(&|i| q[i].v[1]),
-                vec(&|i| q[i].v[2]),
-            ];
-            let d = v.map(|vk| vsub(vk, p));
+            let p = vec(|i| q[i].p);
+            let v = [vec(|i| q[i].v[0]), vec(|i| q[i].v[1]), vec(|i| q[i].v[2])];
+            let d = each3!(|k| vsub(v[k], p));
             let zero = splat(0.0);
             let on_vertex = or(
                 or(eq(dot(d[0], d[0]), zero), eq(dot(d[1], d[1]), zero)),
                 eq(dot(d[2], d[2]), zero),
             );
-            let [a, b, c] = d.map(|dk| scale_r(dk, length_recip(dk)));
+            let [a, b, c] = each3!(|k| scale_r(d[k], length_recip(d[k])));
             let triple = dot(a, cross(b, c));
             let ab = dot(a, b);
             let denom = add(add(add(splat(1.0), ab), dot(a, c)), dot(b, c));
@@ -149,15 +171,16 @@ macro_rules! spherical_kernel {
             // The solid-angle range, lane by lane.
             let area_l = store(area);
             let on_vertex = bits(on_vertex);
-            let by_area: [bool; N] = std::array::from_fn(|i| {
-                on_vertex & (1 << i) != 0
+            let mut by_area = [false; N];
+            for (i, by_area) in by_area.iter_mut().enumerate() {
+                *by_area = on_vertex & (1 << i) != 0
                     || !(MIN_SPHERICAL_SAMPLE_AREA..=MAX_SPHERICAL_SAMPLE_AREA)
-                        .contains(&(area_l[i] as f32))
-            });
+                        .contains(&(area_l[i] as f32));
+            }
 
             // The cos θ warp ([`warp`]) in f32 lanes: `cos_warp`, `sample_bilinear`,
             // `bilinear_pdf`.
-            let n = vec(&|i| q[i].n);
+            let n = vec(|i| q[i].n);
             // f32::max(x, 0.01) and f32::min(x, 1 − ε/2) as maxps/minps: the second operand
             // when x is NaN, as Rust's `max`/`min` return the non-NaN one.
             let corner = |nd: F64| fmax(to_f32(abs(nd)), fs(0.01));
@@ -236,32 +259,34 @@ macro_rules! spherical_kernel {
             // A triangle seen edge-on (Möller–Trumbore's divisor 0): its centre.
             let flat = eq(divisor, zero);
             let third = splat((1.0f32 / 3.0) as f64);
-            let b = [b0, b1, b2].map(|x| to_f32(select(flat, third, x)));
+            let b = [b0, b1, b2];
+            let b = each3!(|k| to_f32(select(flat, third, b[k])));
             let pdf = fstore(fmul(warp_pdf, to_f32(pdf)));
             let failed = bits(or(or(le(area, zero), eq(len, zero)), cos_bp_nan));
             // Sampled::new in f32 lanes (the vertices and receiver are f32 values, exact
             // in f64 and back): the point, its error bound, the direction and distance.
-            let v32 = v.map(|vk| vk.map(|x| to_f32(x)));
-            let bv = [0, 1, 2].map(|k| [0, 1, 2].map(|c| fmul(b[k], v32[k][c])));
-            let pl = [0, 1, 2].map(|c| fadd(fadd(bv[0][c], bv[1][c]), bv[2][c]));
+            let v32 = each3!(|k| each3!(|c| to_f32(v[k][c])));
+            let bv = each3!(|k| each3!(|c| fmul(b[k], v32[k][c])));
+            let pl = each3!(|c| fadd(fadd(bv[0][c], bv[1][c]), bv[2][c]));
             let g6 = fs(crate::math::gamma(6));
-            let p_error = [0, 1, 2].map(|c| {
+            let p_error = each3!(|c| {
                 let sum = fadd(fadd(fabs(bv[0][c]), fabs(bv[1][c])), fabs(bv[2][c]));
                 fmul(g6, sum)
             });
-            let d = [0, 1, 2].map(|c| fsub(pl[c], to_f32(p[c])));
+            let d = each3!(|c| fsub(pl[c], to_f32(p[c])));
             let dist = fsqrt(fadd(
                 fadd(fmul(d[0], d[0]), fmul(d[1], d[1])),
                 fmul(d[2], d[2]),
             ));
-            let wi = d.map(|x| fstore(fdiv(x, dist)));
-            let b = b.map(|x| fstore(x));
-            let pl = pl.map(|x| fstore(x));
-            let p_error = p_error.map(|x| fstore(x));
+            let wi = each3!(|c| fstore(fdiv(d[c], dist)));
+            let b = each3!(|k| fstore(b[k]));
+            let pl = each3!(|c| fstore(pl[c]));
+            let p_error = each3!(|c| fstore(p_error[c]));
             let dist = fstore(dist);
             let v3 = |a: &[[f32; N]; 3], i: usize| Vec3::new(a[0][i], a[1][i], a[2][i]);
-            std::array::from_fn(|i| {
-                if by_area[i] {
+            let mut out = [SphericalLane::Failed; N];
+            for (i, out) in out.iter_mut().enumerate() {
+                *out = if by_area[i] {
                     SphericalLane::ByArea
                 } else if failed & (1 << i) != 0 {
                     SphericalLane::Failed
@@ -274,8 +299,9 @@ macro_rules! spherical_kernel {
                         wi: v3(&wi, i),
                         dist: dist[i],
                     })
-                }
-            })
+                };
+            }
+            out
         }
     };
 }
