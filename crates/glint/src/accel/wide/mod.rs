@@ -32,6 +32,8 @@ mod pack;
 pub mod simd;
 #[cfg(target_arch = "x86_64")]
 mod stream;
+#[cfg(target_arch = "x86_64")]
+mod stream8;
 mod traverse;
 pub(crate) mod tri4;
 

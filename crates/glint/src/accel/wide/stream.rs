@@ -47,7 +47,7 @@ pub const STREAM_MAX_NODES: usize = 128;
 /// result order-dependent (see the module comment): `2⁻¹⁶`, far above the few ulps by which
 /// the tests against `t_max` can differ, far below the gap between surfaces that do not
 /// overlap.
-const NEAR: f32 = 1.0 / 65536.0;
+pub(super) const NEAR: f32 = 1.0 / 65536.0;
 
 /// Sixteen rays prepared for the box and triangle tests: the fields of
 /// [`super::simd::RayBoxes`] and [`WatertightRay`], lane by lane.

@@ -770,6 +770,38 @@ fn streams_are_the_per_ray_traversal_bit_for_bit() {
         eprintln!("no AVX-512 (with IFMA): small trees are traced one ray at a time here");
         return;
     }
+    streams_match_per_ray(
+        super::stream::RAYS,
+        // SAFETY: the CPU prefers AVX-512, and `streams_match_per_ray` checked the tree.
+        |w, rays, t_max, out| unsafe { w.closest_stream(rays, t_max, out) as u32 },
+        |w, pairs, out| unsafe { w.any_stream(pairs, out) as u32 },
+    );
+}
+
+/// Elsewhere, with AVX2, eight rays at a time (`stream8.rs`), with the same guarantees.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn eight_ray_streams_are_the_per_ray_traversal_bit_for_bit() {
+    if !std::arch::is_x86_feature_detected!("avx2") {
+        eprintln!("no AVX2: small trees are traced one ray at a time here");
+        return;
+    }
+    streams_match_per_ray(
+        super::stream8::RAYS,
+        // SAFETY: the CPU has AVX2, and `streams_match_per_ray` checked the tree.
+        |w, rays, t_max, out| unsafe { w.closest_stream8(rays, t_max, out) as u32 },
+        |w, pairs, out| unsafe { w.any_stream8(pairs, out) as u32 },
+    );
+}
+
+/// What the two stream tests check, with streams of up to `width` rays traced by
+/// `closest` and `any` (which return the lanes they hand back).
+#[cfg(target_arch = "x86_64")]
+fn streams_match_per_ray(
+    width: usize,
+    closest: impl Fn(&WideBvh, &[&Ray], f32, &mut [Option<(u32, TriangleHit)>]) -> u32,
+    any: impl Fn(&WideBvh, &[(&Ray, f32)], &mut [bool]) -> u32,
+) {
     let bits = |h: Option<(u32, TriangleHit)>| {
         h.map(|(p, h)| (p, [h.t, h.b0, h.b1, h.b2].map(f32::to_bits)))
     };
@@ -781,11 +813,11 @@ fn streams_are_the_per_ray_traversal_bit_for_bit() {
     let scenes = [cornell_room(), soup(&mut rng, 24), soup(&mut rng, 60)];
     for tris in &scenes {
         let w = build_tris(tris);
-        assert!(w.streams(), "{} nodes", w.nodes.len());
+        assert!(w.streams() || w.streams8(), "{} nodes", w.nodes.len());
         const N: usize = 6000;
         let rays = path_rays(&mut rng, tris, N);
         let ordinary = |i: usize| (i < N && i % 8 < 5) as usize;
-        let mut tally = |start: usize, n: usize, redo: u16| {
+        let mut tally = |start: usize, n: usize, redo: u32| {
             for l in 0..n {
                 let k = 1 - ordinary(start + l);
                 lanes[k] += 1;
@@ -794,14 +826,13 @@ fn streams_are_the_per_ray_traversal_bit_for_bit() {
         };
         let mut start = 0;
         while start < rays.len() {
-            let n = (1 + rng.below(super::stream::RAYS)).min(rays.len() - start);
+            let n = (1 + rng.below(width)).min(rays.len() - start);
             let group = &rays[start..start + n];
             let refs: Vec<&Ray> = group.iter().map(|(r, _)| r).collect();
             let pairs: Vec<(&Ray, f32)> = group.iter().map(|(r, t)| (r, *t)).collect();
             for t_max in [f32::INFINITY, group[0].1] {
                 let mut got = vec![None; n];
-                // SAFETY: `streams` checked the CPU.
-                let redo = unsafe { w.closest_stream(&refs, t_max, &mut got) };
+                let redo = closest(&w, &refs, t_max, &mut got);
                 let mut all = vec![None; n];
                 w.closest_triangles_many(&refs, t_max, &mut all);
                 for (l, r) in refs.iter().enumerate() {
@@ -815,8 +846,7 @@ fn streams_are_the_per_ray_traversal_bit_for_bit() {
                 tally(start, n, redo);
             }
             let mut got = vec![false; n];
-            // SAFETY: as above.
-            let redo = unsafe { w.any_stream(&pairs, &mut got) };
+            let redo = any(&w, &pairs, &mut got);
             let mut all = vec![false; n];
             w.any_triangles_many(&pairs, &mut all);
             for (l, &(r, t)) in pairs.iter().enumerate() {

@@ -265,6 +265,21 @@ impl WideBvh {
             return;
         }
         #[cfg(target_arch = "x86_64")]
+        if self.streams8() {
+            let groups = rays.chunks(super::stream8::RAYS);
+            for (rays, out) in groups.zip(out.chunks_mut(super::stream8::RAYS)) {
+                // SAFETY: `streams8` holds only where the CPU has AVX2.
+                let mut redo = unsafe { self.closest_stream8(rays, t_max, out) };
+                while redo != 0 {
+                    let l = redo.trailing_zeros() as usize;
+                    redo &= redo - 1;
+                    let best = self.closest_hit_triangles(rays[l], t_max, None, |_, _| false);
+                    out[l] = only_triangle(best);
+                }
+            }
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
         if self.kernel == Kernel::Avx {
             // SAFETY: the kernel is only set to Avx where the CPU has AVX.
             return unsafe { self.closest_many_avx(rays, t_max, out) };
@@ -284,6 +299,21 @@ impl WideBvh {
             for (rays, out) in groups.zip(out.chunks_mut(super::stream::RAYS)) {
                 // SAFETY: `streams` holds only where the CPU has AVX-512F.
                 let mut redo = unsafe { self.any_stream(rays, out) };
+                while redo != 0 {
+                    let l = redo.trailing_zeros() as usize;
+                    redo &= redo - 1;
+                    let (ray, t_max) = rays[l];
+                    out[l] = self.any_hit_triangles(ray, t_max, None, |_, _| false);
+                }
+            }
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if self.streams8() {
+            let groups = rays.chunks(super::stream8::RAYS);
+            for (rays, out) in groups.zip(out.chunks_mut(super::stream8::RAYS)) {
+                // SAFETY: `streams8` holds only where the CPU has AVX2.
+                let mut redo = unsafe { self.any_stream8(rays, out) };
                 while redo != 0 {
                     let l = redo.trailing_zeros() as usize;
                     redo &= redo - 1;
