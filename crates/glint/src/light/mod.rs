@@ -331,9 +331,9 @@ pub struct LiRequest {
 }
 
 /// [`Light::sample_li_mis`] for every request, into `out` (the same results, bit for bit):
-/// where the CPU has AVX, the spherical sampling of triangle lights runs for four requests
-/// at a time ([`triangle_lanes`]), where it has AVX-512F and IFMA for eight
-/// ([`crate::math::lanes::avx512_preferred`]).
+/// where the CPU has AVX, the spherical sampling of triangle lights runs for eight requests
+/// at a time ([`triangle_lanes`]): in AVX-512 registers where it has AVX-512F and IFMA
+/// ([`crate::math::lanes::avx512_preferred`]), else in two AVX registers per value.
 pub fn sample_li_mis_batch(
     lights: &[Light],
     shapes: &Shapes,
@@ -346,6 +346,12 @@ pub fn sample_li_mis_batch(
     if triangle_lanes::available8() {
         // SAFETY: AVX-512F is available (`available8` implies it).
         let sample8 = |q: &_| unsafe { triangle_lanes::sample8(q) };
+        return sample_in_groups(lights, shapes, reqs, out, true, sample8);
+    }
+    #[cfg(target_arch = "x86_64")]
+    if triangle_lanes::available() {
+        // SAFETY: AVX is available.
+        let sample8 = |q: &_| unsafe { triangle_lanes::sample4x2(q) };
         return sample_in_groups(lights, shapes, reqs, out, true, sample8);
     }
     let simd = triangle_lanes::available();

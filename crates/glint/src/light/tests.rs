@@ -1276,6 +1276,30 @@ fn four_lane_spherical_sampler_is_the_scalar_one() {
     );
 }
 
+/// The same for the eight-lane sampler in two AVX registers per value, where the CPU
+/// has AVX.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn two_register_spherical_sampler_is_the_scalar_one() {
+    if !super::triangle_lanes::available() {
+        eprintln!("no AVX: the two-register sampler is not used on this CPU");
+        return;
+    }
+    let mut rng = Rng(41);
+    let mut counts = (0, 0);
+    for case in 0..10_000 {
+        let q = spherical_queries::<8>(&mut rng, case);
+        // SAFETY: AVX is available.
+        let lanes = unsafe { super::triangle_lanes::sample4x2(&q) };
+        assert_lanes_are_scalar(case, &q, &lanes, &mut counts);
+    }
+    let (sampled, by_area) = counts;
+    assert!(
+        sampled > 20_000 && by_area > 5_000,
+        "{sampled} sampled, {by_area} by area"
+    );
+}
+
 /// The same for the eight-lane (AVX-512) sampler, where the CPU has AVX-512F.
 #[cfg(target_arch = "x86_64")]
 #[test]

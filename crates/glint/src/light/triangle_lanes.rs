@@ -1,8 +1,9 @@
 //! Four or eight triangle-light samples at once: pbrt-v4's spherical-triangle sampling
 //! (Arvo 1995, `SampleSphericalTriangle`, with its bilinear cos θ warp) for four receivers,
 //! the f64 arithmetic in the four lanes of AVX registers and the warp's f32 arithmetic in
-//! SSE ones ([`sample4`]), or for eight in AVX-512 and AVX registers ([`sample8`]; the
-//! kernel is written once, over `math::f64_lanes`). The lanes go on to the sampled point, its
+//! SSE ones ([`sample4`]), or for eight in AVX-512 and AVX registers ([`sample8`]) or in
+//! two AVX registers per f64 value ([`sample4x2`]; the kernel is written once, over
+//! `math::f64_lanes`). The lanes go on to the sampled point, its
 //! error bound and the direction and distance to it ([`Sampled`]), in f32 as the scalar code.
 //!
 //! Each lane performs exactly the IEEE operations of the scalar code
@@ -14,7 +15,10 @@
 //! branches, signed zeros included. What this buys is throughput: the sampler's chain of
 //! f64 divisions and square roots runs for four receivers in the time of about one. Eight
 //! lanes (AVX-512, AMD Zen 5) took the sampler from 9.5 % to 7.7 % of cornell-256's
-//! profile, 2–4 % of its render time: less than twice the four lanes' throughput.
+//! profile, 2–4 % of its render time: less than twice the four lanes' throughput. Without
+//! AVX-512 (AMD Zen 2), eight lanes as two interleaved halves of four keep more of the
+//! chain's divisions and square roots in flight than four at a time: 1.5 % of the render
+//! time.
 
 use super::area::{cos_warp, MAX_SPHERICAL_SAMPLE_AREA, MIN_SPHERICAL_SAMPLE_AREA};
 use glam::{Vec2, Vec3};
@@ -314,6 +318,14 @@ mod lanes4 {
     spherical_kernel!("avx", lanes4);
 }
 
+/// Eight lanes in two AVX registers each.
+#[cfg(target_arch = "x86_64")]
+mod lanes4x2 {
+    use super::*;
+    use crate::math::f64_lanes::w4x2::*;
+    spherical_kernel!("avx", lanes4x2);
+}
+
 /// Eight lanes in AVX-512 registers.
 #[cfg(target_arch = "x86_64")]
 mod lanes8 {
@@ -346,6 +358,16 @@ pub fn available8() -> bool {
 #[target_feature(enable = "avx512f")]
 pub unsafe fn sample8(q: &[TriangleQuery; 8]) -> [SphericalLane; 8] {
     lanes8::sample(q)
+}
+
+/// [`sample1`] for eight queries, in two halves of four AVX lanes interleaved.
+///
+/// # Safety
+/// The CPU must support AVX ([`available`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+pub unsafe fn sample4x2(q: &[TriangleQuery; 8]) -> [SphericalLane; 8] {
+    lanes4x2::sample(q)
 }
 
 /// The scalar sampler's four results, for CPUs without AVX.

@@ -614,3 +614,240 @@ pub(crate) mod w8 {
 
     derived_ops!("avx512f");
 }
+
+/// Eight f64 lanes as two AVX registers, eight f32 lanes in one (AVX): for CPUs without
+/// AVX-512, where the kernels' chains of divisions, square roots and polynomials are
+/// latency-bound, two independent halves interleaved keep the divider and the multipliers
+/// busier than four lanes at a time. The operations are [`w4`]'s, applied to each half.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod w4x2 {
+    use std::arch::x86_64::*;
+
+    pub const N: usize = 8;
+    pub type F64 = [__m256d; 2];
+    pub type M64 = [__m256d; 2];
+    pub type F32 = __m256;
+    pub type M32 = __m256;
+    /// x, y and z of N vectors.
+    pub type V3 = [F64; 3];
+
+    /// A lane-wise operation of one or two operands, on both halves.
+    macro_rules! halves {
+        ($name:ident, $intr:expr) => {
+            #[inline]
+            #[target_feature(enable = "avx")]
+            pub fn $name(a: F64, b: F64) -> F64 {
+                [$intr(a[0], b[0]), $intr(a[1], b[1])]
+            }
+        };
+        ($name:ident, $intr:expr, unary) => {
+            #[inline]
+            #[target_feature(enable = "avx")]
+            pub fn $name(a: F64) -> F64 {
+                [$intr(a[0]), $intr(a[1])]
+            }
+        };
+    }
+
+    /// Lane i of the result is `f(i)`: built in registers (see [`super::w4::gather`]).
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn gather(f: impl Fn(usize) -> f64) -> F64 {
+        [
+            _mm256_set_pd(f(3), f(2), f(1), f(0)),
+            _mm256_set_pd(f(7), f(6), f(5), f(4)),
+        ]
+    }
+    /// Lane i of the result is `f(i)`, in f32 (as [`gather`]).
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fgather(f: impl Fn(usize) -> f32) -> F32 {
+        _mm256_set_ps(f(7), f(6), f(5), f(4), f(3), f(2), f(1), f(0))
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn load(x: [f64; N]) -> F64 {
+        // SAFETY: N f64 are read.
+        unsafe {
+            [
+                _mm256_loadu_pd(x.as_ptr()),
+                _mm256_loadu_pd(x.as_ptr().add(4)),
+            ]
+        }
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn store(a: F64) -> [f64; N] {
+        let mut out = [0.0; N];
+        // SAFETY: `out` holds N f64.
+        unsafe {
+            _mm256_storeu_pd(out.as_mut_ptr(), a[0]);
+            _mm256_storeu_pd(out.as_mut_ptr().add(4), a[1]);
+        }
+        out
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn splat(x: f64) -> F64 {
+        [_mm256_set1_pd(x); 2]
+    }
+    halves!(add, _mm256_add_pd);
+    halves!(sub, _mm256_sub_pd);
+    halves!(mul, _mm256_mul_pd);
+    halves!(div, _mm256_div_pd);
+    halves!(sqrt, _mm256_sqrt_pd, unary);
+    // `b` where either is NaN, as `maxpd`.
+    halves!(max, _mm256_max_pd);
+    halves!(abs, |a| _mm256_andnot_pd(_mm256_set1_pd(-0.0), a), unary);
+    halves!(
+        round_ties_even,
+        _mm256_round_pd::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>,
+        unary
+    );
+    halves!(floor, _mm256_floor_pd, unary);
+    halves!(lt, _mm256_cmp_pd::<_CMP_LT_OQ>);
+    halves!(gt, _mm256_cmp_pd::<_CMP_GT_OQ>);
+    halves!(le, _mm256_cmp_pd::<_CMP_LE_OQ>);
+    halves!(ge, _mm256_cmp_pd::<_CMP_GE_OQ>);
+    halves!(eq, _mm256_cmp_pd::<_CMP_EQ_OQ>);
+    // `!(a <= b)`, true where either is NaN.
+    halves!(not_le, _mm256_cmp_pd::<_CMP_NLE_UQ>);
+    halves!(is_nan, |a| _mm256_cmp_pd::<_CMP_UNORD_Q>(a, a), unary);
+    halves!(or, _mm256_or_pd);
+    halves!(and, _mm256_and_pd);
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn all() -> M64 {
+        [_mm256_castsi256_pd(_mm256_set1_epi64x(-1)); 2]
+    }
+    /// `m ? a : b`
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn select(m: M64, a: F64, b: F64) -> F64 {
+        [
+            _mm256_blendv_pd(b[0], a[0], m[0]),
+            _mm256_blendv_pd(b[1], a[1], m[1]),
+        ]
+    }
+    /// `m ? a : 0`
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn zero_unless(a: F64, m: M64) -> F64 {
+        and(a, m)
+    }
+    /// `m ? −a : a` (the sign bit flipped)
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn negate_where(m: M64, a: F64) -> F64 {
+        let flip = |m, a| _mm256_xor_pd(a, _mm256_and_pd(m, _mm256_set1_pd(-0.0)));
+        [flip(m[0], a[0]), flip(m[1], a[1])]
+    }
+    /// Bit i set where lane i of `m` is.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn bits(m: M64) -> u32 {
+        _mm256_movemask_pd(m[0]) as u32 | (_mm256_movemask_pd(m[1]) as u32) << 4
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn to_f32(a: F64) -> F32 {
+        _mm256_insertf128_ps::<1>(
+            _mm256_castps128_ps256(_mm256_cvtpd_ps(a[0])),
+            _mm256_cvtpd_ps(a[1]),
+        )
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn to_f64(a: F32) -> F64 {
+        [
+            _mm256_cvtps_pd(_mm256_castps256_ps128(a)),
+            _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(a)),
+        ]
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fstore(a: F32) -> [f32; N] {
+        let mut out = [0.0; N];
+        // SAFETY: `out` holds N f32.
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), a) };
+        out
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fs(x: f32) -> F32 {
+        _mm256_set1_ps(x)
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fadd(a: F32, b: F32) -> F32 {
+        _mm256_add_ps(a, b)
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fsub(a: F32, b: F32) -> F32 {
+        _mm256_sub_ps(a, b)
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fmul(a: F32, b: F32) -> F32 {
+        _mm256_mul_ps(a, b)
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fdiv(a: F32, b: F32) -> F32 {
+        _mm256_div_ps(a, b)
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fsqrt(a: F32) -> F32 {
+        _mm256_sqrt_ps(a)
+    }
+    /// `b` where either is NaN, as `maxps`.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fmax(a: F32, b: F32) -> F32 {
+        _mm256_max_ps(a, b)
+    }
+    /// `b` where either is NaN, as `minps`.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fmin(a: F32, b: F32) -> F32 {
+        _mm256_min_ps(a, b)
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn feq(a: F32, b: F32) -> M32 {
+        _mm256_cmp_ps::<_CMP_EQ_OQ>(a, b)
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fle(a: F32, b: F32) -> M32 {
+        _mm256_cmp_ps::<_CMP_LE_OS>(a, b)
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fand(a: M32, b: M32) -> M32 {
+        _mm256_and_ps(a, b)
+    }
+    /// `m ? a : b`
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fselect(m: M32, a: F32, b: F32) -> F32 {
+        _mm256_blendv_ps(b, a, m)
+    }
+    /// `m ? a : 0`
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fzero_unless(a: F32, m: M32) -> F32 {
+        _mm256_and_ps(a, m)
+    }
+    /// |a|: the sign bit cleared.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub fn fabs(a: F32) -> F32 {
+        _mm256_andnot_ps(_mm256_set1_ps(-0.0), a)
+    }
+
+    derived_ops!("avx");
+}

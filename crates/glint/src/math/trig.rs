@@ -229,6 +229,14 @@ pub(crate) mod lanes4 {
     lane_kernels!("avx");
 }
 
+/// Eight lanes in two AVX registers each.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod lanes4x2 {
+    use super::*;
+    use crate::math::f64_lanes::w4x2::*;
+    lane_kernels!("avx");
+}
+
 /// Eight lanes in AVX-512 registers.
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod lanes8 {
@@ -623,6 +631,43 @@ mod tests {
             );
             // SAFETY: AVX-512F is available.
             let out = unsafe { w8::store(lanes8::atan2(w8::load(y), w8::load(x))) };
+            for i in 0..8 {
+                let e = atan2(y[i], x[i]);
+                assert_eq!(out[i].to_bits(), e.to_bits(), "atan2({}, {})", y[i], x[i]);
+            }
+        }
+    }
+
+    /// The eight-lane kernels in two AVX registers (`lanes4x2`) against the scalar
+    /// functions, where the CPU has AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn two_register_lanes_are_the_scalar_ones_bit_for_bit() {
+        use crate::math::f64_lanes::w4x2;
+        if !crate::math::lanes::avx_available() {
+            eprintln!("no AVX: the two-register kernels are not used on this CPU");
+            return;
+        }
+        let group = |c: &[f64]| std::array::from_fn(|i| c[i.min(c.len() - 1)]);
+        for x in arguments().chunks(8).map(group) {
+            // SAFETY: AVX is available.
+            let (s, c) = unsafe { lanes4x2::sin_cos(w4x2::load(x)) };
+            // SAFETY: as above.
+            let (s, c) = unsafe { (w4x2::store(s), w4x2::store(c)) };
+            for i in 0..8 {
+                let (es, ec) = sin_cos(x[i]);
+                assert_eq!(s[i].to_bits(), es.to_bits(), "sin {}", x[i]);
+                assert_eq!(c[i].to_bits(), ec.to_bits(), "cos {}", x[i]);
+            }
+        }
+        let pairs = atan2_arguments();
+        for p in pairs.chunks(8) {
+            let (y, x): ([f64; 8], [f64; 8]) = (
+                std::array::from_fn(|i| p[i.min(p.len() - 1)].0),
+                std::array::from_fn(|i| p[i.min(p.len() - 1)].1),
+            );
+            // SAFETY: AVX is available.
+            let out = unsafe { w4x2::store(lanes4x2::atan2(w4x2::load(y), w4x2::load(x))) };
             for i in 0..8 {
                 let e = atan2(y[i], x[i]);
                 assert_eq!(out[i].to_bits(), e.to_bits(), "atan2({}, {})", y[i], x[i]);
