@@ -36,8 +36,11 @@ use glam::IVec2;
 
 /// Paths in flight per thread: enough for batched stages to fill their SIMD lanes many
 /// times over, few enough that the paths' state, hit records and BSDFs stay in the
-/// core's L2 cache.
-pub const PATHS_IN_FLIGHT: usize = 64;
+/// core's L2 cache. On AMD Zen 2, whose streams and light samples run eight lanes at a
+/// time, 128 was 2 % faster on cornell-256 than 64 (best of 8 alternated runs: 0.965 →
+/// 1.014 M samples per CPU-second; 32: 4 % slower; 256: as 128); on Zen 5 (sixteen-ray
+/// streams) 128 and 256 were measured no faster than 64.
+pub const PATHS_IN_FLIGHT: usize = 128;
 
 /// Pixel samples whose results are kept until the film takes them in order.
 const CHUNK: usize = 16 * PATHS_IN_FLIGHT;
