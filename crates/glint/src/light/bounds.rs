@@ -463,12 +463,15 @@ impl ImportancePair {
     /// broadcast, and every lane performs the operations of `importance` in the same order,
     /// so each result is bit-identical to it (tested). Every light sample evaluates the
     /// root's pair; the eight chains of square roots and divisions share their latency.
+    /// The receivers are passed by reference and read in place: copied into arrays first,
+    /// their 12-byte vectors were written by two narrow stores each and read back by wider
+    /// loads, which waited for the stores to reach the cache.
     ///
     /// # Safety
     /// The CPU must support AVX.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
-    pub unsafe fn importance8(&self, p: &[Vec3; 8], n: &[Vec3; 8]) -> [[f32; 2]; 8] {
+    pub unsafe fn importance8(&self, p: [&Vec3; 8], n: [&Vec3; 8]) -> [[f32; 2]; 8] {
         use crate::math::lanes::f32x8::*;
         use crate::math::lanes::gather8_vec3;
         use std::arch::x86_64::__m256;
@@ -824,7 +827,11 @@ mod tests {
                 _ => Vec3::new(f(-1.0, 1.0), f(-1.0, 1.0), f(-1.0, 1.0)).normalize_or(Vec3::Z),
             });
             // SAFETY: AVX is available.
-            let eight = unsafe { pair.importance8(&p, &n) };
+            let (pr, nr) = (
+                std::array::from_fn(|k| &p[k]),
+                std::array::from_fn(|k| &n[k]),
+            );
+            let eight = unsafe { pair.importance8(pr, nr) };
             for k in 0..8 {
                 let one = pair.importance(p[k], n[k]);
                 assert_eq!(

@@ -233,10 +233,10 @@ impl LightBvh {
             if std::arch::is_x86_feature_detected!("avx") {
                 for chunk in q.chunks(8) {
                     let lane = |k: usize| &chunk.get(k).unwrap_or(&chunk[0]).1;
-                    let p = std::array::from_fn(|k| lane(k).p);
-                    let n = std::array::from_fn(|k| lane(k).n);
+                    let p = std::array::from_fn(|k| &lane(k).p);
+                    let n = std::array::from_fn(|k| &lane(k).n);
                     // SAFETY: AVX is available.
-                    let ci = unsafe { root.children.importance8(&p, &n) };
+                    let ci = unsafe { root.children.importance8(p, n) };
                     for (&(slot, ref ctx, u), ci) in chunk.iter().zip(ci) {
                         out[slot] = self.sample_with_root(ctx, u, Some(ci));
                     }
