@@ -58,6 +58,13 @@ impl PathState {
         out
     }
 
+    /// The path's scattering vertices so far: 0 while its ray is the camera ray (or that
+    /// ray continued through interfaces).
+    #[inline(always)]
+    pub(crate) fn depth(&self) -> u32 {
+        self.depth
+    }
+
     /// The path's throughput.
     #[inline(always)]
     pub(crate) fn beta(&self) -> Rgb {

@@ -203,9 +203,14 @@ pub(crate) fn render_tile(
             if !active.contains(&true) {
                 break;
             }
-            // Stage 1: every path's next vertex.
-            let rays = lanes.iter().zip(&active).enumerate();
-            let rays = rays.filter_map(|(i, (lane, &on))| on.then_some((i, &lane.path.ray)));
+            // Stage 1: every path's next vertex. The camera rays are traced first, in the
+            // order their pixel samples were started, so that the BVH's ray streams group
+            // each pixel's rays, which meet the same few triangles; bounce rays, whose
+            // directions are random, follow.
+            let (camera, n_camera) = slots_where(|i| active[i] & (lanes[i].path.depth() == 0));
+            let (bounce, n_bounce) = slots_where(|i| active[i] & (lanes[i].path.depth() != 0));
+            let slots = camera[..n_camera].iter().chain(&bounce[..n_bounce]);
+            let rays = slots.map(|&i| (i as usize, &lanes[i as usize].path.ray));
             t.intersect_many(rays, f32::INFINITY, &mut hits);
             // Stage 2: shade it, drawing the numbers of its light sample.
             let mut done = [false; PATHS_IN_FLIGHT];
