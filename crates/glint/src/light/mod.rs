@@ -354,6 +354,7 @@ pub fn sample_li_mis_batch(
         let sample8 = |q: &_| unsafe { triangle_lanes::sample4x2(q) };
         return sample_in_groups(lights, shapes, reqs, out, true, sample8);
     }
+    // Reached only without AVX on x86-64 (so `simd` is false there) and on other targets.
     let simd = triangle_lanes::available();
     #[cfg(target_arch = "x86_64")]
     // SAFETY: `simd` holds only where AVX is available, and only then is it called.

@@ -113,10 +113,10 @@ fn warp(q: &TriangleQuery, n_dot: [f64; 3]) -> (Vec2, f32) {
     (u, crate::math::sampling::bilinear_pdf(u, w))
 }
 
-/// `[body(0), body(1), body(2)]` for `|k| body`, written out in place: `array::map` is generic code compiled
-/// without the kernels' target features, so the closures it calls (the kernels' lane
-/// operations) could not be inlined into it and ran as calls passing vectors through
-/// memory (a third of the sampler's time on AMD Zen 2).
+/// `[body(0), body(1), body(2)]` for `|k| body`, written out in place: `array::map` is
+/// generic code compiled without the kernels' target features, so the closures it calls
+/// (the kernels' lane operations) could not be inlined into it and ran as calls passing
+/// vectors through memory (a third of the sampler's time on AMD Zen 2).
 macro_rules! each3 {
     (|$k:ident| $body:expr) => {{
         [
@@ -137,7 +137,7 @@ macro_rules! each3 {
 }
 
 /// The sampler's lanes, written once over [`crate::math::f64_lanes`]' operations and
-/// expanded for four lanes (AVX) and eight (AVX-512F).
+/// expanded for four lanes (AVX), eight in two AVX registers and eight in AVX-512F ones.
 macro_rules! spherical_kernel {
     ($feature:literal, $trig:ident) => {
         /// [`sample1`] for N queries.
@@ -334,7 +334,8 @@ mod lanes8 {
     spherical_kernel!("avx512f", lanes8);
 }
 
-/// [`sample1`] for four queries.
+/// [`sample1`] for four queries (the light samples take [`sample4x2`] or [`sample8`]; this
+/// width is kept tested as the kernel's narrowest expansion).
 ///
 /// # Safety
 /// The CPU must support AVX ([`available`]).
