@@ -601,22 +601,16 @@ mod tests {
         }
     }
 
-    /// The eight-lane (AVX-512) kernels against the scalar functions, where the CPU has
-    /// AVX-512F.
+    /// Eight-lane `sin_cos` and `atan2` kernels (on arrays of lanes) against the scalar
+    /// functions, bit for bit.
     #[cfg(target_arch = "x86_64")]
-    #[test]
-    fn eight_lanes_are_the_scalar_ones_bit_for_bit() {
-        use crate::math::f64_lanes::w8;
-        if !crate::math::lanes::avx512_available() {
-            eprintln!("no AVX-512F: the eight-lane kernels are not used on this CPU");
-            return;
-        }
+    fn eight_lanes_match(
+        sin_cos8: impl Fn([f64; 8]) -> ([f64; 8], [f64; 8]),
+        atan2_8: impl Fn([f64; 8], [f64; 8]) -> [f64; 8],
+    ) {
         let group = |c: &[f64]| std::array::from_fn(|i| c[i.min(c.len() - 1)]);
         for x in arguments().chunks(8).map(group) {
-            // SAFETY: AVX-512F is available.
-            let (s, c) = unsafe { lanes8::sin_cos(w8::load(x)) };
-            // SAFETY: as above.
-            let (s, c) = unsafe { (w8::store(s), w8::store(c)) };
+            let (s, c) = sin_cos8(x);
             for i in 0..8 {
                 let (es, ec) = sin_cos(x[i]);
                 assert_eq!(s[i].to_bits(), es.to_bits(), "sin {}", x[i]);
@@ -629,13 +623,32 @@ mod tests {
                 std::array::from_fn(|i| p[i.min(p.len() - 1)].0),
                 std::array::from_fn(|i| p[i.min(p.len() - 1)].1),
             );
-            // SAFETY: AVX-512F is available.
-            let out = unsafe { w8::store(lanes8::atan2(w8::load(y), w8::load(x))) };
+            let out = atan2_8(y, x);
             for i in 0..8 {
                 let e = atan2(y[i], x[i]);
                 assert_eq!(out[i].to_bits(), e.to_bits(), "atan2({}, {})", y[i], x[i]);
             }
         }
+    }
+
+    /// The eight-lane (AVX-512) kernels against the scalar functions, where the CPU has
+    /// AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn eight_lanes_are_the_scalar_ones_bit_for_bit() {
+        use crate::math::f64_lanes::w8;
+        if !crate::math::lanes::avx512_available() {
+            eprintln!("no AVX-512F: the eight-lane kernels are not used on this CPU");
+            return;
+        }
+        // SAFETY (both): AVX-512F is available.
+        eight_lanes_match(
+            |x| unsafe {
+                let (s, c) = lanes8::sin_cos(w8::load(x));
+                (w8::store(s), w8::store(c))
+            },
+            |y, x| unsafe { w8::store(lanes8::atan2(w8::load(y), w8::load(x))) },
+        );
     }
 
     /// The eight-lane kernels in two AVX registers (`lanes4x2`) against the scalar
@@ -648,30 +661,13 @@ mod tests {
             eprintln!("no AVX: the two-register kernels are not used on this CPU");
             return;
         }
-        let group = |c: &[f64]| std::array::from_fn(|i| c[i.min(c.len() - 1)]);
-        for x in arguments().chunks(8).map(group) {
-            // SAFETY: AVX is available.
-            let (s, c) = unsafe { lanes4x2::sin_cos(w4x2::load(x)) };
-            // SAFETY: as above.
-            let (s, c) = unsafe { (w4x2::store(s), w4x2::store(c)) };
-            for i in 0..8 {
-                let (es, ec) = sin_cos(x[i]);
-                assert_eq!(s[i].to_bits(), es.to_bits(), "sin {}", x[i]);
-                assert_eq!(c[i].to_bits(), ec.to_bits(), "cos {}", x[i]);
-            }
-        }
-        let pairs = atan2_arguments();
-        for p in pairs.chunks(8) {
-            let (y, x): ([f64; 8], [f64; 8]) = (
-                std::array::from_fn(|i| p[i.min(p.len() - 1)].0),
-                std::array::from_fn(|i| p[i.min(p.len() - 1)].1),
-            );
-            // SAFETY: AVX is available.
-            let out = unsafe { w4x2::store(lanes4x2::atan2(w4x2::load(y), w4x2::load(x))) };
-            for i in 0..8 {
-                let e = atan2(y[i], x[i]);
-                assert_eq!(out[i].to_bits(), e.to_bits(), "atan2({}, {})", y[i], x[i]);
-            }
-        }
+        // SAFETY (both): AVX is available.
+        eight_lanes_match(
+            |x| unsafe {
+                let (s, c) = lanes4x2::sin_cos(w4x2::load(x));
+                (w4x2::store(s), w4x2::store(c))
+            },
+            |y, x| unsafe { w4x2::store(lanes4x2::atan2(w4x2::load(y), w4x2::load(x))) },
+        );
     }
 }

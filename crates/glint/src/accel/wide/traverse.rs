@@ -249,35 +249,19 @@ impl WideBvh {
         out: &mut [Option<(u32, TriangleHit)>],
     ) {
         debug_assert!(self.triangles_only() && out.len() >= rays.len());
+        let one =
+            |ray: &&Ray| only_triangle(self.closest_hit_triangles(ray, t_max, None, |_, _| false));
         #[cfg(target_arch = "x86_64")]
         if self.streams() {
-            let groups = rays.chunks(super::stream::RAYS);
-            for (rays, out) in groups.zip(out.chunks_mut(super::stream::RAYS)) {
-                // SAFETY: `streams` holds only where the CPU has AVX-512F.
-                let mut redo = unsafe { self.closest_stream(rays, t_max, out) };
-                while redo != 0 {
-                    let l = redo.trailing_zeros() as usize;
-                    redo &= redo - 1;
-                    let best = self.closest_hit_triangles(rays[l], t_max, None, |_, _| false);
-                    out[l] = only_triangle(best);
-                }
-            }
-            return;
+            // SAFETY: `streams` holds only where the CPU has AVX-512F.
+            let stream = |r: &[&Ray], o: &mut _| unsafe { self.closest_stream(r, t_max, o) };
+            return in_streams(rays, out, super::stream::RAYS, stream, one);
         }
         #[cfg(target_arch = "x86_64")]
         if self.streams8() {
-            let groups = rays.chunks(super::stream8::RAYS);
-            for (rays, out) in groups.zip(out.chunks_mut(super::stream8::RAYS)) {
-                // SAFETY: `streams8` holds only where the CPU has AVX2.
-                let mut redo = unsafe { self.closest_stream8(rays, t_max, out) };
-                while redo != 0 {
-                    let l = redo.trailing_zeros() as usize;
-                    redo &= redo - 1;
-                    let best = self.closest_hit_triangles(rays[l], t_max, None, |_, _| false);
-                    out[l] = only_triangle(best);
-                }
-            }
-            return;
+            // SAFETY: `streams8` holds only where the CPU has AVX2.
+            let stream = |r: &[&Ray], o: &mut _| unsafe { self.closest_stream8(r, t_max, o) };
+            return in_streams(rays, out, super::stream8::RAYS, stream, one);
         }
         #[cfg(target_arch = "x86_64")]
         if self.kernel == Kernel::Avx {
@@ -285,7 +269,7 @@ impl WideBvh {
             return unsafe { self.closest_many_avx(rays, t_max, out) };
         }
         for (ray, o) in rays.iter().zip(out.iter_mut()) {
-            *o = only_triangle(self.closest_hit_triangles(ray, t_max, None, |_, _| false));
+            *o = one(ray);
         }
     }
 
@@ -293,43 +277,27 @@ impl WideBvh {
     /// [`WideBvh::triangles_only`] (see [`WideBvh::closest_triangles_many`]).
     pub fn any_triangles_many(&self, rays: &[(&Ray, f32)], out: &mut [bool]) {
         debug_assert!(self.triangles_only() && out.len() >= rays.len());
+        let one =
+            |&(ray, t_max): &(&Ray, f32)| self.any_hit_triangles(ray, t_max, None, |_, _| false);
         #[cfg(target_arch = "x86_64")]
         if self.streams() {
-            let groups = rays.chunks(super::stream::RAYS);
-            for (rays, out) in groups.zip(out.chunks_mut(super::stream::RAYS)) {
-                // SAFETY: `streams` holds only where the CPU has AVX-512F.
-                let mut redo = unsafe { self.any_stream(rays, out) };
-                while redo != 0 {
-                    let l = redo.trailing_zeros() as usize;
-                    redo &= redo - 1;
-                    let (ray, t_max) = rays[l];
-                    out[l] = self.any_hit_triangles(ray, t_max, None, |_, _| false);
-                }
-            }
-            return;
+            // SAFETY: `streams` holds only where the CPU has AVX-512F.
+            let stream = |r: &[(&Ray, f32)], o: &mut _| unsafe { self.any_stream(r, o) };
+            return in_streams(rays, out, super::stream::RAYS, stream, one);
         }
         #[cfg(target_arch = "x86_64")]
         if self.streams8() {
-            let groups = rays.chunks(super::stream8::RAYS);
-            for (rays, out) in groups.zip(out.chunks_mut(super::stream8::RAYS)) {
-                // SAFETY: `streams8` holds only where the CPU has AVX2.
-                let mut redo = unsafe { self.any_stream8(rays, out) };
-                while redo != 0 {
-                    let l = redo.trailing_zeros() as usize;
-                    redo &= redo - 1;
-                    let (ray, t_max) = rays[l];
-                    out[l] = self.any_hit_triangles(ray, t_max, None, |_, _| false);
-                }
-            }
-            return;
+            // SAFETY: `streams8` holds only where the CPU has AVX2.
+            let stream = |r: &[(&Ray, f32)], o: &mut _| unsafe { self.any_stream8(r, o) };
+            return in_streams(rays, out, super::stream8::RAYS, stream, one);
         }
         #[cfg(target_arch = "x86_64")]
         if self.kernel == Kernel::Avx {
             // SAFETY: the kernel is only set to Avx where the CPU has AVX.
             return unsafe { self.any_many_avx(rays, out) };
         }
-        for (&(ray, t_max), o) in rays.iter().zip(out.iter_mut()) {
-            *o = self.any_hit_triangles(ray, t_max, None, |_, _| false);
+        for (r, o) in rays.iter().zip(out.iter_mut()) {
+            *o = one(r);
         }
     }
 
@@ -633,6 +601,28 @@ fn is_finite_ray(ray: &Ray) -> bool {
     let (o, d) = (ray.o, ray.d);
     let bits = [o.x, o.y, o.z, d.x, d.y, d.z].map(|v| v.to_bits() & 0x7fff_ffff);
     bits.into_iter().fold(0, u32::max) < f32::INFINITY.to_bits()
+}
+
+/// `rays` traced in groups of `width` by `stream` (results into the group's part of `out`),
+/// which returns the lanes (bit per ray) it hands back; those are traced one at a time by
+/// `one`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn in_streams<R, O, M: Into<u32>>(
+    rays: &[R],
+    out: &mut [O],
+    width: usize,
+    mut stream: impl FnMut(&[R], &mut [O]) -> M,
+    one: impl Fn(&R) -> O,
+) {
+    for (rays, out) in rays.chunks(width).zip(out.chunks_mut(width)) {
+        let mut redo: u32 = stream(rays, out).into();
+        while redo != 0 {
+            let l = redo.trailing_zeros() as usize;
+            redo &= redo - 1;
+            out[l] = one(&rays[l]);
+        }
+    }
 }
 
 /// A closest hit of a triangles-only tree: always a stored triangle's.
