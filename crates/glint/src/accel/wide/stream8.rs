@@ -99,7 +99,13 @@ impl Rays8 {
         debug_assert!((1..=RAYS).contains(&n));
         let active = ((1u32 << n) - 1) as u8;
         let ray = |k: usize| rays[if k < n { k } else { 0 }];
-        // o.x, o.y, o.z, d.x and d.x, d.y, d.z, time: 16 bytes within the ray each.
+        // o.x, o.y, o.z, d.x and d.x, d.y, d.z, time: 16 bytes within the ray each (checked
+        // at compile time: `Ray`'s field order is the compiler's).
+        const _: () = {
+            let size = std::mem::size_of::<Ray>();
+            assert!(std::mem::offset_of!(Ray, o) + 16 <= size);
+            assert!(std::mem::offset_of!(Ray, d) + 16 <= size);
+        };
         // (A loop, not `array::from_fn`: that generic code is compiled without AVX and would
         // call this function's closure out of line.)
         let (mut at_o, mut at_d) = ([std::ptr::null(); RAYS], [std::ptr::null(); RAYS]);
