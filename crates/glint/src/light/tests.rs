@@ -1276,6 +1276,28 @@ fn four_lane_spherical_sampler_is_the_scalar_one() {
     );
 }
 
+/// What the eight-lane samplers' tests check: 10 000 groups of queries (from `seed`)
+/// through `sample8`, each lane's result the scalar one, bit for bit, and all outcomes seen.
+#[cfg(target_arch = "x86_64")]
+fn eight_lanes_are_scalar(
+    seed: u64,
+    sample8: impl Fn(
+        &[super::triangle_lanes::TriangleQuery; 8],
+    ) -> [super::triangle_lanes::SphericalLane; 8],
+) {
+    let mut rng = Rng(seed);
+    let mut counts = (0, 0);
+    for case in 0..10_000 {
+        let q = spherical_queries::<8>(&mut rng, case);
+        assert_lanes_are_scalar(case, &q, &sample8(&q), &mut counts);
+    }
+    let (sampled, by_area) = counts;
+    assert!(
+        sampled > 20_000 && by_area > 5_000,
+        "{sampled} sampled, {by_area} by area"
+    );
+}
+
 /// The same for the eight-lane sampler in two AVX registers per value, where the CPU
 /// has AVX.
 #[cfg(target_arch = "x86_64")]
@@ -1285,19 +1307,8 @@ fn two_register_spherical_sampler_is_the_scalar_one() {
         eprintln!("no AVX: the two-register sampler is not used on this CPU");
         return;
     }
-    let mut rng = Rng(41);
-    let mut counts = (0, 0);
-    for case in 0..10_000 {
-        let q = spherical_queries::<8>(&mut rng, case);
-        // SAFETY: AVX is available.
-        let lanes = unsafe { super::triangle_lanes::sample4x2(&q) };
-        assert_lanes_are_scalar(case, &q, &lanes, &mut counts);
-    }
-    let (sampled, by_area) = counts;
-    assert!(
-        sampled > 20_000 && by_area > 5_000,
-        "{sampled} sampled, {by_area} by area"
-    );
+    // SAFETY: AVX is available.
+    eight_lanes_are_scalar(41, |q| unsafe { super::triangle_lanes::sample4x2(q) });
 }
 
 /// The same for the eight-lane (AVX-512) sampler, where the CPU has AVX-512F.
@@ -1308,17 +1319,6 @@ fn eight_lane_spherical_sampler_is_the_scalar_one() {
         eprintln!("no AVX-512F: the eight-lane sampler is not used on this CPU");
         return;
     }
-    let mut rng = Rng(37);
-    let mut counts = (0, 0);
-    for case in 0..10_000 {
-        let q = spherical_queries::<8>(&mut rng, case);
-        // SAFETY: AVX-512F is available.
-        let lanes = unsafe { super::triangle_lanes::sample8(&q) };
-        assert_lanes_are_scalar(case, &q, &lanes, &mut counts);
-    }
-    let (sampled, by_area) = counts;
-    assert!(
-        sampled > 20_000 && by_area > 5_000,
-        "{sampled} sampled, {by_area} by area"
-    );
+    // SAFETY: AVX-512F is available.
+    eight_lanes_are_scalar(37, |q| unsafe { super::triangle_lanes::sample8(q) });
 }

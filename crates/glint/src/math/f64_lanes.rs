@@ -85,6 +85,96 @@ macro_rules! derived_ops {
     };
 }
 
+/// The f32 lane operations on eight lanes in an AVX register (`F32`, `M32`), for the
+/// modules whose f32 half is eight wide ([`w8`], [`w4x2`]), compiled with `$feature`.
+macro_rules! avx_f32_ops {
+    ($feature:literal) => {
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fstore(a: F32) -> [f32; N] {
+            let mut out = [0.0; N];
+            // SAFETY: `out` holds N f32.
+            unsafe { _mm256_storeu_ps(out.as_mut_ptr(), a) };
+            out
+        }
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fs(x: f32) -> F32 {
+            _mm256_set1_ps(x)
+        }
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fadd(a: F32, b: F32) -> F32 {
+            _mm256_add_ps(a, b)
+        }
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fsub(a: F32, b: F32) -> F32 {
+            _mm256_sub_ps(a, b)
+        }
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fmul(a: F32, b: F32) -> F32 {
+            _mm256_mul_ps(a, b)
+        }
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fdiv(a: F32, b: F32) -> F32 {
+            _mm256_div_ps(a, b)
+        }
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fsqrt(a: F32) -> F32 {
+            _mm256_sqrt_ps(a)
+        }
+        /// `b` where either is NaN, as `maxps`.
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fmax(a: F32, b: F32) -> F32 {
+            _mm256_max_ps(a, b)
+        }
+        /// `b` where either is NaN, as `minps`.
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fmin(a: F32, b: F32) -> F32 {
+            _mm256_min_ps(a, b)
+        }
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn feq(a: F32, b: F32) -> M32 {
+            _mm256_cmp_ps::<_CMP_EQ_OQ>(a, b)
+        }
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fle(a: F32, b: F32) -> M32 {
+            _mm256_cmp_ps::<_CMP_LE_OS>(a, b)
+        }
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fand(a: M32, b: M32) -> M32 {
+            _mm256_and_ps(a, b)
+        }
+        /// `m ? a : b`
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fselect(m: M32, a: F32, b: F32) -> F32 {
+            _mm256_blendv_ps(b, a, m)
+        }
+        /// `m ? a : 0`
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fzero_unless(a: F32, m: M32) -> F32 {
+            _mm256_and_ps(a, m)
+        }
+        /// |a|: the sign bit cleared.
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn fabs(a: F32) -> F32 {
+            _mm256_andnot_ps(_mm256_set1_ps(-0.0), a)
+        }
+    };
+}
+
 /// Four f64 lanes (AVX), four f32 lanes (SSE); masks are vectors of all-ones lanes.
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod w4 {
@@ -528,90 +618,7 @@ pub(crate) mod w8 {
         _mm512_cvtps_pd(a)
     }
 
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fstore(a: F32) -> [f32; N] {
-        let mut out = [0.0; N];
-        // SAFETY: `out` holds N f32.
-        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), a) };
-        out
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fs(x: f32) -> F32 {
-        _mm256_set1_ps(x)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fadd(a: F32, b: F32) -> F32 {
-        _mm256_add_ps(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fsub(a: F32, b: F32) -> F32 {
-        _mm256_sub_ps(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fmul(a: F32, b: F32) -> F32 {
-        _mm256_mul_ps(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fdiv(a: F32, b: F32) -> F32 {
-        _mm256_div_ps(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fsqrt(a: F32) -> F32 {
-        _mm256_sqrt_ps(a)
-    }
-    /// `b` where either is NaN, as `maxps`.
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fmax(a: F32, b: F32) -> F32 {
-        _mm256_max_ps(a, b)
-    }
-    /// `b` where either is NaN, as `minps`.
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fmin(a: F32, b: F32) -> F32 {
-        _mm256_min_ps(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn feq(a: F32, b: F32) -> M32 {
-        _mm256_cmp_ps::<_CMP_EQ_OQ>(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fle(a: F32, b: F32) -> M32 {
-        _mm256_cmp_ps::<_CMP_LE_OS>(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fand(a: M32, b: M32) -> M32 {
-        _mm256_and_ps(a, b)
-    }
-    /// `m ? a : b`
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fselect(m: M32, a: F32, b: F32) -> F32 {
-        _mm256_blendv_ps(b, a, m)
-    }
-    /// `m ? a : 0`
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fzero_unless(a: F32, m: M32) -> F32 {
-        _mm256_and_ps(a, m)
-    }
-    /// |a|: the sign bit cleared.
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn fabs(a: F32) -> F32 {
-        _mm256_andnot_ps(_mm256_set1_ps(-0.0), a)
-    }
-
+    avx_f32_ops!("avx512f");
     derived_ops!("avx512f");
 }
 
@@ -765,89 +772,6 @@ pub(crate) mod w4x2 {
         ]
     }
 
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fstore(a: F32) -> [f32; N] {
-        let mut out = [0.0; N];
-        // SAFETY: `out` holds N f32.
-        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), a) };
-        out
-    }
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fs(x: f32) -> F32 {
-        _mm256_set1_ps(x)
-    }
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fadd(a: F32, b: F32) -> F32 {
-        _mm256_add_ps(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fsub(a: F32, b: F32) -> F32 {
-        _mm256_sub_ps(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fmul(a: F32, b: F32) -> F32 {
-        _mm256_mul_ps(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fdiv(a: F32, b: F32) -> F32 {
-        _mm256_div_ps(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fsqrt(a: F32) -> F32 {
-        _mm256_sqrt_ps(a)
-    }
-    /// `b` where either is NaN, as `maxps`.
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fmax(a: F32, b: F32) -> F32 {
-        _mm256_max_ps(a, b)
-    }
-    /// `b` where either is NaN, as `minps`.
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fmin(a: F32, b: F32) -> F32 {
-        _mm256_min_ps(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn feq(a: F32, b: F32) -> M32 {
-        _mm256_cmp_ps::<_CMP_EQ_OQ>(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fle(a: F32, b: F32) -> M32 {
-        _mm256_cmp_ps::<_CMP_LE_OS>(a, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fand(a: M32, b: M32) -> M32 {
-        _mm256_and_ps(a, b)
-    }
-    /// `m ? a : b`
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fselect(m: M32, a: F32, b: F32) -> F32 {
-        _mm256_blendv_ps(b, a, m)
-    }
-    /// `m ? a : 0`
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fzero_unless(a: F32, m: M32) -> F32 {
-        _mm256_and_ps(a, m)
-    }
-    /// |a|: the sign bit cleared.
-    #[inline]
-    #[target_feature(enable = "avx")]
-    pub fn fabs(a: F32) -> F32 {
-        _mm256_andnot_ps(_mm256_set1_ps(-0.0), a)
-    }
-
+    avx_f32_ops!("avx");
     derived_ops!("avx");
 }

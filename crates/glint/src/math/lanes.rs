@@ -124,6 +124,7 @@ pub(crate) mod f32x8 {
         lt = _CMP_LT_OQ;
         gt = _CMP_GT_OQ;
         le = _CMP_LE_OQ;
+        ge = _CMP_GE_OQ;
         eq = _CMP_EQ_OQ;
         // !(a >= b): true for NaN, as a scalar `if a >= b { return }` falls through.
         not_ge = _CMP_NGE_UQ;

@@ -17,6 +17,7 @@ use super::tri4::{Tri4, LANES, PAD};
 use super::{leaf_count, Packets, WideBvh, EMPTY, STACK, WIDTH};
 use crate::geometry::Ray;
 use crate::math::gamma;
+use crate::math::lanes::f32x8::{abs, add, and, andnot, bits, eq, ge, gt, le, lt, mul, or, store};
 use crate::shape::triangle::TriangleHit;
 use std::arch::x86_64::*;
 use std::mem::MaybeUninit;
@@ -40,7 +41,7 @@ struct Rays8 {
     sy: __m256,
     sz: __m256,
     /// Lanes the stream traces; the others are handed back.
-    ok: u8,
+    ok: u32,
 }
 
 /// Four f32 from each of eight addresses, as four registers whose lane k holds address
@@ -68,23 +69,10 @@ unsafe fn columns(at: &[*const f32; RAYS]) -> [__m256; 4] {
 /// The vector mask whose lane k is all ones where bit k of `m` is set.
 #[target_feature(enable = "avx2")]
 #[inline]
-fn lanes_of(m: u8) -> __m256 {
+fn lanes_of(m: u32) -> __m256 {
     let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
     let set = _mm256_and_si256(_mm256_set1_epi32(m as i32), bit);
     _mm256_castsi256_ps(_mm256_cmpeq_epi32(set, bit))
-}
-
-/// The bits of a vector mask.
-#[target_feature(enable = "avx2")]
-#[inline]
-fn bits(m: __m256) -> u8 {
-    _mm256_movemask_ps(m) as u8
-}
-
-#[target_feature(enable = "avx2")]
-#[inline]
-fn abs(x: __m256) -> __m256 {
-    _mm256_andnot_ps(_mm256_set1_ps(-0.0), x)
 }
 
 impl Rays8 {
@@ -97,7 +85,7 @@ impl Rays8 {
     unsafe fn new(rays: &[&Ray]) -> Rays8 {
         let n = rays.len();
         debug_assert!((1..=RAYS).contains(&n));
-        let active = ((1u32 << n) - 1) as u8;
+        let active = (1u32 << n) - 1;
         let ray = |k: usize| rays[if k < n { k } else { 0 }];
         // o.x, o.y, o.z, d.x and d.x, d.y, d.z, time: 16 bytes within the ray each (checked
         // at compile time: `Ray`'s field order is the compiler's).
@@ -129,13 +117,11 @@ impl Rays8 {
             _mm256_mul_ps(inv_d[1], scale),
             _mm256_mul_ps(inv_d[2], scale),
         ];
-        let lt = |a, b| _mm256_cmp_ps::<_CMP_LT_OQ>(a, b);
         let neg = [lt(inv_d[0], zero), lt(inv_d[1], zero), lt(inv_d[2], zero)];
         // WatertightRay::new: kz = max_dimension(|d|), then d permuted and the shear.
         let ad = [abs(d[0]), abs(d[1]), abs(d[2])];
-        let gt = |a, b| _mm256_cmp_ps::<_CMP_GT_OQ>(a, b);
         let (x_y, x_z, y_z) = (gt(ad[0], ad[1]), gt(ad[0], ad[2]), gt(ad[1], ad[2]));
-        let (kz0, kz1) = (_mm256_and_ps(x_y, x_z), _mm256_andnot_ps(x_y, y_z));
+        let (kz0, kz1) = (and(x_y, x_z), andnot(x_y, y_z));
         let pick = |x, y, z| _mm256_blendv_ps(_mm256_blendv_ps(z, y, kz1), x, kz0);
         let (dx, dy, dz) = (
             pick(d[1], d[2], d[0]),
@@ -146,9 +132,9 @@ impl Rays8 {
         let valid = _mm256_cmp_ps::<_CMP_NEQ_UQ>(dz, zero);
         let inf = _mm256_set1_ps(f32::INFINITY);
         let finite = |x| lt(abs(x), inf);
-        let all_finite = _mm256_and_ps(
-            _mm256_and_ps(_mm256_and_ps(finite(o[0]), finite(o[1])), finite(o[2])),
-            _mm256_and_ps(_mm256_and_ps(finite(d[0]), finite(d[1])), finite(d[2])),
+        let all_finite = and(
+            and(and(finite(o[0]), finite(o[1])), finite(o[2])),
+            and(and(finite(d[0]), finite(d[1])), finite(d[2])),
         );
         Rays8 {
             o,
@@ -160,7 +146,7 @@ impl Rays8 {
             sx: _mm256_div_ps(negate(dx), dz),
             sy: _mm256_div_ps(negate(dy), dz),
             sz: _mm256_div_ps(one, dz),
-            ok: bits(_mm256_and_ps(valid, all_finite)) & active,
+            ok: bits(and(valid, all_finite)) & active,
         }
     }
 }
@@ -170,7 +156,7 @@ impl Rays8 {
 /// planes chosen per lane.
 #[target_feature(enable = "avx2")]
 #[inline]
-fn box_lanes(r: &Rays8, node: &super::WideNode, i: usize, t1: __m256, m: u8) -> u8 {
+fn box_lanes(r: &Rays8, node: &super::WideNode, i: usize, t1: __m256, m: u32) -> u32 {
     let mut t0 = _mm256_setzero_ps();
     let mut t1 = t1;
     for k in 0..3 {
@@ -184,7 +170,7 @@ fn box_lanes(r: &Rays8, node: &super::WideNode, i: usize, t1: __m256, m: u8) -> 
         t0 = _mm256_max_ps(tn, t0);
         t1 = _mm256_min_ps(tf, t1);
     }
-    bits(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) & m
+    bits(le(t0, t1)) & m
 }
 
 /// One triangle against the lanes `m`: what [`super::tri4`]'s kernels compute for it, lane
@@ -204,16 +190,8 @@ struct TriangleLanes {
 
 #[target_feature(enable = "avx2")]
 #[inline]
-fn triangle_lanes(r: &Rays8, p: &Tri4, lane: usize, t_max: __m256, m: u8) -> TriangleLanes {
+fn triangle_lanes(r: &Rays8, p: &Tri4, lane: usize, t_max: __m256, m: u32) -> TriangleLanes {
     let zero = _mm256_setzero_ps();
-    let (and, or) = (|a, b| _mm256_and_ps(a, b), |a, b| _mm256_or_ps(a, b));
-    // `and_not(a, b)`: a and not b.
-    let and_not = |a, b| _mm256_andnot_ps(b, a);
-    let lt = |a, b| _mm256_cmp_ps::<_CMP_LT_OQ>(a, b);
-    let gt = |a, b| _mm256_cmp_ps::<_CMP_GT_OQ>(a, b);
-    let le = |a, b| _mm256_cmp_ps::<_CMP_LE_OQ>(a, b);
-    let ge = |a, b| _mm256_cmp_ps::<_CMP_GE_OQ>(a, b);
-    let eq = |a, b| _mm256_cmp_ps::<_CMP_EQ_OQ>(a, b);
     let pick = |x, y, z| _mm256_blendv_ps(_mm256_blendv_ps(z, y, r.kz1), x, r.kz0);
     // Vertex k translated to each lane's origin, permuted and sheared.
     let vertex = |k: usize| {
@@ -240,7 +218,7 @@ fn triangle_lanes(r: &Rays8, p: &Tri4, lane: usize, t_max: __m256, m: u8) -> Tri
     let any_pos = or(or(gt(e0, zero), gt(e1, zero)), gt(e2, zero));
     let det = _mm256_add_ps(_mm256_add_ps(e0, e1), e2);
     let (det_neg, det_pos) = (lt(det, zero), gt(det, zero));
-    let sides = and_not(or(det_neg, det_pos), and(any_neg, any_pos));
+    let sides = andnot(and(any_neg, any_pos), or(det_neg, det_pos));
     let (z0, z1, z2) = (
         _mm256_mul_ps(p0z, r.sz),
         _mm256_mul_ps(p1z, r.sz),
@@ -261,8 +239,6 @@ fn triangle_lanes(r: &Rays8, p: &Tri4, lane: usize, t_max: __m256, m: u8) -> Tri
     let max_xt = max3(p0x, p1x, p2x);
     let max_yt = max3(p0y, p1y, p2y);
     let g = |n: i32| _mm256_set1_ps(gamma(n));
-    let mul = |a, b| _mm256_mul_ps(a, b);
-    let add = |a, b| _mm256_add_ps(a, b);
     let delta_z = mul(g(3), max_zt);
     let delta_x = mul(g(5), add(max_xt, max_zt));
     let delta_y = mul(g(5), add(max_yt, max_zt));
@@ -284,9 +260,9 @@ fn triangle_lanes(r: &Rays8, p: &Tri4, lane: usize, t_max: __m256, m: u8) -> Tri
         ),
         abs(inv_det),
     );
-    let candidate = and(and_not(and(m, sides), behind), gt(t, delta_t));
+    let candidate = and(andnot(behind, and(m, sides)), gt(t, delta_t));
     TriangleLanes {
-        accept: and(and_not(candidate, beyond), lt(t, t_max)),
+        accept: and(andnot(beyond, candidate), lt(t, t_max)),
         candidate,
         on_edge,
         t,
@@ -299,7 +275,7 @@ fn triangle_lanes(r: &Rays8, p: &Tri4, lane: usize, t_max: __m256, m: u8) -> Tri
 #[derive(Clone, Copy)]
 struct Pending {
     node: u32,
-    lanes: u8,
+    lanes: u32,
 }
 
 /// [`super::stream`]'s traversal in eight lanes: the tree's nodes from the root, each
@@ -311,11 +287,11 @@ struct Pending {
 fn traverse<S>(
     bvh: &WideBvh,
     r: &Rays8,
-    root: u8,
+    root: u32,
     state: &mut S,
-    live: impl Fn(&S) -> u8,
+    live: impl Fn(&S) -> u32,
     t1: impl Fn(&S) -> __m256,
-    mut triangle: impl FnMut(&mut S, &Tri4, usize, u8),
+    mut triangle: impl FnMut(&mut S, &Tri4, usize, u32),
 ) {
     let Packets::Copies(packets) = &bvh.prims else {
         unreachable!("streams need copied packets")
@@ -379,8 +355,8 @@ struct Closest {
     best_inv: __m256,
     /// The primitives' indices, as the bits of f32 lanes (blended as floats).
     best_prim: __m256,
-    found: u8,
-    redo: u8,
+    found: u32,
+    redo: u32,
 }
 
 impl WideBvh {
@@ -409,11 +385,11 @@ impl WideBvh {
         rays: &[&Ray],
         t_max: f32,
         out: &mut [Option<(u32, TriangleHit)>],
-    ) -> u8 {
+    ) -> u32 {
         let n = rays.len();
         // SAFETY: AVX2 (this function's contract).
         let r = unsafe { Rays8::new(rays) };
-        let lanes = ((1u32 << n) - 1) as u8;
+        let lanes = (1u32 << n) - 1;
         if t_max.is_nan() || t_max <= 0.0 {
             return lanes;
         }
@@ -438,12 +414,11 @@ impl WideBvh {
             |c| _mm256_mul_ps(c.best, margin),
             |c, p, lane, m| {
                 let h = triangle_lanes(&r, p, lane, c.best, m);
-                let finite = _mm256_cmp_ps::<_CMP_LT_OQ>(c.best, inf);
+                let finite = lt(c.best, inf);
                 let gap = abs(_mm256_sub_ps(h.t, c.best));
-                let close =
-                    _mm256_cmp_ps::<_CMP_LE_OQ>(gap, _mm256_mul_ps(c.best, _mm256_set1_ps(NEAR)));
-                let near = _mm256_and_ps(_mm256_and_ps(h.candidate, finite), close);
-                c.redo |= bits(_mm256_or_ps(h.on_edge, near));
+                let close = le(gap, mul(c.best, _mm256_set1_ps(NEAR)));
+                let near = and(and(h.candidate, finite), close);
+                c.redo |= bits(or(h.on_edge, near));
                 let a = h.accept;
                 c.best = _mm256_blendv_ps(c.best, h.t, a);
                 for (b, e) in c.best_e.iter_mut().zip(h.e) {
@@ -455,12 +430,6 @@ impl WideBvh {
                 c.found |= bits(a);
             },
         );
-        let store = |v: __m256| {
-            let mut a = [0.0f32; RAYS];
-            // SAFETY: 8 floats into an 8-float array.
-            unsafe { _mm256_storeu_ps(a.as_mut_ptr(), v) };
-            a
-        };
         let (t, inv, prim) = (store(c.best), store(c.best_inv), store(c.best_prim));
         let e = [store(c.best_e[0]), store(c.best_e[1]), store(c.best_e[2])];
         for (l, o) in out.iter_mut().enumerate().take(n) {
@@ -486,7 +455,7 @@ impl WideBvh {
     /// # Safety
     /// As for [`WideBvh::closest_stream8`].
     #[target_feature(enable = "avx2")]
-    pub(crate) unsafe fn any_stream8(&self, rays: &[(&Ray, f32)], out: &mut [bool]) -> u8 {
+    pub(crate) unsafe fn any_stream8(&self, rays: &[(&Ray, f32)], out: &mut [bool]) -> u32 {
         let n = rays.len();
         debug_assert!((1..=RAYS).contains(&n));
         let mut refs = [rays[0].0; RAYS];
@@ -498,11 +467,11 @@ impl WideBvh {
         let r = unsafe { Rays8::new(&refs[..n]) };
         // SAFETY: 8 floats.
         let t_max = unsafe { _mm256_loadu_ps(extents.as_ptr()) };
-        let lanes = ((1u32 << n) - 1) as u8;
+        let lanes = (1u32 << n) - 1;
         // NaN or non-positive extents: the per-ray traversal returns at once; left to it.
-        let positive = bits(_mm256_cmp_ps::<_CMP_GT_OQ>(t_max, _mm256_setzero_ps())) & lanes;
+        let positive = bits(gt(t_max, _mm256_setzero_ps())) & lanes;
         // (lanes handed back, lanes that hit)
-        let mut state: (u8, u8) = (lanes & !(r.ok & positive), 0);
+        let mut state: (u32, u32) = (lanes & !(r.ok & positive), 0);
         traverse(
             self,
             &r,

@@ -789,8 +789,8 @@ fn eight_ray_streams_are_the_per_ray_traversal_bit_for_bit() {
     streams_match_per_ray(
         super::stream8::RAYS,
         // SAFETY: the CPU has AVX2, and `streams_match_per_ray` checked the tree.
-        |w, rays, t_max, out| unsafe { w.closest_stream8(rays, t_max, out) as u32 },
-        |w, pairs, out| unsafe { w.any_stream8(pairs, out) as u32 },
+        |w, rays, t_max, out| unsafe { w.closest_stream8(rays, t_max, out) },
+        |w, pairs, out| unsafe { w.any_stream8(pairs, out) },
     );
 }
 
